@@ -5,9 +5,25 @@
 //! possible futures. `actinf` expresses that idea as a small set of traits and instantiates
 //! them from tabular POMDPs (the pymdp / SPM world) up to hierarchical robot navigation.
 //!
-//! See `ARCHITECTURE.md` for the module map and dependency direction.
+//! | module | what it holds |
+//! |---|---|
+//! | [`belief`] | `Categorical`, `Dirichlet`, `MeanField`; entropy, KL, log density |
+//! | [`generative`] | `GenerativeModel`, `SampleModel` and their implementors |
+//! | [`inference`] | the free-energy ledger, `Inference` and belief-update schemes |
+//! | [`planning`] | the EFE ledger, `PolicyEvaluator`, `Planner`, action selection |
+//! | [`agent`] | the perceive → infer → plan → act loop and its observers |
+//! | [`math`] | stable softmax / log-sum-exp, special functions |
+//!
+//! Dependency direction: `belief` ← `generative` ← `inference` ← `planning` ← `agent`.
+//! See `ARCHITECTURE.md` for the full map.
 #![deny(missing_docs)]
 
+pub mod agent;
+pub mod belief;
 pub mod error;
+pub mod generative;
+pub mod inference;
+pub mod math;
+pub mod planning;
 
 pub use error::{Error, Result};
