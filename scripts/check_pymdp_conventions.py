@@ -207,9 +207,12 @@ def check(path):
             qs = fpi(A, Ad, obs[t], prior, inf["num_iter"])
             F = vfe_step(qs, prior, A, Ad, obs[t])
         cmp(f"step {t} qs", np.concatenate(qs), np.concatenate([np.array(x) for x in step["qs"]]))
-        cmp(f"step {t} F", F, step["free_energy"])
+        if "free_energy" in step:
+            cmp(f"step {t} F", F, step["free_energy"])
         comps = np.array([efe(qs, p, A, Ad, B, Bd, C, pA, pB) for p in pols])
-        cmp(f"step {t} efe", comps, [[c["utility"], c["state_info_gain"], c["param_info_gain"]] for c in step["efe"]])
+        if "efe" in step:
+            cmp(f"step {t} efe", comps,
+                [[c["utility"], c["state_info_gain"], c["param_info_gain"]] for c in step["efe"]])
         w = np.array([pr["use_utility"], pr["use_states_info_gain"], pr["use_param_info_gain"]], dtype=float)
         G = comps @ w
         cmp(f"step {t} neg_efe", G, step["neg_efe"])
@@ -252,7 +255,10 @@ def check(path):
 def main():
     d = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "..", "tests", "fixtures", "pymdp")
     bad = 0
-    for p in sorted(glob.glob(os.path.join(d, "*.json"))):
+    paths = sorted(glob.glob(os.path.join(d, "*.json")))
+    if len(sys.argv) <= 1:  # default: the conformance fixtures and the bench models
+        paths += sorted(glob.glob(os.path.join(d, "..", "bench", "*.json")))
+    for p in paths:
         try:
             w = check(p)
             print(f"ok   {os.path.basename(p)} (max abs diff {w:.2e})")
