@@ -70,12 +70,12 @@ def make_models():
     A, B, C, D, Ad = gen.tmaze()
     m = gen.model_dict(A, B, C, D, A_dependencies=Ad)
     m.pop("C_for_pymdp")
-    out["tmaze"] = {"model": m, "params": params_for(2, gamma=16.0), "observations": [[0, 0, 1]]}
+    out["tmaze"] = {"model": m, "params": params_for(2, gamma=16.0), "observations": [[0, 0, 1]], "actions": []}
 
     A, B, C, D = gen.grid()
     m = gen.model_dict(A, B, C, D)
     m.pop("C_for_pymdp")
-    out["grid5x5"] = {"model": m, "params": params_for(3, gamma=4.0), "observations": [[6]]}
+    out["grid5x5"] = {"model": m, "params": params_for(3, gamma=4.0), "observations": [[6]], "actions": []}
 
     rng = np.random.default_rng(20240601)
     ns, no, nc = [20, 20], [10, 10, 10], [3, 3]
@@ -85,7 +85,7 @@ def make_models():
     D = [gen.normalize(rng.random(k) + 0.1) for k in ns]
     m = gen.model_dict(A, B, C, D)
     m.pop("C_for_pymdp")
-    out["random_2x20"] = {"model": m, "params": params_for(3, gamma=1.0), "observations": [[3, 7, 1]]}
+    out["random_2x20"] = {"model": m, "params": params_for(3, gamma=1.0), "observations": [[3, 7, 1]], "actions": []}
     for name, obj in out.items():
         obj["name"] = name
         obj["generator"] = "scripts/bench_pymdp.py"
