@@ -9,5 +9,8 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod generative;
+pub mod inference;
+pub mod planning;
 
 pub use error::{Error, Result};

@@ -1,0 +1,25 @@
+//! Multi-factor categorical POMDPs (the pymdp / SPM world).
+//!
+//! - [`Tensor`]: a dense row-major N-d array (numpy layout);
+//! - [`DiscreteModel`]: `A`, `B`, `C`, `D`, `E`, Dirichlet parameters and sparse
+//!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]);
+//! - [`replay`]: the `actinf pomdp replay` protocol.
+//!
+//! ```
+//! use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
+//! // one factor with two states, one modality that reports the state with 90% accuracy,
+//! // two actions: stay or switch
+//! let a = Tensor::new(vec![2, 2], vec![0.9, 0.1, 0.1, 0.9]).unwrap();
+//! let b = Tensor::new(vec![2, 2, 2], vec![1.0, 0.0, 0.0, 1.0, 0.0, 1.0, 1.0, 0.0]).unwrap();
+//! let m = DiscreteModel::new(ModelSpec { a: vec![a], b: vec![b], ..Default::default() }).unwrap();
+//! assert_eq!(m.num_controls, vec![2]);
+//! assert_eq!(m.control_factors(), vec![0]);
+//! ```
+
+pub mod json;
+pub mod model;
+pub mod replay;
+pub mod tensor;
+
+pub use model::{DiscreteModel, ModelSpec, NORM_TOL};
+pub use tensor::Tensor;

@@ -1,0 +1,303 @@
+//! A small dense N-dimensional `f64` tensor in row-major (C, numpy) order.
+//!
+//! pymdp stores every array as a numpy/JAX array in C order: the *last* axis varies
+//! fastest. [`Tensor`] uses exactly the same layout, so a pymdp array written as nested
+//! JSON lists flattens to [`Tensor::data`] in reading order, and the element
+//! `A[o, s1, s2]` lives at `o * strides[0] + s1 * strides[1] + s2 * strides[2]`.
+//!
+//! ```
+//! use actinf::generative::discrete::Tensor;
+//! let t = Tensor::new(vec![2, 3], (0..6).map(f64::from).collect()).unwrap();
+//! assert_eq!(t.get(&[1, 2]), 5.0);
+//! assert_eq!(t.strides(), &[3, 1]);
+//! ```
+
+use crate::error::{Error, Result};
+
+/// Dense row-major N-d array of `f64` (numpy C order, last axis fastest).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Tensor {
+    shape: Vec<usize>,
+    strides: Vec<usize>,
+    data: Vec<f64>,
+}
+
+/// Row-major strides of `shape` (`strides[last] == 1`).
+pub fn row_major_strides(shape: &[usize]) -> Vec<usize> {
+    let mut strides = vec![1usize; shape.len()];
+    for i in (0..shape.len().saturating_sub(1)).rev() {
+        strides[i] = strides[i + 1] * shape[i + 1];
+    }
+    strides
+}
+
+impl Tensor {
+    /// Builds a tensor from a shape and row-major data.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] when `data.len()` differs from the product of `shape`.
+    pub fn new(shape: Vec<usize>, data: Vec<f64>) -> Result<Self> {
+        let n: usize = shape.iter().product();
+        if n != data.len() {
+            return Err(Error::Shape {
+                what: "tensor data".into(),
+                expected: format!("{n} elements for shape {shape:?}"),
+                found: format!("{} elements", data.len()),
+            });
+        }
+        let strides = row_major_strides(&shape);
+        Ok(Self {
+            shape,
+            strides,
+            data,
+        })
+    }
+
+    /// A tensor of zeros.
+    pub fn zeros(shape: Vec<usize>) -> Self {
+        let n = shape.iter().product();
+        let strides = row_major_strides(&shape);
+        Self {
+            shape,
+            strides,
+            data: vec![0.0; n],
+        }
+    }
+
+    /// A tensor filled with `value`.
+    pub fn filled(shape: Vec<usize>, value: f64) -> Self {
+        let mut t = Self::zeros(shape);
+        t.data.iter_mut().for_each(|x| *x = value);
+        t
+    }
+
+    /// The shape (one entry per axis).
+    pub fn shape(&self) -> &[usize] {
+        &self.shape
+    }
+
+    /// Row-major strides.
+    pub fn strides(&self) -> &[usize] {
+        &self.strides
+    }
+
+    /// Number of axes.
+    pub fn ndim(&self) -> usize {
+        self.shape.len()
+    }
+
+    /// Total number of elements.
+    pub fn len(&self) -> usize {
+        self.data.len()
+    }
+
+    /// True when the tensor holds no element.
+    pub fn is_empty(&self) -> bool {
+        self.data.is_empty()
+    }
+
+    /// The flat row-major data.
+    pub fn data(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// Mutable flat row-major data (the shape cannot change).
+    pub fn data_mut(&mut self) -> &mut [f64] {
+        &mut self.data
+    }
+
+    /// Consumes the tensor and returns its data.
+    pub fn into_data(self) -> Vec<f64> {
+        self.data
+    }
+
+    /// Flat offset of a multi-index (internal invariant: `idx` in range).
+    pub fn offset(&self, idx: &[usize]) -> usize {
+        debug_assert_eq!(idx.len(), self.shape.len());
+        idx.iter().zip(&self.strides).map(|(i, s)| i * s).sum()
+    }
+
+    /// Element at a multi-index. Panics (internal invariant) if out of range.
+    pub fn get(&self, idx: &[usize]) -> f64 {
+        self.data[self.offset(idx)]
+    }
+
+    /// Sets the element at a multi-index.
+    pub fn set(&mut self, idx: &[usize], value: f64) {
+        let o = self.offset(idx);
+        self.data[o] = value;
+    }
+
+    /// Applies `f` element-wise, returning a new tensor of the same shape.
+    pub fn map(&self, f: impl Fn(f64) -> f64) -> Self {
+        Self {
+            shape: self.shape.clone(),
+            strides: self.strides.clone(),
+            data: self.data.iter().map(|&x| f(x)).collect(),
+        }
+    }
+
+    /// The slice `T[..., k]` along the last axis (e.g. `B[f][..., u]`), as a new tensor
+    /// with the last axis removed.
+    ///
+    /// # Errors
+    /// [`Error::OutOfRange`] when `k` exceeds the last axis, [`Error::Shape`] on a 0-d tensor.
+    pub fn slice_last(&self, k: usize) -> Result<Self> {
+        let Some(&n_last) = self.shape.last() else {
+            return Err(Error::Shape {
+                what: "slice_last".into(),
+                expected: "at least one axis".into(),
+                found: "0-d tensor".into(),
+            });
+        };
+        if k >= n_last {
+            return Err(Error::OutOfRange {
+                what: "last-axis index".into(),
+                index: k,
+                bound: n_last,
+            });
+        }
+        let shape = self.shape[..self.shape.len() - 1].to_vec();
+        let data = self.data.iter().skip(k).step_by(n_last).copied().collect();
+        Self::new(shape, data)
+    }
+
+    /// Sums over axis 0 for every trailing index: returns a vector of length
+    /// `len() / shape[0]` (the column sums of a pymdp `A` / `B` tensor).
+    pub fn sum_axis0(&self) -> Vec<f64> {
+        let n0 = self.shape.first().copied().unwrap_or(1).max(1);
+        let inner = self.data.len() / n0;
+        let mut out = vec![0.0; inner];
+        for o in 0..n0 {
+            for (j, acc) in out.iter_mut().enumerate() {
+                *acc += self.data[o * inner + j];
+            }
+        }
+        out
+    }
+
+    /// Converts a flat offset back into a multi-index.
+    pub fn unravel(&self, mut offset: usize) -> Vec<usize> {
+        let mut idx = vec![0; self.shape.len()];
+        for (i, s) in self.strides.iter().enumerate() {
+            idx[i] = offset / s;
+            offset %= s;
+        }
+        idx
+    }
+
+    /// Nested JSON list representation (numpy `tolist()`).
+    pub fn to_json(&self) -> serde_json::Value {
+        fn rec(shape: &[usize], data: &[f64]) -> serde_json::Value {
+            if shape.is_empty() {
+                return serde_json::json!(data[0]);
+            }
+            let inner: usize = shape[1..].iter().product();
+            serde_json::Value::Array(
+                (0..shape[0])
+                    .map(|i| rec(&shape[1..], &data[i * inner..(i + 1) * inner]))
+                    .collect(),
+            )
+        }
+        rec(&self.shape, &self.data)
+    }
+}
+
+/// Contracts `t` (shape `[lead, d_1, …, d_k]`) with one vector per trailing axis:
+/// `out[i] = Σ_{j_1..j_k} t[i, j_1, …, j_k] · x_1[j_1] ⋯ x_k[j_k]`.
+///
+/// This is pymdp's `factor_dot(t, xs, keep_dims=(0,))`. Contraction is done axis by
+/// axis from the last one, writing into `scratch` (resized as needed), so the cost is
+/// `O(len(t))`.
+pub fn contract_trailing(
+    t: &[f64],
+    shape: &[usize],
+    xs: &[&[f64]],
+    out: &mut [f64],
+    scratch: &mut Vec<f64>,
+) {
+    debug_assert_eq!(shape.len(), xs.len() + 1);
+    if xs.is_empty() {
+        out.copy_from_slice(&t[..shape[0]]);
+        return;
+    }
+    // First contraction reads from `t`; subsequent ones ping-pong inside `scratch`.
+    let total: usize = shape.iter().product();
+    let k = xs.len();
+    let last = shape[k];
+    let mut cur_len = total / last;
+    scratch.clear();
+    scratch.resize(cur_len * 2, 0.0);
+    let (a, b) = scratch.split_at_mut(cur_len);
+    {
+        let x = xs[k - 1];
+        for (r, row) in t.chunks_exact(last).enumerate() {
+            a[r] = dot(row, x);
+        }
+    }
+    let mut src_is_a = true;
+    for ax in (1..k).rev() {
+        let n = shape[ax];
+        let x = xs[ax - 1];
+        let next_len = cur_len / n;
+        let (src, dst): (&[f64], &mut [f64]) = if src_is_a {
+            (&a[..cur_len], &mut b[..next_len])
+        } else {
+            (&b[..cur_len], &mut a[..next_len])
+        };
+        for (r, row) in src.chunks_exact(n).enumerate() {
+            dst[r] = dot(row, x);
+        }
+        cur_len = next_len;
+        src_is_a = !src_is_a;
+    }
+    let res = if src_is_a {
+        &a[..cur_len]
+    } else {
+        &b[..cur_len]
+    };
+    out.copy_from_slice(res);
+}
+
+/// Plain dot product.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contract_matches_brute_force() {
+        let shape = [3usize, 2, 4];
+        let t: Vec<f64> = (0..24).map(|i| (i as f64) * 0.37 - 2.0).collect();
+        let x1 = [0.3, 0.7];
+        let x2 = [0.1, 0.2, 0.3, 0.4];
+        let mut out = [0.0; 3];
+        let mut scratch = Vec::new();
+        contract_trailing(&t, &shape, &[&x1, &x2], &mut out, &mut scratch);
+        for i in 0..3 {
+            let mut s = 0.0;
+            for j in 0..2 {
+                for k in 0..4 {
+                    s += t[i * 8 + j * 4 + k] * x1[j] * x2[k];
+                }
+            }
+            assert!((s - out[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn slice_last_and_sums() {
+        let t = Tensor::new(vec![2, 2, 2], vec![0.1, 0.2, 0.3, 0.4, 0.9, 0.8, 0.7, 0.6]).unwrap();
+        let s = t.slice_last(1).unwrap();
+        assert_eq!(s.shape(), &[2, 2]);
+        assert_eq!(s.data(), &[0.2, 0.4, 0.8, 0.6]);
+        let sums = t.sum_axis0();
+        assert!((sums[0] - 1.0).abs() < 1e-12 && (sums[3] - 1.0).abs() < 1e-12);
+        assert!(t.slice_last(2).is_err());
+        assert!(Tensor::new(vec![2, 2], vec![0.0; 3]).is_err());
+    }
+}

@@ -1,0 +1,3 @@
+//! Inference: belief updates and free-energy ledgers.
+
+pub mod discrete;

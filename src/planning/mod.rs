@@ -1,0 +1,3 @@
+//! Planning: expected free energy, policy posteriors, action selection.
+
+pub mod discrete;
