@@ -2,8 +2,9 @@
 //!
 //! - [`Tensor`]: a dense row-major N-d array (numpy layout);
 //! - [`DiscreteModel`]: `A`, `B`, `C`, `D`, `E`, Dirichlet parameters and sparse
-//!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]);
-//! - [`replay`]: the `actinf pomdp replay` protocol.
+//!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]).
+//! The `actinf pomdp replay` protocol lives in
+//! [`planning::discrete::replay`](crate::planning::discrete::replay).
 //!
 //! ```
 //! use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
@@ -18,7 +19,6 @@
 
 pub mod json;
 pub mod model;
-pub mod replay;
 pub mod tensor;
 
 pub use model::{DiscreteModel, ModelSpec, NORM_TOL};

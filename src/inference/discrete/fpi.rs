@@ -1,0 +1,174 @@
+//! Fixed-point iteration (pymdp 1.0.4 `algos.run_factorized_fpi`).
+//!
+//! One factor: exact one-pass Bayes, `q = softmax(Σ_m ll_m + ln max(prior, ε))`
+//! (`num_iter` is not used). Several factors: start from `ln q_f = 0` (uniform), then
+//! exactly `num_iter` **parallel** mean-field sweeps
+//! `ln q_f ← Σ_{m ∋ f} E_{q_{deps[m] \ f}}[ll_m] + ln max(prior_f, ε)` (all factors from
+//! the same old `q`), and finally `q_f = softmax(ln q_f)`. The optional `df_tol` stops
+//! early when `|ΔF| < df_tol` between sweeps (an actinf extension; pymdp 1.0.4's JAX back
+//! end has none, so the default is `None`).
+//!
+//! Reference: Parr & Friston's mean-field updates; pymdp 1.0.4 `algos.py`.
+
+use super::StatePosterior;
+use super::Vfe;
+use super::likelihood::{
+    accuracy, all_marginal_ll, cross_entropy, ln_stable, log_likelihoods, neg_entropy,
+    softmax_in_place, validate_observation,
+};
+use crate::error::{Error, Result};
+use crate::generative::discrete::DiscreteModel;
+
+/// Options of [`fpi()`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FpiOptions {
+    /// Number of parallel sweeps (pymdp default 16).
+    pub num_iter: usize,
+    /// Optional early stop on `|F_k − F_{k−1}| < df_tol` (not in pymdp 1.0.4).
+    pub df_tol: Option<f64>,
+}
+
+impl Default for FpiOptions {
+    fn default() -> Self {
+        Self {
+            num_iter: 16,
+            df_tol: None,
+        }
+    }
+}
+
+/// Checks a prior: one finite non-negative vector of length `num_states[f]` per factor.
+///
+/// # Errors
+/// [`Error::Shape`] / [`Error::InvalidValue`].
+pub fn validate_prior(model: &DiscreteModel, prior: &[Vec<f64>]) -> Result<()> {
+    if prior.len() != model.num_factors() {
+        return Err(Error::Shape {
+            what: "prior".into(),
+            expected: format!("{} factors", model.num_factors()),
+            found: format!("{}", prior.len()),
+        });
+    }
+    for (f, p) in prior.iter().enumerate() {
+        if p.len() != model.num_states[f] {
+            return Err(Error::Shape {
+                what: format!("prior[{f}]"),
+                expected: format!("[{}]", model.num_states[f]),
+                found: format!("[{}]", p.len()),
+            });
+        }
+        if let Some(i) = p.iter().position(|x| !x.is_finite() || *x < 0.0) {
+            return Err(Error::InvalidValue {
+                what: format!("prior[{f}]"),
+                index: format!("[{i}]"),
+                value: format!("{}", p[i]),
+                reason: "must be finite and non-negative".into(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// One-step free energy of `qs` (pymdp's `calc_vfe` for one-step methods).
+pub fn one_step_vfe(
+    model: &DiscreteModel,
+    lls: &[Vec<f64>],
+    qs: &[Vec<f64>],
+    prior: &[Vec<f64>],
+) -> Vfe {
+    Vfe {
+        neg_entropy: neg_entropy(qs),
+        prior_cross_entropy: cross_entropy(qs, prior),
+        transition_cross_entropy: 0.0,
+        accuracy: accuracy(model, lls, qs),
+    }
+}
+
+/// Fixed-point iteration posterior `q(s) ≈ p(s | o)` for one time step.
+///
+/// * `obs`: one distribution over outcomes per modality ([`super::one_hot`] for indices);
+/// * `prior`: one (empirical) prior per factor, e.g. `model.d` or `B·q_{t−1}`.
+///
+/// Complexity: `O(num_iter · Σ_m |A_m| · |deps_m|)`.
+///
+/// # Errors
+/// Shape / value errors for malformed `obs` or `prior`.
+pub fn fpi(
+    model: &DiscreteModel,
+    obs: &[Vec<f64>],
+    prior: &[Vec<f64>],
+    opts: &FpiOptions,
+) -> Result<StatePosterior> {
+    validate_observation(model, obs)?;
+    validate_prior(model, prior)?;
+    let lls = log_likelihoods(model, obs);
+    let ln_prior: Vec<Vec<f64>> = prior
+        .iter()
+        .map(|p| p.iter().map(|&x| ln_stable(x)).collect())
+        .collect();
+    if model.num_factors() == 1 {
+        // exact: sum the modality log-likelihoods (all over factor 0), add the log prior
+        let mut lq = vec![0.0; model.num_states[0]];
+        for ll in &lls {
+            for (l, v) in lq.iter_mut().zip(ll) {
+                *l += v;
+            }
+        }
+        for (l, p) in lq.iter_mut().zip(&ln_prior[0]) {
+            *l += p;
+        }
+        softmax_in_place(&mut lq);
+        let qs = vec![lq];
+        let free_energy = one_step_vfe(model, &lls, &qs, prior);
+        return Ok(StatePosterior {
+            qs,
+            free_energy,
+            iterations: 1,
+        });
+    }
+    let mut ln_q: Vec<Vec<f64>> = model.num_states.iter().map(|&n| vec![0.0; n]).collect();
+    let mut prev_f: Option<f64> = None;
+    let mut iterations = 0;
+    for _ in 0..opts.num_iter {
+        let q: Vec<Vec<f64>> = ln_q
+            .iter()
+            .map(|l| {
+                let mut v = l.clone();
+                softmax_in_place(&mut v);
+                v
+            })
+            .collect();
+        let mll = all_marginal_ll(model, &lls, &q);
+        for (f, lq) in ln_q.iter_mut().enumerate() {
+            for ((l, m), p) in lq.iter_mut().zip(&mll[f]).zip(&ln_prior[f]) {
+                *l = m + p;
+            }
+        }
+        iterations += 1;
+        if let Some(tol) = opts.df_tol {
+            let qn = softmax_all(&ln_q);
+            let fnow = one_step_vfe(model, &lls, &qn, prior).total();
+            if prev_f.is_some_and(|fp| (fp - fnow).abs() < tol) {
+                break;
+            }
+            prev_f = Some(fnow);
+        }
+    }
+    let qs = softmax_all(&ln_q);
+    let free_energy = one_step_vfe(model, &lls, &qs, prior);
+    Ok(StatePosterior {
+        qs,
+        free_energy,
+        iterations,
+    })
+}
+
+pub(crate) fn softmax_all(ln_q: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    ln_q.iter()
+        .map(|l| {
+            let mut v = l.clone();
+            softmax_in_place(&mut v);
+            v
+        })
+        .collect()
+}

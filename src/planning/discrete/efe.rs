@@ -1,0 +1,499 @@
+//! Expected free energy of policies (pymdp 1.0.4 `control.compute_neg_efe_policy`).
+//!
+//! **Sign convention.** actinf's `G` is the expected free energy, to be *minimised*.
+//! pymdp's `neg_efe` (which pymdp's docs also call "G") is its negative. The ledger keeps
+//! both: [`EfeLedger::neg_efe`] is pymdp's number and [`EfeLedger::efe`] = `−neg_efe`.
+//!
+//! For a policy `π = (u_0 … u_{L−1})` and current marginals `q` (mean-field rollout):
+//!
+//! * `qs_{t+1}[f] = B[f][…, u_{t,f}] · Π_{d ∈ B_deps[f]} qs_t[d]`, `qs_0 = q`;
+//! * `qo_{t+1}[m] = A[m] · Π_{d ∈ A_deps[m]} qs_{t+1}[d]`;
+//! * utility `U_t = Σ_m qo · C[m]` (pymdp default, [`UtilityForm::Raw`]) or
+//!   `Σ_m qo · ln softmax(C[m])` ([`UtilityForm::LogSoftmax`]); time-indexed `C[m]` uses row
+//!   `min(t, rows−1)` (JAX's clamped indexing);
+//! * ambiguity `Amb_t = Σ_m E_{qs_{t+1}}[H(A[m][:, s…])]`, state information gain
+//!   `IG_t = Σ_m H(qo_{t+1}[m]) − Amb_t`;
+//! * risk `R_t = Σ_m KL[qo_{t+1}[m] ‖ softmax(C[m])]`;
+//! * parameter information gain (novelty) from the Dirichlet weights
+//!   `W = KL[Dir(a + e_o) ‖ Dir(a)]` of [`super::dirichlet::kl_weights`]:
+//!   - [`ParamInfoGainForm::Pymdp`] (pymdp 1.0.4, SPM): `PA_t = Σ_m qo · (W(pA[m]) · Π qs_{t+1})`,
+//!     `PB_t = Σ_f qs_{t+1}[f] · (W(pB[f][…, u]) · Π_{B_deps} qs_t)` — outcome and state
+//!     weighted by their *marginals*;
+//!   - [`ParamInfoGainForm::Exact`]: the expected KL under the joint predictive
+//!     `q(o, s) = A[o, s] q(s)`: `PA_t = Σ_m Σ_{o,s} A[m][o, s] W[o, s] Π q(s)`,
+//!     `PB_t = Σ_f Σ_{s', s} B[f][s', s, u] W[s', s] Π q(s)`. The two coincide when the
+//!     state beliefs are certain (one-hot `q`) and `A`, `B` equal the Dirichlet means.
+//!
+//! `neg_efe(π) = Σ_t [use_utility·U_t + use_states_info_gain·IG_t + use_param_info_gain·(PA_t + PB_t)]`.
+//!
+//! **Identities** (per policy, summed over t; tested):
+//! * `IG = H[qo] − Amb`, `R = −H[qo] − Σ qo · ln softmax(C)`, hence
+//!   `R + Amb = −Σ qo·ln softmax(C) − IG`;
+//! * with [`UtilityForm::LogSoftmax`]: `R + Amb = −U − IG` exactly (risk + ambiguity is the
+//!   `−utility − information gain` view of the state part of the EFE);
+//! * with [`UtilityForm::Raw`]: `R + Amb = −U − IG + Σ_{t,m} logsumexp(C[m][t])`
+//!   ([`EfeLedger::log_partition`]), a policy-independent constant, so both views give the
+//!   same policy posterior.
+//!
+//! Evaluation shares work between policies: predicted beliefs are cached per factor and
+//! action history (a tree), `A` is pre-contracted with the last dependency's belief, and
+//! consecutive policies reuse their common prefix. Cost is roughly the number of distinct
+//! action prefixes times the cost of one contraction, with no per-policy allocation.
+
+use super::dirichlet::kl_weights;
+use super::policies::Policies;
+use crate::error::{Error, Result};
+use crate::generative::discrete::DiscreteModel;
+use crate::generative::discrete::tensor::{contract_trailing, dot};
+use crate::inference::discrete::{entropy, ln_stable};
+use std::collections::HashMap;
+
+/// How expected utility is computed from `C`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UtilityForm {
+    /// `qo · C` (pymdp 1.x default).
+    #[default]
+    Raw,
+    /// `qo · ln softmax(C)` (so that risk + ambiguity = −utility − information gain).
+    LogSoftmax,
+}
+
+/// Which parameter-information-gain expression to use (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParamInfoGainForm {
+    /// pymdp 1.0.4: Dirichlet KL weights contracted with the marginals `qo ⊗ qs`.
+    #[default]
+    Pymdp,
+    /// Expected Dirichlet KL under the joint predictive `A[o, s] q(s)`.
+    Exact,
+}
+
+/// Which terms enter `neg_efe` and in which form (defaults equal pymdp 1.x's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct EfeOptions {
+    /// Include expected utility (default true).
+    pub use_utility: bool,
+    /// Include state information gain (default true).
+    pub use_states_info_gain: bool,
+    /// Include parameter information gain (default false; needs `pA` or `pB`).
+    pub use_param_info_gain: bool,
+    /// Utility form (default raw `qo · C`).
+    pub utility: UtilityForm,
+    /// Parameter-information-gain form (default pymdp's).
+    pub param_info_gain: ParamInfoGainForm,
+}
+
+impl Default for EfeOptions {
+    fn default() -> Self {
+        Self {
+            use_utility: true,
+            use_states_info_gain: true,
+            use_param_info_gain: false,
+            utility: UtilityForm::Raw,
+            param_info_gain: ParamInfoGainForm::Pymdp,
+        }
+    }
+}
+
+/// Every term of one policy's expected free energy, summed over its horizon. All terms are
+/// computed whatever the `use_*` flags say; only [`EfeLedger::neg_efe`] applies them.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EfeLedger {
+    /// Expected utility `Σ qo · C` (or `Σ qo · ln softmax C`).
+    pub utility: f64,
+    /// State information gain `Σ (H[qo] − ambiguity)` (≥ 0).
+    pub state_info_gain: f64,
+    /// Parameter information gain about `A` (0 without `pA`).
+    pub param_info_gain_a: f64,
+    /// Parameter information gain about `B` (0 without `pB`).
+    pub param_info_gain_b: f64,
+    /// Risk `Σ KL[qo ‖ softmax C]`.
+    pub risk: f64,
+    /// Ambiguity `Σ E_qs[H(A)]`.
+    pub ambiguity: f64,
+    /// `Σ_{t,m} logsumexp(C[m][t])`, the constant linking raw utility to risk.
+    pub log_partition: f64,
+    /// pymdp's score: the flag-weighted `utility + state_info_gain + param_info_gain`.
+    pub neg_efe: f64,
+}
+
+impl EfeLedger {
+    /// The expected free energy `G = −neg_efe` (to be minimised).
+    pub fn efe(&self) -> f64 {
+        -self.neg_efe
+    }
+
+    /// `param_info_gain_a + param_info_gain_b`.
+    pub fn param_info_gain(&self) -> f64 {
+        self.param_info_gain_a + self.param_info_gain_b
+    }
+
+    fn add_step(&self, s: &EfeLedger) -> EfeLedger {
+        EfeLedger {
+            utility: self.utility + s.utility,
+            state_info_gain: self.state_info_gain + s.state_info_gain,
+            param_info_gain_a: self.param_info_gain_a + s.param_info_gain_a,
+            param_info_gain_b: self.param_info_gain_b + s.param_info_gain_b,
+            risk: self.risk + s.risk,
+            ambiguity: self.ambiguity + s.ambiguity,
+            log_partition: self.log_partition + s.log_partition,
+            neg_efe: self.neg_efe + s.neg_efe,
+        }
+    }
+}
+
+const NONE: u32 = u32::MAX;
+
+/// Precomputed tensors for evaluating many policies against one model.
+#[derive(Debug, Clone)]
+pub struct EfeEvaluator<'m> {
+    model: &'m DiscreteModel,
+    opts: EfeOptions,
+    /// per modality: rows `[A (o); H(A) (1); W (o); Σ_o A⊙W (1)]` over the state axes
+    aug_a: Vec<Vec<f64>>,
+    rows_a: Vec<usize>,
+    has_pa: bool,
+    /// per modality, per C row: raw C, ln softmax C, logsumexp C
+    c_raw: Vec<Vec<Vec<f64>>>,
+    c_ls: Vec<Vec<Vec<f64>>>,
+    c_lse: Vec<Vec<f64>>,
+    /// per factor, per action: rows `[B (n); W (n); Σ_{s'} B⊙W (1)]` over the dependency axes
+    aug_b: Vec<Vec<Vec<f64>>>,
+    rows_b: Vec<usize>,
+    has_pb: bool,
+}
+
+fn logsumexp(x: &[f64]) -> f64 {
+    let mx = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    mx + x.iter().map(|v| (v - mx).exp()).sum::<f64>().ln()
+}
+
+impl<'m> EfeEvaluator<'m> {
+    /// Precomputes everything that does not depend on the current beliefs.
+    ///
+    /// # Errors
+    /// [`Error::Config`] when `use_param_info_gain` is set but the model has neither
+    /// `pA` nor `pB` (as pymdp).
+    pub fn new(model: &'m DiscreteModel, opts: EfeOptions) -> Result<Self> {
+        if opts.use_param_info_gain && model.pa.is_none() && model.pb.is_none() {
+            return Err(Error::Config(
+                "use_param_info_gain requires pA or pB in the model".into(),
+            ));
+        }
+        let has_pa = model.pa.is_some();
+        let has_pb = model.pb.is_some();
+        let mut aug_a = Vec::new();
+        let mut rows_a = Vec::new();
+        for (m, a) in model.a.iter().enumerate() {
+            let no = a.shape()[0];
+            let inner = a.len() / no;
+            let rows = if has_pa { 2 * no + 2 } else { no + 1 };
+            let mut t = vec![0.0; rows * inner];
+            t[..no * inner].copy_from_slice(a.data());
+            for j in 0..inner {
+                t[no * inner + j] = -(0..no)
+                    .map(|o| {
+                        let x = a.data()[o * inner + j];
+                        if x == 0.0 { 0.0 } else { x * ln_stable(x) }
+                    })
+                    .sum::<f64>();
+            }
+            if let Some(pa) = &model.pa {
+                let w = kl_weights(pa[m].data(), no);
+                t[(no + 1) * inner..(2 * no + 1) * inner].copy_from_slice(&w);
+                for j in 0..inner {
+                    t[(2 * no + 1) * inner + j] = (0..no)
+                        .map(|o| a.data()[o * inner + j] * w[o * inner + j])
+                        .sum();
+                }
+            }
+            aug_a.push(t);
+            rows_a.push(rows);
+        }
+        let mut c_raw = Vec::new();
+        let mut c_ls = Vec::new();
+        let mut c_lse = Vec::new();
+        for c in &model.c {
+            let no = *c.shape().last().unwrap_or(&1);
+            let raw: Vec<Vec<f64>> = c.data().chunks(no).map(<[f64]>::to_vec).collect();
+            let lse: Vec<f64> = raw.iter().map(|r| logsumexp(r)).collect();
+            let ls: Vec<Vec<f64>> = raw
+                .iter()
+                .zip(&lse)
+                .map(|(r, l)| r.iter().map(|x| x - l).collect())
+                .collect();
+            c_raw.push(raw);
+            c_ls.push(ls);
+            c_lse.push(lse);
+        }
+        let mut aug_b = Vec::new();
+        let mut rows_b = Vec::new();
+        for (f, b) in model.b.iter().enumerate() {
+            let n = model.num_states[f];
+            let rows = if has_pb { 2 * n + 1 } else { n };
+            let mut per_u = Vec::new();
+            for u in 0..model.num_controls[f] {
+                let bu = b.slice_last(u).expect("u in range");
+                let inner = bu.len() / n;
+                let mut t = vec![0.0; rows * inner];
+                t[..n * inner].copy_from_slice(bu.data());
+                if let Some(pb) = &model.pb {
+                    let pbu = pb[f].slice_last(u).expect("u in range");
+                    let w = kl_weights(pbu.data(), n);
+                    t[n * inner..2 * n * inner].copy_from_slice(&w);
+                    for j in 0..inner {
+                        t[2 * n * inner + j] = (0..n)
+                            .map(|s| bu.data()[s * inner + j] * w[s * inner + j])
+                            .sum();
+                    }
+                }
+                per_u.push(t);
+            }
+            aug_b.push(per_u);
+            rows_b.push(rows);
+        }
+        Ok(Self {
+            model,
+            opts,
+            aug_a,
+            rows_a,
+            has_pa,
+            c_raw,
+            c_ls,
+            c_lse,
+            aug_b,
+            rows_b,
+            has_pb,
+        })
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &EfeOptions {
+        &self.opts
+    }
+
+    /// Evaluates every policy at the current marginals `qs`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] when `qs` or the policies do not fit the model,
+    /// [`Error::OutOfRange`] for actions outside `num_controls`.
+    pub fn evaluate(&self, qs: &[Vec<f64>], policies: &Policies) -> Result<Vec<EfeLedger>> {
+        let model = self.model;
+        let nf = model.num_factors();
+        let nm = model.num_modalities();
+        crate::inference::discrete::fpi::validate_prior(model, qs)?;
+        if policies.num_factors() != nf {
+            return Err(Error::Shape {
+                what: "policies".into(),
+                expected: format!("{nf} factors per action"),
+                found: format!("{}", policies.num_factors()),
+            });
+        }
+        for p in 0..policies.len() {
+            for t in 0..policies.horizon() {
+                model.check_action(&format!("policies[{p}][{t}]"), policies.action(p, t))?;
+            }
+        }
+        let horizon = policies.horizon();
+        // belief arenas
+        let mut beliefs: Vec<Vec<f64>> = qs.to_vec();
+        let mut pb_vals: Vec<Vec<[f64; 2]>> = vec![vec![[0.0, 0.0]]; nf];
+        let own_only: Vec<bool> = (0..nf).map(|f| model.b_dependencies[f] == [f]).collect();
+        let mut children: Vec<Vec<u32>> =
+            (0..nf).map(|f| vec![NONE; model.num_controls[f]]).collect();
+        let mut child_map: Vec<HashMap<(Vec<u32>, usize), u32>> = vec![HashMap::new(); nf];
+        // partial contractions of A over its last dependency, per modality, keyed by belief id
+        let mut partial_idx: Vec<Vec<u32>> = vec![Vec::new(); nm];
+        let mut partial_data: Vec<Vec<f64>> = vec![Vec::new(); nm];
+        let partial_len: Vec<usize> = (0..nm)
+            .map(|m| {
+                let deps = &model.a_dependencies[m];
+                self.rows_a[m]
+                    * deps[..deps.len() - 1]
+                        .iter()
+                        .map(|&d| model.num_states[d])
+                        .product::<usize>()
+            })
+            .collect();
+        let mut scratch = Vec::new();
+        let mut vals = Vec::new();
+        let mut parent_buf: Vec<f64> = Vec::new();
+        let mut ids = vec![vec![0u32; nf]; horizon + 1];
+        let mut prefix = vec![EfeLedger::default(); horizon + 1];
+        let mut out = Vec::with_capacity(policies.len());
+        for p in 0..policies.len() {
+            let t_start = if p == 0 {
+                0
+            } else {
+                (0..horizon)
+                    .find(|&t| policies.action(p, t) != policies.action(p - 1, t))
+                    .unwrap_or(horizon)
+            };
+            for t in t_start..horizon {
+                let u = policies.action(p, t);
+                // predicted beliefs (ids[t] are the parents, ids[t+1] the children)
+                let mut step = EfeLedger::default();
+                let mut neg_pig = 0.0;
+                let mut pb_p = 0.0;
+                let mut pb_e = 0.0;
+                for f in 0..nf {
+                    let n = model.num_states[f];
+                    let deps = &model.b_dependencies[f];
+                    let existing = if own_only[f] {
+                        let slot = ids[t][f] as usize * model.num_controls[f] + u[f];
+                        children[f][slot]
+                    } else {
+                        let key: Vec<u32> = deps.iter().map(|&d| ids[t][d]).collect();
+                        child_map[f].get(&(key, u[f])).copied().unwrap_or(NONE)
+                    };
+                    let id = if existing != NONE {
+                        existing
+                    } else {
+                        // contract the augmented B[f][..., u] with the parents' beliefs
+                        parent_buf.clear();
+                        let mut offs = Vec::with_capacity(deps.len());
+                        for &d in deps {
+                            let nd = model.num_states[d];
+                            let start = ids[t][d] as usize * nd;
+                            offs.push(parent_buf.len());
+                            parent_buf.extend_from_slice(&beliefs[d][start..start + nd]);
+                        }
+                        let xs: Vec<&[f64]> = deps
+                            .iter()
+                            .zip(&offs)
+                            .map(|(&d, &o)| &parent_buf[o..o + model.num_states[d]])
+                            .collect();
+                        let mut shape = vec![self.rows_b[f]];
+                        shape.extend(deps.iter().map(|&d| model.num_states[d]));
+                        vals.clear();
+                        vals.resize(self.rows_b[f], 0.0);
+                        contract_trailing(
+                            &self.aug_b[f][u[f]],
+                            &shape,
+                            &xs,
+                            &mut vals,
+                            &mut scratch,
+                        );
+                        let new_id = (beliefs[f].len() / n) as u32;
+                        beliefs[f].extend_from_slice(&vals[..n]);
+                        let pv = if self.has_pb {
+                            [dot(&vals[..n], &vals[n..2 * n]), vals[2 * n]]
+                        } else {
+                            [0.0, 0.0]
+                        };
+                        pb_vals[f].push(pv);
+                        if own_only[f] {
+                            let slot = ids[t][f] as usize * model.num_controls[f] + u[f];
+                            children[f][slot] = new_id;
+                            children[f].extend(std::iter::repeat_n(NONE, model.num_controls[f]));
+                        } else {
+                            let key: Vec<u32> = deps.iter().map(|&d| ids[t][d]).collect();
+                            child_map[f].insert((key, u[f]), new_id);
+                            children[f].extend(std::iter::repeat_n(NONE, model.num_controls[f]));
+                        }
+                        new_id
+                    };
+                    ids[t + 1][f] = id;
+                    let pv = pb_vals[f][id as usize];
+                    pb_p += pv[0];
+                    pb_e += pv[1];
+                }
+                // outcomes
+                let mut info_gain = 0.0;
+                let mut utility = 0.0;
+                let mut pa_p = 0.0;
+                let mut pa_e = 0.0;
+                for m in 0..nm {
+                    let deps = &model.a_dependencies[m];
+                    let no = model.num_obs[m];
+                    let last = *deps.last().expect("non-empty deps");
+                    let lid = ids[t + 1][last] as usize;
+                    let plen = partial_len[m];
+                    if partial_idx[m].len() <= lid {
+                        partial_idx[m].resize(lid + 1, NONE);
+                    }
+                    if partial_idx[m][lid] == NONE {
+                        let nl = model.num_states[last];
+                        let q = &beliefs[last][lid * nl..(lid + 1) * nl];
+                        let off = partial_data[m].len();
+                        partial_data[m].resize(off + plen, 0.0);
+                        let dst = &mut partial_data[m][off..off + plen];
+                        for (r, row) in self.aug_a[m].chunks_exact(nl).enumerate() {
+                            dst[r] = dot(row, q);
+                        }
+                        partial_idx[m][lid] = (off / plen) as u32;
+                    }
+                    let off = partial_idx[m][lid] as usize * plen;
+                    let part = &partial_data[m][off..off + plen];
+                    vals.clear();
+                    vals.resize(self.rows_a[m], 0.0);
+                    if deps.len() == 1 {
+                        vals.copy_from_slice(part);
+                    } else {
+                        let others = &deps[..deps.len() - 1];
+                        let xs: Vec<&[f64]> = others
+                            .iter()
+                            .map(|&d| {
+                                let nd = model.num_states[d];
+                                let i = ids[t + 1][d] as usize;
+                                &beliefs[d][i * nd..(i + 1) * nd]
+                            })
+                            .collect();
+                        let mut shape = vec![self.rows_a[m]];
+                        shape.extend(others.iter().map(|&d| model.num_states[d]));
+                        contract_trailing(part, &shape, &xs, &mut vals, &mut scratch);
+                    }
+                    let qo = &vals[..no];
+                    let amb = vals[no];
+                    let h = entropy(qo);
+                    let crow = t.min(self.c_raw[m].len() - 1);
+                    let u_raw = dot(qo, &self.c_raw[m][crow]);
+                    let u_ls = dot(qo, &self.c_ls[m][crow]);
+                    let ig = h - amb;
+                    info_gain += ig;
+                    let u_m = match self.opts.utility {
+                        UtilityForm::Raw => u_raw,
+                        UtilityForm::LogSoftmax => u_ls,
+                    };
+                    utility += u_m;
+                    step.ambiguity += amb;
+                    step.risk += -h - u_ls;
+                    step.log_partition += self.c_lse[m][crow];
+                    if self.has_pa {
+                        pa_p += dot(qo, &vals[no + 1..2 * no + 1]);
+                        pa_e += vals[2 * no + 1];
+                    }
+                }
+                let (pa, pb) = match self.opts.param_info_gain {
+                    ParamInfoGainForm::Pymdp => (pa_p, pb_p),
+                    ParamInfoGainForm::Exact => (pa_e, pb_e),
+                };
+                if self.has_pa {
+                    neg_pig += -pa;
+                }
+                if self.has_pb {
+                    neg_pig += -pb;
+                }
+                step.utility = utility;
+                step.state_info_gain = info_gain;
+                step.param_info_gain_a = pa;
+                step.param_info_gain_b = pb;
+                let ig_term = if self.opts.use_states_info_gain {
+                    info_gain
+                } else {
+                    0.0
+                };
+                let u_term = if self.opts.use_utility { utility } else { 0.0 };
+                let p_term = if self.opts.use_param_info_gain {
+                    neg_pig
+                } else {
+                    0.0
+                };
+                step.neg_efe = ig_term + u_term - p_term;
+                prefix[t + 1] = prefix[t].add_step(&step);
+            }
+            out.push(prefix[horizon]);
+        }
+        Ok(out)
+    }
+}
