@@ -46,6 +46,7 @@
 
 use crate::Result;
 use rand::Rng;
+pub mod discrete;
 
 /// A generative model: prior, dynamics and likelihood, expressed as operations
 /// on beliefs.

@@ -15,6 +15,7 @@
 use crate::Result;
 use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
+pub mod discrete;
 
 /// The variational free-energy ledger of one inference step.
 ///

@@ -29,3 +29,4 @@ mod planner;
 pub use efe::{Efe, EfeStdError};
 pub use evaluator::{Policy, PolicyEvaluator};
 pub use planner::{ActionSelection, Planner, PolicyPosterior, policy_posterior, select_policy};
+pub mod discrete;
