@@ -1,0 +1,82 @@
+//! Simulated indoor worlds, navigation tasks, metrics and datasets.
+//!
+//! This module knows nothing of inference or planning: an agent talks to a world only
+//! through the [`Environment`] trait, and ground truth (true pose, geodesic distance)
+//! travels only in a step's `info`.
+//!
+//! # Contents
+//!
+//! * [`Scene`]: a floor plan of extruded convex polygons (walls, racks, furniture), each
+//!   with a [`SemanticClass`], a [`Material`] and a height range; [`scenes`] holds the
+//!   warehouse (paper 003), the procedural apartments with a train/test split (papers
+//!   000/002) and the 7 × 7 m room with five obstacles (paper 001).
+//! * [`OccupancyGrid`]: rasterised (optionally inflated) occupancy of a scene.
+//!
+//! # Scene file format (JSON)
+//!
+//! ```text
+//! {
+//!   "name": "room",
+//!   "bounds": [min_x, min_y, max_x, max_y],      // metres; every vertex lies inside
+//!   "ceiling_height": 2.6,                        // metres
+//!   "floor": "floor", "ceiling": "ceiling",       // material names
+//!   "materials": {
+//!     "floor":  { "color": [150,140,120], "accent": [120,110,95],
+//!                 "pattern": { "kind": "checker", "cell": 0.5 } },
+//!     "wall":   { "color": [200,190,170],
+//!                 "pattern": { "kind": "noise", "cell": 0.4, "amp": 0.1, "seed": 11 } },
+//!     "rack":   { "color": [176,134,82], "accent": [230,110,20],
+//!                 "pattern": { "kind": "h_bands", "period": 0.55, "width": 0.07 } }
+//!   },
+//!   "objects": [
+//!     { "class": "wall", "material": "wall", "z": [0.0, 2.6],
+//!       "polygon": [[0,0],[7.2,0],[7.2,0.1],[0,0.1]] }
+//!   ]
+//! }
+//! ```
+//!
+//! * `pattern.kind` is one of `solid`, `h_bands {period, width}`, `v_bands {period, width}`,
+//!   `checker {cell}`, `noise {cell, amp, seed}`; `accent` (default black) is the second colour.
+//!   Vertical faces evaluate patterns at `(u, z)` = (metres along the face, height), floors
+//!   and tops at world `(x, y)`.
+//! * `class` is one of `void, floor, ceiling, wall, rack, shelf, table, seat, bed, door,
+//!   obstacle` (label values 0–10 in the semantic image).
+//! * Polygons must be convex with ≥ 3 vertices (either orientation; stored counter-clockwise);
+//!   `0 ≤ z[0] < z[1]`. An object blocks the robot if `z[0] < 0.4` and `z[1] > 0.02`
+//!   (rugs do not block, posters above the robot do not block).
+//!
+//! Loading validates all of this and reports the first violation as a typed
+//! [`Error`](crate::Error) naming the object, field and value.
+//!
+//! # Example
+//!
+//! ```
+//! use actinf::world::{Scene, scenes, OccupancyGrid, Pose2};
+//!
+//! let room = scenes::room();
+//! let text = room.to_json();
+//! let back = Scene::from_json_str(&text, "room.json")?;
+//! assert_eq!(back.objects.len(), 9); // four walls, five obstacles
+//! // A pose inside an obstacle is rejected with a typed error.
+//! assert!(back.check_pose(&Pose2::new(2.0, 2.0, 0.0), 0.18).is_err());
+//! let grid = OccupancyGrid::from_scene(&back, 0.05, 0.18)?;
+//! assert_eq!(grid.count_components(), 1);
+//! # Ok::<(), actinf::Error>(())
+//! ```
+//!
+//! The `papers/` notes are maintained elsewhere; this module implements the simulation
+//! substrate they rely on.
+
+pub mod env;
+pub mod fsio;
+pub mod geometry;
+pub mod material;
+pub mod occupancy;
+pub mod scene;
+pub mod scenes;
+
+pub use env::{Environment, StepResult};
+pub use geometry::{Pose2, Vec2};
+pub use material::{Material, Pattern, SemanticClass};
+pub use occupancy::OccupancyGrid;
+pub use scene::{Object, Scene};
