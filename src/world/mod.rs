@@ -67,16 +67,22 @@
 //! The `papers/` notes are maintained elsewhere; this module implements the simulation
 //! substrate they rely on.
 
+pub mod camera;
 pub mod env;
 pub mod fsio;
 pub mod geometry;
+pub mod image;
 pub mod material;
 pub mod occupancy;
+pub mod render;
 pub mod scene;
 pub mod scenes;
+pub mod topdown;
 
+pub use camera::{CameraConfig, Frame};
 pub use env::{Environment, StepResult};
 pub use geometry::{Pose2, Vec2};
 pub use material::{Material, Pattern, SemanticClass};
 pub use occupancy::OccupancyGrid;
+pub use render::Renderer;
 pub use scene::{Object, Scene};
