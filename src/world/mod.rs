@@ -69,7 +69,9 @@
 
 pub mod camera;
 pub mod env;
+pub mod fmm;
 pub mod fsio;
+pub mod geodesic;
 pub mod geometry;
 pub mod image;
 pub mod material;
@@ -82,6 +84,7 @@ pub mod topdown;
 
 pub use camera::{CameraConfig, Frame};
 pub use env::{Environment, StepResult};
+pub use geodesic::GeodesicField;
 pub use geometry::{Pose2, Vec2};
 pub use material::{Material, Pattern, SemanticClass};
 pub use occupancy::OccupancyGrid;
