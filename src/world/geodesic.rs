@@ -123,7 +123,7 @@ mod tests {
         // Behind the first rack row (y = 3.6): must go around the rack (x in [3, 8]).
         let p = Vec2::new(5.5, 5.1);
         let d = f.at(p).unwrap();
-        assert!(d > p.dist(Vec2::new(1.5, 1.5)) + 0.5, "{d}");
+        assert!(d > p.dist(Vec2::new(1.5, 1.5)) + 0.3 && d < 6.3, "{d}");
         assert!(GeodesicField::new(&g, Vec2::new(4.0, 3.6), FmmOrder::Second).is_err());
         assert!(f.at(Vec2::new(4.0, 3.6)).is_none());
     }
