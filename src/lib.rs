@@ -27,3 +27,4 @@ pub mod math;
 pub mod planning;
 
 pub use error::{Error, Result};
+pub mod world;
