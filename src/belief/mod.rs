@@ -22,10 +22,12 @@
 
 mod categorical;
 mod dirichlet;
+mod gaussian;
 mod mean_field;
 
 pub use categorical::Categorical;
 pub use dirichlet::Dirichlet;
+pub use gaussian::{DiagGaussian, Gaussian};
 pub use mean_field::MeanField;
 
 use crate::Result;
