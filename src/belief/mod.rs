@@ -22,7 +22,7 @@
 
 mod categorical;
 mod dirichlet;
-mod gaussian;
+pub(crate) mod gaussian;
 mod mean_field;
 
 pub use categorical::Categorical;

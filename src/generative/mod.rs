@@ -47,6 +47,10 @@
 use crate::Result;
 use rand::Rng;
 
+mod capabilities;
+pub mod gaussian;
+pub use capabilities::{LogLikelihood, ObservationVector, StateVector};
+
 /// A generative model: prior, dynamics and likelihood, expressed as operations
 /// on beliefs.
 ///
@@ -99,6 +103,13 @@ pub trait SampleModel: GenerativeModel {
         state: &Self::State,
         rng: &mut R,
     ) -> Self::Observation;
+
+    /// Validates an action before it is used for sampling (the sampling
+    /// methods are infallible, so evaluators call this first). Default: accept.
+    fn check_action(&self, action: &Self::Action) -> Result<()> {
+        let _ = action;
+        Ok(())
+    }
 }
 
 /// Models whose likelihood entropy `H[p(o | s)]` is available in closed form

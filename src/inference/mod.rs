@@ -16,6 +16,8 @@ use crate::Result;
 use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
 
+pub mod kalman;
+
 /// The variational free-energy ledger of one inference step.
 ///
 /// `F = complexity − accuracy`, where complexity `= KL[q(s) ‖ p(s)]` (how far
