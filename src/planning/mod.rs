@@ -25,6 +25,9 @@
 mod efe;
 mod evaluator;
 mod planner;
+pub mod gaussian_efe;
+pub mod monte_carlo;
+pub mod policies;
 
 pub use efe::{Efe, EfeStdError};
 pub use evaluator::{Policy, PolicyEvaluator};
