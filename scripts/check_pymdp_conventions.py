@@ -48,6 +48,9 @@ def contract(M, vecs, axes_keep):
 
 
 def loglik(A, o):
+    if isinstance(o, list):  # soft observation: sum_o o[o] ln A[o]
+        o = np.array(o)
+        return np.tensordot(o, np.where(o.reshape((-1,) + (1,) * (A.ndim - 1)) == 0, 0.0, ln(A)), axes=([0], [0]))
     return ln(A[o])  # one-hot observation
 
 
@@ -219,6 +222,24 @@ def check(path):
         cmp(f"step {t} q_pi", softmax(pr["gamma"] * G + ln(E)), step["q_pi"])
         if t < len(acts):
             prior = expected_state(B, Bd, qs, acts[t])
+    if "smoothing" in ex:
+        f = [np.array(st["qs"][0]) for st in ex["steps"]]
+        Tn = len(f)
+        sm = [None] * Tn
+        sm[-1] = f[-1]
+        joints = [None] * (Tn - 1)
+        conds = []
+        for t in range(Tn - 1):
+            Bt = B[0][..., acts[t][0]]
+            pred = Bt @ f[t]
+            conds.append(Bt * f[t][None, :] / np.maximum(pred, EPS)[:, None])
+        for t in range(Tn - 2, -1, -1):
+            s_ = conds[t].T @ sm[t + 1]
+            sm[t] = s_ / max(s_.sum(), EPS)
+        for t in range(Tn - 1):
+            joints[t] = conds[t] * sm[t + 1][:, None]
+        cmp("smoothing marginals", np.array(sm), ex["smoothing"]["marginals"])
+        cmp("smoothing joints", np.array(joints), ex["smoothing"]["joints"])
     for rec in ex.get("learning", []):
         t0, t1 = rec["window"]
         qs_h = [[np.array(x) for x in ex["steps"][t]["qs"]] for t in range(t0, t1 + 1)]

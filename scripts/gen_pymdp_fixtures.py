@@ -113,9 +113,13 @@ document in plain numpy (no pymdp) and reproduces every number in every fixture 
 ### `exact`
 * Requires one factor with `B_dependencies == [[0]]`, every `A_dependencies[m] == [0]`.
   Filtering is identical to single-factor `fpi` (run_factorized_fpi with num_iter=1).
-  `inference.smoothing_exact(filtered_history, B, past_actions)` gives the HMM
-  (RTS-style, column-stochastic B) smoothed marginals and pairwise joints
-  `joint[t][s_{t+1}, s_t]` (the `exact` fixture records them).
+* Smoother (`inference.smoothing_exact` → `algos.hmm_smoother_from_filtered_colstoch`), from
+  the filtered posteriors f_t (t = 0..T-1) and `B_t = B[:, :, u_t]`:
+  `pred_t = B_t f_t`, `cond_t[j, i] = B_t[j, i] f_t[i] / max(pred_t[j], eps)`,
+  `sm_{T-1} = f_{T-1}`, `sm_t = cond_tᵀ sm_{t+1}` (computed as a product of the condᵀ
+  applied to f_{T-1}), then each sm_t is renormalised (`/ max(Σ sm_t, eps)`);
+  `joint_t[j, i] = cond_t[j, i] · sm_{t+1}[j]` = q(s_{t+1}=j, s_t=i). The `exact` fixture
+  records `smoothing.marginals [t][s]` and `smoothing.joints [t][s_next][s_prev]`.
 ### Empirical prior (Agent.update_empirical_prior), one-step methods (fpi, exact)
 * `prior_{t+1}[f] = Σ_{deps} B[f][:, deps…, u_f] · Π_{d∈B_deps[f]} q_t[d]` (mean-field
   product of the current marginals; `control.compute_expected_state`). prior_0 = D.
@@ -207,6 +211,11 @@ For a policy π = (u_0 … u_{L-1}) and current posterior q (last slot for mmp):
   own `steps[*].qs`, `observations`, `actions`), the learning rates, and the resulting
   `pA`/`A`/`pB`/`B`/`pD`.
 
+## Soft observations
+* With `categorical_obs=True` (fixture param `"categorical_obs": true`) each observation is a
+  probability vector per modality (fixture `observations[t][m]` is a list of floats) and
+  enters only through `ll_m = Σ_o o[o] ln max(A_m[o, …], eps)` (fpi, mmp and VFE accuracy).
+
 ## The replay protocol and fixture fields
 * prior_0 = D; for t = 0..T-1: `qs_t = infer(o_t, prior_t)` (mmp: over the window, prior D),
   record `qs` (last slot, `[f][s]`), `qs_window` (mmp only, `[τ][f][s]`), `free_energy`,
@@ -274,6 +283,8 @@ def build_agent(model, params):
         kw["policy_len"] = params["policy_len"]
     if params["inference"].get("inference_horizon") is not None:
         kw["inference_horizon"] = params["inference"]["inference_horizon"]
+    if params.get("categorical_obs"):
+        kw["categorical_obs"] = True
     if "learn" in params:
         kw["learn_A"] = "pA" in model
         kw["learn_B"] = "pB" in model
@@ -319,13 +330,15 @@ def run_fixture(name, model, params, observations, actions=None, true_process=No
     T = len(observations)
     for t in range(T):
         o = observations[t] if true_process is None else true_process(t, acts)
-        obs_hist.append(list(map(int, o)))
+        cat = bool(params.get("categorical_obs"))
+        obs_hist.append([tolist(v) for v in o] if cat else list(map(int, o)))
         if algo == "mmp":
             obs_seq = [jnp.array([[ot[m] for ot in obs_hist]]) for m in range(len(model["A"]))]
             pa = jnp.array([acts], dtype=jnp.int64) if acts else None
             qs_b, info = agent.infer_states(obs_seq, agent.D, past_actions=pa, return_info=True)
         else:
-            qs_b, info = agent.infer_states(batch_obs(o), prior, qs_hist=qs_hist, return_info=True)
+            o_in = [jnp.array([v], dtype=jnp.float64) for v in o] if cat else batch_obs(o)
+            qs_b, info = agent.infer_states(o_in, prior, qs_hist=qs_hist, return_info=True)
         q_pi, neg_efe = agent.infer_policies(qs_b)
         q_last = [np.asarray(q)[0, -1] for q in qs_b]
         comps = [efe_components(agent, q_last, jnp.array(p)) for p in policies]
@@ -734,10 +747,26 @@ def fx_pb_info_gain_only():
     return run_fixture("pB_info_gain_epistemic", model, params, obs, actions=[[2], [0]])
 
 
+def fx_soft_obs():
+    """Distributional ('soft') observations, categorical_obs=True: ll = sum_o o[o] ln A[o]."""
+    rng = np.random.default_rng(12)
+    ns, no = [3, 2], [4, 3]
+    A = [rand_cat(rng, (k, 3, 2), conc=0.8) for k in no]
+    B = [rand_cat(rng, (3, 3, 2), conc=0.8), rand_cat(rng, (2, 2, 1), conc=0.8)]
+    C = [rng.normal(size=k) for k in no]
+    D = [normalize(rng.random(k) + 0.2) for k in ns]
+    model = model_dict(A, B, C, D)
+    params = default_params(policy_len=2, gamma=2.0, inference={"algo": "fpi", "num_iter": 16})
+    params["categorical_obs"] = True
+    obs = [[normalize(rng.random(k) + 0.05) for k in no] for _ in range(3)]
+    obs[1][0] = np.array([0.0, 1.0, 0.0, 0.0])  # one-hot rows are a special case
+    return run_fixture("fpi_soft_observations", model, params, obs, actions=[[1, 0], [0, 0]])
+
+
 FIXTURES = [
     fx_fpi_single, fx_fpi_single_logsoftmax, fx_exact, fx_fpi_multi_deps, fx_fpi_multi_default_deps,
     fx_tmaze, fx_tmaze_marginal_policies, fx_grid, fx_mmp_single, fx_mmp_tmaze, fx_mmp_multi_deps,
-    fx_learning, fx_pb_info_gain_only,
+    fx_learning, fx_pb_info_gain_only, fx_soft_obs,
 ]
 
 
