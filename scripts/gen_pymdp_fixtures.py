@@ -763,10 +763,23 @@ def fx_soft_obs():
     return run_fixture("fpi_soft_observations", model, params, obs, actions=[[1, 0], [0, 0]])
 
 
+def fx_time_indexed_C():
+    """C given per planning step: C[m] has shape [policy_len, num_obs[m]] and step t uses C[m][t]."""
+    rng = np.random.default_rng(13)
+    A = [rand_cat(rng, (3, 4), conc=1.0)]
+    B = [rand_cat(rng, (4, 4, 3), conc=0.5)]
+    C = [np.array([[0.0, 0.0, 0.0], [0.0, 2.0, -1.0], [1.0, -1.0, 3.0]])]
+    D = [normalize(rng.random(4) + 0.2)]
+    model = model_dict(A, B, C, D)
+    params = default_params(policy_len=3, gamma=2.0)
+    obs = [[0], [2], [1]]
+    return run_fixture("fpi_time_indexed_C", model, params, obs, actions=[[2], [1]])
+
+
 FIXTURES = [
     fx_fpi_single, fx_fpi_single_logsoftmax, fx_exact, fx_fpi_multi_deps, fx_fpi_multi_default_deps,
     fx_tmaze, fx_tmaze_marginal_policies, fx_grid, fx_mmp_single, fx_mmp_tmaze, fx_mmp_multi_deps,
-    fx_learning, fx_pb_info_gain_only, fx_soft_obs,
+    fx_learning, fx_pb_info_gain_only, fx_soft_obs, fx_time_indexed_C,
 ]
 
 
