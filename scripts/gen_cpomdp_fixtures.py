@@ -173,7 +173,6 @@ def efe_extras(trace, R_seq, target, precision):
     out = []
     m = len(target)
     const = 0.5 * (m * math.log(2 * math.pi) - np.linalg.slogdet(precision)[1])
-    C_ = None  # noqa: F841
     for k in range(len(trace["g"])):
         S = np.asarray(trace["predicted_observation_cov"][k])
         o_pred = trace["o_pred"][k]

@@ -722,8 +722,7 @@ def fx_learning():
     A = [normalize(p) for p in pA]
     B = [normalize(p) for p in pB]
     C = [np.array([1.0, 0.0, -1.0]), np.array([0.0, 0.5])]
-    D = [normalize(np.array([1.0, 2.0, 1e-300]) + 0.0), np.array([0.5, 0.5])]
-    D[0] = normalize(np.array([1.0, 2.0, 0.5]))
+    D = [normalize(np.array([1.0, 2.0, 0.5])), np.array([0.5, 0.5])]
     model = model_dict(A, B, C, D, pA=pA, pB=pB, pD=pD, A_dependencies=[[0], [0, 1]])
     params = default_params(policy_len=2, gamma=2.0, use_param_info_gain=True,
                             inference={"algo": "fpi", "num_iter": 16})
