@@ -98,6 +98,34 @@ def check(path):
                     cmp(f"t{t} pol{pi} k{k} posterior_cov", S_c, tr["posterior_cov"])
             cmp(f"t{t} pol{pi} sums", tot, [rec["g"], rec["pragmatic"], rec["epistemic"]])
         mu, Sig = mq, Sq
+    if "rts_smoother" in ex:
+        # brute force: the joint Gaussian over x_0..x_{T-1} conditioned on all observations
+        T = len(fx["observations"])
+        m0, P0 = np.array(md["prior"]["mean"]), np.array(md["prior"]["cov"])
+        cov = np.zeros((T * n, T * n))
+        mean = np.zeros(T * n)
+        for t in range(T):
+            u = np.array(fx["actions"][t])
+            mean[t * n:(t + 1) * n] = A @ (mean[(t - 1) * n:t * n] if t else m0) + B @ u
+        # Cov(x_t, x_s) for s <= t: A^{t-s} Cov(x_s, x_s); Cov(x_t,x_t) = A Cov(x_{t-1}) A^T + Q
+        diag = []
+        for t in range(T):
+            diag.append(A @ (diag[-1] if t else P0) @ A.T + Q)
+        for t in range(T):
+            for s_ in range(t + 1):
+                blk = np.linalg.matrix_power(A, t - s_) @ diag[s_]
+                cov[t * n:(t + 1) * n, s_ * n:(s_ + 1) * n] = blk
+                cov[s_ * n:(s_ + 1) * n, t * n:(t + 1) * n] = blk.T
+        H = np.kron(np.eye(T), C)
+        Rb = np.kron(np.eye(T), np.array(md["observation_noise"]))
+        y = np.concatenate([np.array(o) for o in fx["observations"]])
+        Sy = H @ cov @ H.T + Rb
+        G = cov @ H.T @ np.linalg.inv(Sy)
+        pm = mean + G @ (y - H @ mean)
+        pc = cov - G @ H @ cov
+        for t in range(T):
+            cmp(f"rts mean {t}", pm[t * n:(t + 1) * n], ex["rts_smoother"]["means"][t])
+            cmp(f"rts cov {t}", pc[t * n:(t + 1) * n, t * n:(t + 1) * n], ex["rts_smoother"]["covs"][t])
     return worst
 
 

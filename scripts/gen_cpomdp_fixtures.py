@@ -83,7 +83,11 @@ cpomdp uses role names: `dynamics_matrix` = A (n×n), `control_matrix` = B (n×p
   last iteration (`steady_state` in the tracking fixture).
 * State-dependent sensor R(x) (`CallableSensor`): the filter reads `R(μ⁻)` at the
   predicted mean (first-order plug-in) and otherwise runs the same step.
-* cpomdp has **no RTS smoother** (nothing in 0.5.0 smooths); the fixtures hold none.
+* cpomdp has **no RTS smoother** (nothing in 0.5.0 smooths). The fixed-noise fixtures carry
+  `expected.rts_smoother` computed in numpy (source says so), over the whole run:
+  `μ⁻_{t+1} = A μ_t + B u_{t+1}`, `Σ⁻_{t+1} = A Σ_t Aᵀ + Q`, `J_t = Σ_t Aᵀ (Σ⁻_{t+1})⁻¹`,
+  `μˢ_t = μ_t + J_t (μˢ_{t+1} − μ⁻_{t+1})`, `Σˢ_t = Σ_t + J_t (Σˢ_{t+1} − Σ⁻_{t+1}) J_tᵀ`
+  (u_{t+1} = `actions[t+1]`, the action of the predict step before o_{t+1}).
 
 ## Variational free energy (not part of the Kalman backend)
 cpomdp's Kalman backend reports no free energy. The laboratory module
@@ -310,12 +314,30 @@ def run(name, mdl, pref, observations, actions, policies, selector=None, steady=
         fx["note"] = note
     if selector is not None:
         fx["selector"] = selector
+    if not state_dep:
+        fx["expected"]["rts_smoother"] = rts_numpy(A, Bm, Q, steps, actions)
     if steady:
         sb = KalmanBackend(model, steady_state=True)
         fx["expected"]["steady_state"] = {"gain": L(sb._steady_gain), "cov": L(sb._steady_cov),
                                           "source": "cpomdp.KalmanBackend(steady_state=True)",
                                           "tol": 1e-12, "max_iter": 1000}
     return fx
+
+
+def rts_numpy(A, B, Q, steps, actions):
+    """Rauch-Tung-Striebel smoother over the whole run, in numpy: cpomdp 0.5.0 has none."""
+    T = len(steps)
+    mu = [np.array(s["mean"]) for s in steps]
+    S = [np.array(s["cov"]) for s in steps]
+    ms, Ss = [None] * T, [None] * T
+    ms[-1], Ss[-1] = mu[-1], S[-1]
+    for t in range(T - 2, -1, -1):
+        mp = A @ mu[t] + B @ np.asarray(actions[t + 1])
+        Sp = A @ S[t] @ A.T + Q
+        J = np.linalg.solve(Sp, A @ S[t]).T  # S_t A^T Sp^-1 (Sp, S_t symmetric)
+        ms[t] = mu[t] + J @ (ms[t + 1] - mp)
+        Ss[t] = S[t] + J @ (Ss[t + 1] - Sp) @ J.T
+    return {"source": "numpy (cpomdp has no smoother)", "means": [L(x) for x in ms], "covs": [L(x) for x in Ss]}
 
 
 def simulate(mdl, actions, seed):
