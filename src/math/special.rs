@@ -79,6 +79,9 @@ mod tests {
         // ψ(n+1) = H_n − γ
         let h10: f64 = (1..=10).map(|k| 1.0 / k as f64).sum();
         assert!((digamma(11.0) - (h10 - euler)).abs() < 1e-14);
+        // Large argument: ψ(x) = ln x − 1/(2x) − 1/(12x²) + O(x⁻⁴).
+        let x = 1e6f64;
+        assert!((digamma(x) - (x.ln() - 0.5 / x - 1.0 / (12.0 * x * x))).abs() < 4e-15);
     }
 
     #[test]

@@ -24,9 +24,9 @@
 
 mod efe;
 mod evaluator;
-mod planner;
 pub mod gaussian_efe;
 pub mod monte_carlo;
+mod planner;
 pub mod policies;
 
 pub use efe::{Efe, EfeStdError};

@@ -54,7 +54,11 @@ impl ObservationNoise {
         m: usize,
         n: usize,
     ) -> Result<Self> {
-        for (what, v, len) in [("base", &base, m), ("scale", &scale, m), ("beacon", &beacon, n)] {
+        for (what, v, len) in [
+            ("base", &base, m),
+            ("scale", &scale, m),
+            ("beacon", &beacon, n),
+        ] {
             if v.len() != len {
                 return Err(Error::Shape {
                     what: format!("beacon sensor {what}"),
@@ -108,7 +112,9 @@ impl ObservationNoise {
                 base,
                 scale,
                 beacon,
-            } => DMatrix::from_diagonal(&Self::beacon_var(base, scale, (x - beacon).norm_squared())),
+            } => {
+                DMatrix::from_diagonal(&Self::beacon_var(base, scale, (x - beacon).norm_squared()))
+            }
         }
     }
 

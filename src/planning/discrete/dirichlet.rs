@@ -10,42 +10,8 @@
 //! this tensor with pymdp 1.0.4's guards (`a ← max(a, ε)`, `a₀ ← max(Σ_o max(a, ε), ε)`)
 //! and masks structural zeros (`a = 0 → 0`), i.e. pymdp's `−spm_wnorm(a) · (a > 0)`.
 
-use super::super::super::inference::discrete::EPS;
-
-/// Digamma function ψ(x) for `x > 0`, accurate to ~1e-15 (recurrence to `x ≥ 10`, then the
-/// asymptotic series).
-pub fn digamma(mut x: f64) -> f64 {
-    if !x.is_finite() {
-        return if x == f64::INFINITY {
-            f64::INFINITY
-        } else {
-            f64::NAN
-        };
-    }
-    if x <= 0.0 {
-        return f64::NAN;
-    }
-    let mut acc = 0.0;
-    while x < 10.0 {
-        acc -= 1.0 / x;
-        x += 1.0;
-    }
-    let inv = 1.0 / x;
-    let inv2 = inv * inv;
-    // Bernoulli-number series: −1/(2x) − Σ B_{2k} / (2k x^{2k})
-    let series = inv2
-        * (1.0 / 12.0
-            - inv2
-                * (1.0 / 120.0
-                    - inv2
-                        * (1.0 / 252.0
-                            - inv2
-                                * (1.0 / 240.0
-                                    - inv2
-                                        * (1.0 / 132.0
-                                            - inv2 * (691.0 / 32760.0 - inv2 / 12.0))))));
-    acc + x.ln() - 0.5 * inv - series
-}
+use crate::inference::discrete::EPS;
+use crate::math::digamma;
 
 /// `W[o, s…] = (ln a₀ − ln a + ψ(a + 1) − ψ(a₀ + 1)) · [a > 0]` for a Dirichlet tensor
 /// whose event axis is axis 0 (row-major data, `n0 = shape[0]`). Every entry is ≥ 0.
@@ -74,17 +40,6 @@ pub fn kl_weights(a: &[f64], n0: usize) -> Vec<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn digamma_reference_values() {
-        // ψ(1) = −γ, ψ(1/2) = −γ − 2 ln 2, ψ(n+1) = H_n − γ
-        let g = 0.577_215_664_901_532_9_f64;
-        assert!((digamma(1.0) + g).abs() < 1e-15);
-        assert!((digamma(0.5) + g + 2.0 * 2f64.ln()).abs() < 1e-14);
-        let h10: f64 = (1..=10).map(|k| 1.0 / k as f64).sum();
-        assert!((digamma(11.0) - (h10 - g)).abs() < 1e-14);
-        assert!((digamma(1e6) - (1e6f64.ln() - 0.5e-6)).abs() < 1e-15);
-    }
 
     #[test]
     fn kl_weight_is_the_dirichlet_kl_of_one_count() {
