@@ -51,8 +51,8 @@ fn compare(path: &str, expected: &Value, actual: &Value, bad: &mut Vec<String>, 
     }
 }
 
-fn fixtures() -> Vec<std::path::PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/pymdp");
+fn fixtures_in(sub: &str) -> Vec<std::path::PathBuf> {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join(sub);
     let mut v: Vec<_> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("fixture directory {}: {e}", dir.display()))
         .filter_map(|e| e.ok().map(|e| e.path()))
@@ -60,6 +60,10 @@ fn fixtures() -> Vec<std::path::PathBuf> {
         .collect();
     v.sort();
     v
+}
+
+fn fixtures() -> Vec<std::path::PathBuf> {
+    fixtures_in("tests/fixtures/pymdp")
 }
 
 fn check(path: &Path) -> (Vec<String>, f64) {
@@ -118,6 +122,23 @@ fn fixtures_cover_the_required_cases() {
         assert!(
             names.iter().any(|n| n.contains(needle)),
             "no fixture for {needle}: {names:?}"
+        );
+    }
+}
+
+/// The benchmark models (`scripts/bench_pymdp.py`) also carry pymdp's outputs.
+#[test]
+fn bench_models_match_pymdp() {
+    let files = fixtures_in("tests/fixtures/bench");
+    assert_eq!(files.len(), 3);
+    for f in &files {
+        let (bad, worst) = check(f);
+        eprintln!("{}: max |diff| = {worst:e}", f.display());
+        assert!(
+            bad.is_empty(),
+            "{}: {}",
+            f.display(),
+            bad.iter().take(5).cloned().collect::<Vec<_>>().join("; ")
         );
     }
 }

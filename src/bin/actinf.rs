@@ -2,7 +2,10 @@
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "actinf", about = "Active inference: generative models, free energy, planning")]
+#[command(
+    name = "actinf",
+    about = "Active inference: generative models, free energy, planning"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,7 +32,9 @@ enum PomdpCommand {
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Pomdp { command: PomdpCommand::Replay { file } } => {
+        Command::Pomdp {
+            command: PomdpCommand::Replay { file },
+        } => {
             actinf::planning::discrete::replay::run_replay(&file).map(|v| {
                 use std::io::Write;
                 // a closed pipe (e.g. `| head`) is not an error worth a panic

@@ -229,12 +229,7 @@ pub fn contract_trailing(
     scratch.clear();
     scratch.resize(cur_len * 2, 0.0);
     let (a, b) = scratch.split_at_mut(cur_len);
-    {
-        let x = xs[k - 1];
-        for (r, row) in t.chunks_exact(last).enumerate() {
-            a[r] = dot(row, x);
-        }
-    }
+    matvec(t, xs[k - 1], a);
     let mut src_is_a = true;
     for ax in (1..k).rev() {
         let n = shape[ax];
@@ -245,9 +240,7 @@ pub fn contract_trailing(
         } else {
             (&b[..cur_len], &mut a[..next_len])
         };
-        for (r, row) in src.chunks_exact(n).enumerate() {
-            dst[r] = dot(row, x);
-        }
+        matvec(src, x, dst);
         cur_len = next_len;
         src_is_a = !src_is_a;
     }
@@ -259,10 +252,109 @@ pub fn contract_trailing(
     out.copy_from_slice(res);
 }
 
-/// Plain dot product.
+/// Dot product `Σ a_i b_i` (over the common length).
+///
+/// Uses AVX2+FMA when the CPU has them (runtime detection), otherwise four interleaved
+/// scalar accumulators; either way the result differs from a left-to-right sum only by
+/// rounding (a few ulps).
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
+    let n = a.len().min(b.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if n >= 8 && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the required CPU features were detected at run time.
+            return unsafe { dot_avx2(&a[..n], &b[..n]) };
+        }
+    }
+    dot_scalar(&a[..n], &b[..n])
+}
+
+/// Matrix–vector product `out[r] = Σ_k m[r·n + k] x[k]` for a row-major matrix with
+/// `n = x.len()` columns and `out.len()` rows (CPU-feature dispatch done once per call).
+pub fn matvec(m: &[f64], x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    debug_assert!(m.len() >= out.len() * n);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if n >= 8 && std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            // SAFETY: the required CPU features were detected at run time.
+            unsafe { matvec_avx2(m, x, out) };
+            return;
+        }
+    }
+    for (o, row) in out.iter_mut().zip(m.chunks_exact(n)) {
+        *o = dot_scalar(row, x);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn matvec_avx2(m: &[f64], x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    for (o, row) in out.iter_mut().zip(m.chunks_exact(n)) {
+        // SAFETY: this function is only called when avx2 and fma are available.
+        *o = unsafe { dot_avx2(row, x) };
+    }
+}
+
+fn dot_scalar(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len();
+    let mut acc = [0.0f64; 4];
+    let chunks = n / 4;
+    for i in 0..chunks {
+        let k = 4 * i;
+        acc[0] += a[k] * b[k];
+        acc[1] += a[k + 1] * b[k + 1];
+        acc[2] += a[k + 2] * b[k + 2];
+        acc[3] += a[k + 3] * b[k + 3];
+    }
+    let mut s = (acc[0] + acc[1]) + (acc[2] + acc[3]);
+    for k in 4 * chunks..n {
+        s += a[k] * b[k];
+    }
+    s
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn dot_avx2(a: &[f64], b: &[f64]) -> f64 {
+    use std::arch::x86_64::*;
+    let n = a.len();
+    let (pa, pb) = (a.as_ptr(), b.as_ptr());
+    let mut acc0 = _mm256_setzero_pd();
+    let mut acc1 = _mm256_setzero_pd();
+    let mut k = 0;
+    while k + 8 <= n {
+        // SAFETY: k + 8 <= n = a.len() = b.len(), so the unaligned loads are in bounds.
+        unsafe {
+            acc0 = _mm256_fmadd_pd(_mm256_loadu_pd(pa.add(k)), _mm256_loadu_pd(pb.add(k)), acc0);
+            acc1 = _mm256_fmadd_pd(
+                _mm256_loadu_pd(pa.add(k + 4)),
+                _mm256_loadu_pd(pb.add(k + 4)),
+                acc1,
+            );
+        }
+        k += 8;
+    }
+    if k + 4 <= n {
+        // SAFETY: as above, k + 4 <= n.
+        unsafe {
+            acc0 = _mm256_fmadd_pd(_mm256_loadu_pd(pa.add(k)), _mm256_loadu_pd(pb.add(k)), acc0);
+        }
+        k += 4;
+    }
+    let acc = _mm256_add_pd(acc0, acc1);
+    let hi = _mm256_extractf128_pd(acc, 1);
+    let lo = _mm256_castpd256_pd128(acc);
+    let pair = _mm_add_pd(lo, hi);
+    let mut s = _mm_cvtsd_f64(_mm_add_sd(pair, _mm_unpackhi_pd(pair, pair)));
+    while k < n {
+        s += a[k] * b[k];
+        k += 1;
+    }
+    s
 }
 
 #[cfg(test)]
@@ -286,6 +378,17 @@ mod tests {
                 }
             }
             assert!((s - out[i]).abs() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn dot_matches_naive_sum() {
+        for n in [0usize, 1, 3, 4, 7, 8, 9, 20, 33] {
+            let a: Vec<f64> = (0..n).map(|i| (i as f64 * 0.7).sin()).collect();
+            let b: Vec<f64> = (0..n).map(|i| (i as f64 * 1.3).cos()).collect();
+            let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+            assert!((dot(&a, &b) - naive).abs() < 1e-14, "n={n}");
+            assert!((dot_scalar(&a, &b) - naive).abs() < 1e-14, "n={n}");
         }
     }
 

@@ -130,6 +130,24 @@ pub fn log_likelihoods(model: &DiscreteModel, obs: &[Vec<f64>]) -> Vec<Vec<f64>>
 /// `out[j] = Σ_{idx: idx_keep = j} t[idx] Π_{a ≠ keep} q_a[idx_a]` (pymdp's
 /// `factor_dot(t, qs_others, keep_dims=(keep,))`). `out` is overwritten.
 pub fn marginal_keep(t: &[f64], dims: &[usize], qs: &[&[f64]], keep: usize, out: &mut [f64]) {
+    if dims.len() == 1 {
+        out.copy_from_slice(t);
+        return;
+    }
+    if dims.len() == 2 {
+        // out = t · q1 (keep 0) or q0ᵀ · t (keep 1)
+        if keep == 0 {
+            crate::generative::discrete::tensor::matvec(t, qs[1], out);
+        } else {
+            out.iter_mut().for_each(|x| *x = 0.0);
+            for (row, &w) in t.chunks_exact(dims[1]).zip(qs[0]) {
+                for (o, &v) in out.iter_mut().zip(row) {
+                    *o += w * v;
+                }
+            }
+        }
+        return;
+    }
     out.iter_mut().for_each(|x| *x = 0.0);
     let k = dims.len();
     let mut idx = vec![0usize; k];

@@ -83,7 +83,7 @@ mod tests {
         assert!((digamma(0.5) + g + 2.0 * 2f64.ln()).abs() < 1e-14);
         let h10: f64 = (1..=10).map(|k| 1.0 / k as f64).sum();
         assert!((digamma(11.0) - (h10 - g)).abs() < 1e-14);
-        assert!((digamma(1e6) - (1e6f64.ln() - 0.5e-6)).abs() < 1e-15);
+        assert!((digamma(1e6) - (1e6f64.ln() - 0.5e-6 - 1.0 / 12e12)).abs() < 1e-14);
     }
 
     #[test]

@@ -44,7 +44,7 @@ use super::dirichlet::kl_weights;
 use super::policies::Policies;
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
-use crate::generative::discrete::tensor::{contract_trailing, dot};
+use crate::generative::discrete::tensor::{contract_trailing, dot, matvec};
 use crate::inference::discrete::{entropy, ln_stable};
 use std::collections::HashMap;
 
@@ -267,6 +267,11 @@ impl<'m> EfeEvaluator<'m> {
         })
     }
 
+    /// The model this evaluator was built for.
+    pub fn model(&self) -> &'m DiscreteModel {
+        self.model
+    }
+
     /// The options in use.
     pub fn options(&self) -> &EfeOptions {
         &self.opts
@@ -291,7 +296,10 @@ impl<'m> EfeEvaluator<'m> {
         }
         for p in 0..policies.len() {
             for t in 0..policies.horizon() {
-                model.check_action(&format!("policies[{p}][{t}]"), policies.action(p, t))?;
+                let u = policies.action(p, t);
+                if u.iter().zip(&model.num_controls).any(|(&a, &n)| a >= n) {
+                    model.check_action(&format!("policies[{p}][{t}]"), u)?;
+                }
             }
         }
         let horizon = policies.horizon();
@@ -418,9 +426,7 @@ impl<'m> EfeEvaluator<'m> {
                         let off = partial_data[m].len();
                         partial_data[m].resize(off + plen, 0.0);
                         let dst = &mut partial_data[m][off..off + plen];
-                        for (r, row) in self.aug_a[m].chunks_exact(nl).enumerate() {
-                            dst[r] = dot(row, q);
-                        }
+                        matvec(&self.aug_a[m], q, dst);
                         partial_idx[m][lid] = (off / plen) as u32;
                     }
                     let off = partial_idx[m][lid] as usize * plen;
@@ -429,6 +435,13 @@ impl<'m> EfeEvaluator<'m> {
                     vals.resize(self.rows_a[m], 0.0);
                     if deps.len() == 1 {
                         vals.copy_from_slice(part);
+                    } else if deps.len() == 2 {
+                        // the common case: one remaining factor, a plain matrix-vector product
+                        let d0 = deps[0];
+                        let n0 = model.num_states[d0];
+                        let i0 = ids[t + 1][d0] as usize;
+                        let q0 = &beliefs[d0][i0 * n0..(i0 + 1) * n0];
+                        matvec(part, q0, &mut vals);
                     } else {
                         let others = &deps[..deps.len() - 1];
                         let xs: Vec<&[f64]> = others

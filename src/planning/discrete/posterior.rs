@@ -82,6 +82,29 @@ pub fn infer_policies(
     })
 }
 
+impl EfeEvaluator<'_> {
+    /// Evaluates all policies at `qs` and forms the posterior, reusing this evaluator's
+    /// precomputed tensors (build the evaluator once per model; rebuild after learning).
+    ///
+    /// # Errors
+    /// As [`EfeEvaluator::evaluate`] and [`policy_posterior`].
+    pub fn infer(
+        &self,
+        qs: &[Vec<f64>],
+        policies: &Policies,
+        gamma: f64,
+    ) -> Result<PolicyPosterior> {
+        let ledgers = self.evaluate(qs, policies)?;
+        let neg_efe: Vec<f64> = ledgers.iter().map(|l| l.neg_efe).collect();
+        let q_pi = policy_posterior(&neg_efe, gamma, self.model().e.as_deref())?;
+        Ok(PolicyPosterior {
+            neg_efe,
+            q_pi,
+            ledgers,
+        })
+    }
+}
+
 /// Marginal probability of each first-step action per factor.
 pub fn action_marginals(
     q_pi: &[f64],
