@@ -72,10 +72,24 @@ impl GeodesicField {
 
     /// Geodesic distance at `p`: bilinear interpolation of the four surrounding cell
     /// centres when all are reachable, otherwise the value of `p`'s own cell.
-    /// `None` if `p`'s cell is occupied, unreachable or outside the grid.
+    /// If `p`'s own cell is occupied (the robot can stand where a cell centre is
+    /// within its radius of an obstacle), the nearest reachable cell within two cells
+    /// is used, plus the straight distance to its centre. `None` if there is none or
+    /// `p` is outside the grid.
     pub fn at(&self, p: Vec2) -> Option<f64> {
         let (r, c) = self.grid.cell_of(p)?;
-        let own = self.cell(r, c)?;
+        let Some(own) = self.cell(r, c) else {
+            let mut best: Option<f64> = None;
+            for rr in r.saturating_sub(2)..(r + 3).min(self.grid.rows) {
+                for cc in c.saturating_sub(2)..(c + 3).min(self.grid.cols) {
+                    if let Some(d) = self.cell(rr, cc) {
+                        let v = d + p.dist(self.grid.center(rr, cc));
+                        best = Some(best.map_or(v, |b: f64| b.min(v)));
+                    }
+                }
+            }
+            return best;
+        };
         let res = self.grid.resolution;
         let fx = (p.x - self.grid.origin.x) / res - 0.5;
         let fy = (p.y - self.grid.origin.y) / res - 0.5;
@@ -126,5 +140,9 @@ mod tests {
         assert!(d > p.dist(Vec2::new(1.5, 1.5)) + 0.3 && d < 6.3, "{d}");
         assert!(GeodesicField::new(&g, Vec2::new(4.0, 3.6), FmmOrder::Second).is_err());
         assert!(f.at(Vec2::new(4.0, 3.6)).is_none());
+        // Just inside the inflation band next to a rack: nearest reachable cell + offset.
+        let q = Vec2::new(4.0, 3.1 - 0.17);
+        let d = f.at(q).unwrap();
+        assert!(d > 2.0 && d < 4.0, "{d}");
     }
 }

@@ -69,12 +69,17 @@
 
 pub mod camera;
 pub mod env;
+pub mod episode;
+pub mod expert;
+pub mod explored;
 pub mod fmm;
 pub mod fsio;
 pub mod geodesic;
 pub mod geometry;
 pub mod image;
 pub mod material;
+pub mod metrics;
+pub mod nav_env;
 pub mod occupancy;
 pub mod render;
 pub mod robot;
@@ -84,9 +89,12 @@ pub mod topdown;
 
 pub use camera::{CameraConfig, Frame};
 pub use env::{Environment, StepResult};
+pub use episode::{Difficulty, Episode, TaskConfig};
+pub use expert::ShortestPathExpert;
 pub use geodesic::GeodesicField;
 pub use geometry::{Pose2, Vec2};
 pub use material::{Material, Pattern, SemanticClass};
+pub use nav_env::{NavConfig, NavEnv, NavInfo, NavObservation};
 pub use occupancy::OccupancyGrid;
 pub use render::Renderer;
 pub use robot::{Command, DiscreteAction, Motion, NoiseConfig, RobotConfig, Twist};
