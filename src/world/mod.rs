@@ -86,6 +86,7 @@ pub mod robot;
 pub mod scene;
 pub mod scenes;
 pub mod topdown;
+pub mod tum;
 
 pub use camera::{CameraConfig, Frame};
 pub use env::{Environment, StepResult};
