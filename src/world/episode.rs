@@ -181,30 +181,7 @@ pub fn sample_episode<R: Rng + ?Sized>(
             }
             for _ in 0..50 {
                 let start = random_free_pose(scene, grid, radius, rng)?;
-                let field = GeodesicField::new(grid, start.position(), FmmOrder::Second)?;
-                let cands: Vec<usize> = (0..grid.occupied.len())
-                    .filter(|&i| {
-                        field
-                            .cell(i / grid.cols, i % grid.cols)
-                            .is_some_and(|d| d >= lo && d < hi)
-                    })
-                    .collect();
-                if cands.is_empty() {
-                    continue;
-                }
-                let i = cands[rng.random_range(0..cands.len())];
-                let p = grid.center(i / grid.cols, i % grid.cols);
-                let goal = Pose2::new(
-                    p.x,
-                    p.y,
-                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
-                );
-                if scene.check_pose(&goal, radius).is_err() {
-                    continue;
-                }
-                // Geodesic measured from the goal, as the metrics will.
-                let ep = check_episode(scene, grid, radius, start, Some(goal))?;
-                if ep.geodesic >= lo && ep.geodesic < hi {
+                if let Some(ep) = try_goal_from(scene, grid, radius, start, (lo, hi), rng)? {
                     return Ok(ep);
                 }
             }
@@ -214,4 +191,71 @@ pub fn sample_episode<R: Rng + ?Sized>(
             )))
         }
     }
+}
+
+/// Draws a goal whose geodesic distance from `start` lies in `range`; `Ok(None)` if
+/// there is none (or the draw landed on a pose in collision).
+fn try_goal_from<R: Rng + ?Sized>(
+    scene: &Scene,
+    grid: &OccupancyGrid,
+    radius: f64,
+    start: Pose2,
+    (lo, hi): (f64, f64),
+    rng: &mut R,
+) -> Result<Option<Episode>> {
+    let field = GeodesicField::new(grid, start.position(), FmmOrder::Second)?;
+    let cands: Vec<usize> = (0..grid.occupied.len())
+        .filter(|&i| {
+            field
+                .cell(i / grid.cols, i % grid.cols)
+                .is_some_and(|d| d >= lo && d < hi)
+        })
+        .collect();
+    if cands.is_empty() {
+        return Ok(None);
+    }
+    let i = cands[rng.random_range(0..cands.len())];
+    let p = grid.center(i / grid.cols, i % grid.cols);
+    let goal = Pose2::new(
+        p.x,
+        p.y,
+        rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+    );
+    if scene.check_pose(&goal, radius).is_err() {
+        return Ok(None);
+    }
+    // Geodesic measured from the goal, as the metrics will.
+    let ep = check_episode(scene, grid, radius, start, Some(goal))?;
+    Ok((ep.geodesic >= lo && ep.geodesic < hi).then_some(ep))
+}
+
+/// Samples a goal for an episode starting at `start` (e.g. to chain episodes in one
+/// continuous recording); errors if none is found in 20 draws.
+pub fn sample_goal_from<R: Rng + ?Sized>(
+    scene: &Scene,
+    grid: &OccupancyGrid,
+    radius: f64,
+    start: Pose2,
+    range: (f64, f64),
+    rng: &mut R,
+) -> Result<Episode> {
+    for _ in 0..20 {
+        if let Some(ep) = try_goal_from(scene, grid, radius, start, range, rng)? {
+            return Ok(ep);
+        }
+    }
+    Err(Error::Config(format!(
+        "no goal with geodesic distance in [{}, {}) m reachable from ({:.2}, {:.2}) in scene '{}'",
+        range.0, range.1, start.x, start.y, scene.name
+    )))
+}
+
+/// A uniformly drawn collision-free pose on the grid's free cells.
+pub fn sample_free_pose<R: Rng + ?Sized>(
+    scene: &Scene,
+    grid: &OccupancyGrid,
+    radius: f64,
+    rng: &mut R,
+) -> Result<Pose2> {
+    random_free_pose(scene, grid, radius, rng)
 }

@@ -68,6 +68,7 @@
 //! substrate they rely on.
 
 pub mod camera;
+pub mod cli;
 pub mod env;
 pub mod episode;
 pub mod expert;
