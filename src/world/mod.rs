@@ -6,11 +6,23 @@
 //!
 //! # Contents
 //!
-//! * [`Scene`]: a floor plan of extruded convex polygons (walls, racks, furniture), each
-//!   with a [`SemanticClass`], a [`Material`] and a height range; [`scenes`] holds the
-//!   warehouse (paper 003), the procedural apartments with a train/test split (papers
-//!   000/002) and the 7 × 7 m room with five obstacles (paper 001).
-//! * [`OccupancyGrid`]: rasterised (optionally inflated) occupancy of a scene.
+//! * Scenes — [`Scene`] ([`scene`]): a floor plan of extruded convex polygons (walls,
+//!   racks, furniture), each with a [`SemanticClass`], a [`Material`] and a height range.
+//!   [`scenes`] holds the warehouse with four aisles of identical racks (paper 003), the
+//!   procedural apartments with a seeded train/test split (papers 000/002) and the
+//!   7 × 7 m room with five obstacles (paper 001). [`OccupancyGrid`] rasterises them.
+//! * Rendering — [`Renderer`] ([`render`]): a 2.5-D ray caster giving RGB, metric
+//!   z-depth and semantic labels ([`Frame`]) for a [`CameraConfig`] (default 64 × 80,
+//!   90° HFOV, camera at 0.88 m); [`image`] reads/writes PNG; [`topdown`] draws maps.
+//! * Robot — [`robot`]: unicycle kinematics from twists and Habitat's discrete actions,
+//!   collision handling, seeded actuation and odometry noise.
+//! * Geodesics — [`fmm`]: the Fast Marching Method (first/second order, equal to
+//!   scikit-fmm); [`GeodesicField`] on occupancy grids.
+//! * Tasks — [`episode`] (image-goal Easy/Medium/Hard, exploration), [`NavEnv`] (the
+//!   [`Environment`]), [`metrics`] (success, SPL, Soft-SPL, DTS, coverage), [`explored`],
+//!   and the [`ShortestPathExpert`].
+//! * Datasets — [`tum`]: TUM RGB-D sequences, read and (atomically) written.
+//! * Command line — [`cli`]: `actinf world record | render | export-scene`.
 //!
 //! # Scene file format (JSON)
 //!
@@ -51,21 +63,43 @@
 //! # Example
 //!
 //! ```
-//! use actinf::world::{Scene, scenes, OccupancyGrid, Pose2};
+//! use actinf::world::{Scene, scenes, OccupancyGrid, Pose2, Renderer, CameraConfig};
+//! use actinf::world::{Environment, NavConfig, NavEnv, TaskConfig, Difficulty};
+//! use actinf::world::{ShortestPathExpert, robot::Command};
 //!
+//! // Scenes round-trip through the JSON format; bad poses are typed errors.
 //! let room = scenes::room();
-//! let text = room.to_json();
-//! let back = Scene::from_json_str(&text, "room.json")?;
+//! let back = Scene::from_json_str(&room.to_json(), "room.json")?;
 //! assert_eq!(back.objects.len(), 9); // four walls, five obstacles
-//! // A pose inside an obstacle is rejected with a typed error.
-//! assert!(back.check_pose(&Pose2::new(2.0, 2.0, 0.0), 0.18).is_err());
-//! let grid = OccupancyGrid::from_scene(&back, 0.05, 0.18)?;
-//! assert_eq!(grid.count_components(), 1);
+//! assert!(back.check_pose(&Pose2::new(2.0, 2.0, 0.0), 0.18).is_err()); // inside the table
+//! assert_eq!(OccupancyGrid::from_scene(&back, 0.05, 0.18)?.count_components(), 1);
+//!
+//! // An egocentric frame: RGB, metric depth, semantic labels.
+//! let frame = Renderer::new(&room, CameraConfig::default())?.render(&Pose2::new(3.0, 3.0, 0.0));
+//! assert_eq!((frame.height, frame.width), (64, 80));
+//! assert!((frame.depth[31 * 80 + 40] - 4.1).abs() < 1e-4); // east wall 4.1 m ahead
+//!
+//! // An image-goal episode driven by the shortest-path expert.
+//! let mut env = NavEnv::new(room, NavConfig::new(TaskConfig::image_goal(Difficulty::Easy)))?;
+//! let obs = env.reset(7)?;
+//! assert!(obs.goal_image.is_some());
+//! let expert = ShortestPathExpert::new(env.scene(), env.goal_field().unwrap().clone(),
+//!                                      env.config().robot, 0.6);
+//! let mut pose = env.current_info().pose; // ground truth: for the expert, not an agent
+//! loop {
+//!     let step = env.step(&Command::Discrete(expert.action(&pose)))?;
+//!     pose = step.info.pose;
+//!     if step.done { break; }
+//! }
+//! let m = env.nav_metrics().unwrap()?;
+//! assert_eq!(m.success, 1.0);
+//! assert!(m.spl > 0.7);
 //! # Ok::<(), actinf::Error>(())
 //! ```
 //!
-//! The `papers/` notes are maintained elsewhere; this module implements the simulation
-//! substrate they rely on.
+//! The notes under `papers/` (what each paper claims and which module implements it)
+//! are kept by the project, not by this module; this module is the simulation
+//! substrate those papers' experiments run on.
 
 pub mod camera;
 pub mod cli;

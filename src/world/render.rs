@@ -6,9 +6,9 @@
 //! uniform spatial grid. For each image column `c` the camera ray
 //! `o + t·(f̂ + x_c·r̂)`, `x_c = (c + ½ − W/2)/f`, is traversed through the grid with
 //! the Amanatides–Woo DDA; with this unnormalised direction the ray parameter `t` *is*
-//! the z-depth of every pixel of that column on a vertical face. Traversal stops once a
-//! full-height face (an occluder: a wall from floor to ceiling) has been hit in a cell
-//! already left. The column is then painted back to front (painter's algorithm): floor
+//! the z-depth of every pixel of that column on a vertical face. Traversal stops once an
+//! occluder has been hit in a cell already left: a floor-to-ceiling wall, or any face
+//! close enough to span every row of the column (`z1 ≥ h + y_top·t`, `z0 ≤ h − y_bot·t`). The column is then painted back to front (painter's algorithm): floor
 //! and ceiling from the ray–plane intersection `t = h/y_r` (`y_r = (r + ½ − H/2)/f`),
 //! then for every prism hit, farthest first, its front face over the rows whose height
 //! `h − y_r·t` lies in `[z0, z1]`, and its top (bottom) face over the rows whose plane
@@ -74,6 +74,9 @@ pub struct Renderer {
     cell_faces: Vec<u32>,
     col_x: Vec<f64>,
     row_y: Vec<f64>,
+    /// `−y` of the top row and `y` of the bottom row (ray slopes).
+    y_top: f64,
+    y_bot: f64,
 }
 
 impl Renderer {
@@ -141,9 +144,11 @@ impl Renderer {
         let col_x = (0..cam.width)
             .map(|c| (c as f64 + 0.5 - cam.width as f64 / 2.0) / f)
             .collect();
-        let row_y = (0..cam.height)
+        let row_y: Vec<f64> = (0..cam.height)
             .map(|r| (r as f64 + 0.5 - cam.height as f64 / 2.0) / f)
             .collect();
+        let y_top = -row_y[0];
+        let y_bot = row_y[cam.height - 1];
         Ok(Self {
             cam,
             faces,
@@ -160,6 +165,8 @@ impl Renderer {
             cell_faces,
             col_x,
             row_y,
+            y_top,
+            y_bot,
         })
     }
 
@@ -275,7 +282,13 @@ impl Renderer {
                         hk.t_in = t;
                         hk.u_in = sp * f.len;
                         hk.light = (0.7 + 0.3 * f.normal.dot(LIGHT)) as f32;
-                        if self.objs[f.obj as usize].occluder {
+                        let ob = &self.objs[f.obj as usize];
+                        // Occluder: a floor-to-ceiling wall, or any face that at this
+                        // distance spans every row of the column.
+                        let cam_h = self.cam.height_m;
+                        if ob.occluder
+                            || (ob.z1 >= cam_h + self.y_top * t && ob.z0 <= cam_h - self.y_bot * t)
+                        {
                             t_occ = t_occ.min(t);
                         }
                     }
