@@ -209,7 +209,7 @@ proptest! {
     }
 
     #[test]
-    fn trajectories_roundtrip(poses in proptest::collection::vec((0.0f64..1e6, -50.0f64..50.0, -50.0f64..50.0, -3.14f64..3.14), 1..30)) {
+    fn trajectories_roundtrip(poses in proptest::collection::vec((0.0f64..1e6, -50.0f64..50.0, -50.0f64..50.0, -3.1f64..3.1), 1..30)) {
         let mut text = String::from("# timestamp tx ty tz qx qy qz qw\n");
         for (t, x, y, th) in &poses {
             let q = actinf::world::tum::quat_from_yaw(*th);

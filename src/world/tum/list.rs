@@ -98,8 +98,8 @@ mod tests {
         assert_eq!(l[1].1, vec!["rgb/1305031102.211214.png".to_string()]);
         let e = parse_file_list("abc rgb/x.png\n", "rgb.txt").unwrap_err();
         assert!(e.to_string().contains("line 1"), "{e}");
-        let g = parse_trajectory("1.0 1 2 3 0 0 0 1\n2.0,1,2,3,0,0,0.7071,0.7071\n", "gt").unwrap();
-        assert_eq!(g[1].1[5], 0.7071);
+        let g = parse_trajectory("1.0 1 2 3 0 0 0 1\n2.0,1,2,3,0,0,0.6,0.8\n", "gt").unwrap();
+        assert_eq!(g[1].1[5], 0.6);
         assert!(
             parse_trajectory("1.0 1 2 3 0 0 0\n", "gt")
                 .unwrap_err()
