@@ -1,49 +1,34 @@
 //! Command-line front end of actinf.
 use clap::{Parser, Subcommand};
+use std::process::ExitCode;
 
-#[derive(Parser)]
-#[command(
-    name = "actinf",
-    about = "Active inference: generative models, free energy, planning"
-)]
+/// actinf: active inference, from tabular POMDPs to robot navigation.
+#[derive(Parser, Debug)]
+#[command(name = "actinf", version, about)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Commands,
 }
 
-#[derive(Subcommand)]
-enum Command {
-    /// Discrete (categorical POMDP) models.
-    Pomdp {
-        #[command(subcommand)]
-        command: PomdpCommand,
-    },
+#[derive(Subcommand, Debug)]
+enum Commands {
+    /// Simulated indoor worlds: record datasets, render views, export scenes.
+    World(actinf::world::cli::WorldArgs),
 }
 
-#[derive(Subcommand)]
-enum PomdpCommand {
-    /// Replay observations and actions through a pymdp-style model; prints JSON.
-    Replay {
-        /// Replay file: {"model", "params", "observations", "actions"}.
-        file: std::path::PathBuf,
-    },
-}
-
-fn main() {
+fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match cli.command {
-        Command::Pomdp {
-            command: PomdpCommand::Replay { file },
-        } => {
-            actinf::planning::discrete::replay::run_replay(&file).map(|v| {
-                use std::io::Write;
-                // a closed pipe (e.g. `| head`) is not an error worth a panic
-                let _ = writeln!(std::io::stdout().lock(), "{v}");
-            })
-        }
+    let result = match &cli.command {
+        Commands::World(args) => actinf::world::cli::run(args),
     };
-    if let Err(e) = result {
-        eprintln!("error: {e}");
-        std::process::exit(1);
+    match result {
+        Ok(report) => {
+            println!("{report}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
