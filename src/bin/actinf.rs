@@ -1,2 +1,82 @@
 //! Command-line front end of actinf.
-fn main() {}
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// actinf: active inference from tabular POMDPs to robot navigation.
+#[derive(Parser)]
+#[command(name = "actinf", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Benchmarks (ours against the reference implementation, side by side).
+    Bench {
+        #[command(subcommand)]
+        which: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// infer_states / infer_policies on the T-maze, a 5x5 grid (64 policies) and a
+    /// 2x20-state model (729 policies), against jitted pymdp 1.0.4 where importable.
+    Pomdp {
+        /// Timed calls per model and call.
+        #[arg(long, default_value_t = 200)]
+        runs: usize,
+        /// Directory of the bench models.
+        #[arg(long, default_value = "tests/fixtures/bench")]
+        dir: std::path::PathBuf,
+        /// pymdp bench script.
+        #[arg(long, default_value = "scripts/bench_pymdp.py")]
+        script: std::path::PathBuf,
+        /// Comma-separated subset of tmaze,grid5x5,random_2x20.
+        #[arg(long, value_delimiter = ',')]
+        models: Option<Vec<String>>,
+        /// Do not run pymdp.
+        #[arg(long)]
+        no_pymdp: bool,
+    },
+}
+
+fn run(cli: Cli) -> actinf::Result<()> {
+    match cli.command {
+        Command::Bench { which } => match which {
+            BenchCommand::Pomdp {
+                runs,
+                dir,
+                script,
+                models,
+                no_pymdp,
+            } => {
+                use actinf::planning::discrete::bench::{BenchOptions, run_bench};
+                let mut opts = BenchOptions {
+                    dir,
+                    runs,
+                    with_pymdp: !no_pymdp,
+                    script,
+                    ..BenchOptions::default()
+                };
+                if let Some(m) = models {
+                    opts.models = m;
+                }
+                print!("{}", run_bench(&opts)?);
+                Ok(())
+            }
+        },
+    }
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

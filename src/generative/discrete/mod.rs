@@ -20,6 +20,7 @@
 pub mod json;
 pub mod model;
 pub mod tensor;
+pub mod traits;
 
 pub use model::{DiscreteModel, ModelSpec, NORM_TOL};
 pub use tensor::Tensor;

@@ -24,8 +24,10 @@
 //! assert!((post.free_energy.total() + (0.5f64 * 1.1).ln()).abs() < 1e-12);
 //! ```
 
+pub mod adapter;
 pub mod fpi;
 pub mod hmm;
+pub mod learning;
 pub mod likelihood;
 pub mod mmp;
 

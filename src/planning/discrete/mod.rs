@@ -24,11 +24,14 @@
 //! assert!((post.ledgers[1].efe() + 2.0).abs() < 1e-12); // G = -neg_efe
 //! ```
 
+pub mod adapter;
+pub mod bench;
 pub mod dirichlet;
 pub mod efe;
 pub mod policies;
 pub mod posterior;
 pub mod replay;
+pub mod sophisticated;
 
 pub use efe::{EfeEvaluator, EfeLedger, EfeOptions, ParamInfoGainForm, UtilityForm};
 pub use policies::Policies;
