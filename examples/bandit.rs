@@ -162,8 +162,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     and the agent gambles at once - exploitation.
   * Sophisticated inference reasons 'if the hint says left, I will then go left', so it
     sees the pragmatic value of information too and keeps asking for the hint at much
-    higher stakes - and wins about as often per trial as the gambling agent, though it
-    collects reward on one step instead of two.
+    higher stakes (up to rs ~ 6 here).
+  * Wins per trial favour the gambler simply because it draws twice; the hinted agent's
+    single draw comes from the better arm (p = 0.8), a gamble's first draw is a coin flip.
+    Which behaviour is better is not fixed: the preferences C set the exchange rate
+    between information and reward.
   * Both planners share everything else: the same model, the same FPI belief updates and
     the same generic Agent loop; only the PolicyEvaluator differs."
     );

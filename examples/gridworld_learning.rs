@@ -2,7 +2,7 @@
 //! information gain, "novelty"), then using it to reach a goal.
 //!
 //! The agent always knows where it is (`A` = identity) but starts with no idea what its
-//! five actions (up, down, left, right, stay) do: Dirichlet counts `pB = 0.1` everywhere,
+//! five actions (up, down, left, right, stay) do: Dirichlet counts `pB = 0.01` everywhere,
 //! so `B = E[pB]` is uniform. After every move it updates `pB ← pB + q_t ⊗ q_{t−1} ⊗ u`
 //! (pymdp's `update_state_likelihood_dirichlet`) and `B ← E[pB]`.
 //!
@@ -48,7 +48,7 @@ fn naive_model(goal_pref: bool) -> actinf::Result<DiscreteModel> {
     for s in 0..ns {
         a.set(&[s, s], 1.0);
     }
-    let pb = Tensor::filled(vec![ns, ns, MOVES.len()], 0.1);
+    let pb = Tensor::filled(vec![ns, ns, MOVES.len()], 0.01);
     let b = Tensor::filled(vec![ns, ns, MOVES.len()], 1.0 / ns as f64);
     let c = if goal_pref {
         (0..ns)
@@ -139,7 +139,7 @@ fn explore(curious: bool, steps: usize, seed: u64) -> actinf::Result<(DiscreteMo
     Ok((agent.model, log))
 }
 
-/// Goal seeking with a given `B`: moves until the far corner or `max_steps`.
+/// Goal seeking from a given `B` (still learning): moves until the far corner or `max_steps`.
 fn seek_goal(b: &Tensor, pb: &Tensor, max_steps: usize) -> actinf::Result<Option<usize>> {
     let mut model = naive_model(true)?;
     model.b = vec![b.clone()];
@@ -154,7 +154,10 @@ fn seek_goal(b: &Tensor, pb: &Tensor, max_steps: usize) -> actinf::Result<Option
             return Ok(Some(t));
         }
         let step = agent.step(&vec![s], &mut [])?;
-        s = true_next(s, step.action[0]);
+        let s2 = true_next(s, step.action[0]);
+        // it keeps learning while it seeks the goal
+        learn_step(&mut agent.model, s, s2, step.action[0])?;
+        s = s2;
     }
     Ok((s == goal).then_some(max_steps))
 }
@@ -176,11 +179,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("\nafter {steps} moves: curious {qc}/{cols} columns right (mean TV distance {tvc:.3}),");
     println!("                   random  {qr}/{cols} columns right (mean TV distance {tvr:.3})");
 
-    println!("\nGoal seeking (far corner, C = -distance), 2-step policies, at most 20 moves:");
+    println!("\nGoal seeking (far corner, C = -distance), 2-step policies, learning on the way, at most 60 moves:");
     let naive = naive_model(false)?;
     for (name, m) in [("naive B", &naive), ("random explorer's B", &random), ("curious explorer's B", &curious)] {
         let pb = &m.pb.as_ref().expect("pB")[0];
-        let r = seek_goal(&m.b[0], pb, 20)?;
+        let r = seek_goal(&m.b[0], pb, 60)?;
         println!(
             "  {name:<22} {}",
             r.map_or("did not reach the goal".to_string(), |t| format!("reached the goal in {t} moves"))
@@ -194,8 +197,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     more columns of B than a random walker with the same budget.
   * Each observed transition adds one count to pB; B = E[pB] sharpens from uniform towards
     the true deterministic move. Nothing is learned about moves never tried.
-  * A goal-directed agent is only as good as its model: with the uniform prior B it cannot
-    plan at all; with a learned B it walks to the goal."
+  * A goal-directed agent is only as good as its model. Moves it has never tried still
+    have a uniform B, which promises high state information gain (ln 16 nats) - far more
+    than one step of progress towards the goal is worth - so it tries them first and learns
+    on the way ('optimism under uncertainty'). The better the explored B, the fewer such
+    detours before it walks to the goal."
     );
     Ok(())
 }

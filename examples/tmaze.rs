@@ -185,7 +185,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "t", "at", "observation (loc, rew, cue)", "q(left rewd)", "max q_pi", "F", "action"
     );
     for r in &trial.rows {
-        let o = format!("{}, {}, {}", LOC[r.2[0]], REW[r.2[1]], CUE[r.2[2]]);
+        // the cue modality is a coin flip away from the cue location: show it only there
+        let cue = if r.2[0] == 3 { CUE[r.2[2]] } else { "(noise)" };
+        let o = format!("{}, {}, {}", LOC[r.2[0]], REW[r.2[1]], cue);
         println!(
             "{:>2}  {:<7} {:<28} {:>14.4} {:>8.3} {:>9.4} {:>7}",
             r.0, LOC[r.1], o, r.3, r.7, r.6, LOC[r.5]
@@ -225,7 +227,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     (epistemic value, about ln 2 nats).
   * At t=1 the cue collapses q(left rewarded) to ~0 or ~1 - the jump in the plot.
   * From then on the agent is certain, and pragmatic value (C = +3 for reward) takes it to
-    the rewarded arm, where it stays. Free energy F is lowest when observations are expected.
+    the rewarded arm, where it stays.
+  * F is the surprise -ln p(o) of each observation (exact Bayes, one state per factor
+    given the location). It stays near ln 2 because away from the cue the cue modality is
+    a coin flip; in the rewarded arm the reward adds only -ln 0.98.
   * Sophisticated inference looks further ahead ('if I see the cue, then I will ...'), so it
     values the cue even more than the fixed 2-step policies do."
     );
