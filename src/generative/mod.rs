@@ -44,6 +44,8 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+pub mod discrete;
+
 use crate::Result;
 use rand::Rng;
 pub mod discrete;

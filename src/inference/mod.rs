@@ -12,6 +12,8 @@
 //! assert!((f.total() - 1.5).abs() < 1e-15);
 //! ```
 
+pub mod discrete;
+
 use crate::Result;
 use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
