@@ -11,7 +11,7 @@ use crate::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::{E, PI};
 
-/// Number of jackknife groups used for the standard errors.
+/// Default number of jackknife groups used for the standard errors.
 pub const JACKKNIFE_GROUPS: usize = 20;
 
 /// Monte-Carlo EFE with moment-matched Gaussians (estimator (a)).
@@ -24,21 +24,35 @@ pub const JACKKNIFE_GROUPS: usize = 20;
 /// `= ½(ln det S_oo − ln det S_{o|x})` (the Gaussian mutual information), and
 /// risk `KL[N(m_o, S_oo) ‖ p̃(o)]` or `KL[N(m_x, S_xx) ‖ p̃(x)]`; utility
 /// `= −risk − H[q(o)]` (see [`crate::planning::gaussian_efe`]). Needs
-/// `N ≥ max(2·20, 2(n + m + 1))` samples. Standard errors: delete-a-group
-/// jackknife over 20 groups (trajectory `i` in group `i mod 20`), which also
-/// covers the correlation of the terms across the horizon.
+/// `N ≥ max(2·G, 2(n + m + 1))` samples. Standard errors: delete-a-group
+/// jackknife over `G` groups (default [`JACKKNIFE_GROUPS`]; trajectory `i` in
+/// group `i mod G`), which also covers the correlation of the terms across
+/// the horizon. Cost per policy: `O(N H (n+m)²)` for the moments plus
+/// `O(G H (n+m)³)` for the jackknife replicates.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MomentMatched {
     /// Sample size and seeding.
     pub config: MonteCarloConfig,
     /// The preferred Gaussian over outcomes or states.
     pub preference: GaussianPreference,
+    /// Jackknife groups `G ≥ 2` for the standard errors.
+    pub groups: usize,
 }
 
 impl MomentMatched {
     /// A moment-matching evaluator.
     pub fn new(config: MonteCarloConfig, preference: GaussianPreference) -> Self {
-        Self { config, preference }
+        Self {
+            config,
+            preference,
+            groups: JACKKNIFE_GROUPS,
+        }
+    }
+
+    /// Sets the number of jackknife groups (fewer groups: cheaper, noisier SEs).
+    pub fn with_jackknife_groups(mut self, groups: usize) -> Self {
+        self.groups = groups;
+        self
     }
 }
 
@@ -172,7 +186,12 @@ where
             }
             _ => {}
         }
-        let g = JACKKNIFE_GROUPS;
+        let g = self.groups;
+        if g < 2 {
+            return Err(Error::Config(format!(
+                "the jackknife needs at least 2 groups, got {g}"
+            )));
+        }
         check_samples(n_samples, (2 * g).max(2 * (n + m + 1)), "moment matching")?;
         let h = policy.len();
         let mut shifts = Vec::with_capacity(h);
