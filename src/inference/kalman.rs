@@ -132,6 +132,49 @@ fn update(model: &LinearGaussian, prior: &Gaussian, o: &DVector<f64>) -> Result<
 }
 
 impl Kalman {
+    /// The Kalman gain `K = Σ⁻ Cᵀ S⁻¹` for a fully observed step from the
+    /// predictive prior (state-dependent `R` read at `μ⁻`).
+    pub fn gain(&self, model: &LinearGaussian, prior: &Gaussian) -> Result<DMatrix<f64>> {
+        model.check_belief(prior)?;
+        let c = model.c();
+        let s = c * prior.cov() * c.transpose() + model.noise().at(prior.mean());
+        let s_l = cholesky_lower(&((&s + s.transpose()) * 0.5), "innovation covariance S")?;
+        Ok(nalgebra::Cholesky::pack_dirty(s_l)
+            .solve(&(c * prior.cov()))
+            .transpose())
+    }
+
+    /// Steady-state gain and posterior covariance: iterate
+    /// `Σ⁻ = A Σ Aᵀ + Q`, `K = Σ⁻ Cᵀ S⁻¹`, `Σ ← (I − K C) Σ⁻` from `cov0` until
+    /// successive posterior covariances agree entrywise within `tol`
+    /// (cpomdp's `steady_state=True` rule, `R` read at `mean`); errors with
+    /// [`Error::Numerical`] if that takes more than `max_iter` iterations.
+    pub fn steady_state(
+        &self,
+        model: &LinearGaussian,
+        mean: &DVector<f64>,
+        cov0: &DMatrix<f64>,
+        tol: f64,
+        max_iter: usize,
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>)> {
+        let n = model.state_dim();
+        let mut cov = crate::belief::gaussian::check_symmetric(cov0, n, "initial covariance")?;
+        for _ in 0..max_iter {
+            let pred = model.a() * &cov * model.a().transpose() + model.q();
+            let pred = Gaussian::new(mean.clone(), (&pred + pred.transpose()) * 0.5)?;
+            let k = self.gain(model, &pred)?;
+            let next = (DMatrix::identity(n, n) - &k * model.c()) * pred.cov();
+            let done = (&next - &cov).amax() <= tol;
+            cov = next;
+            if done {
+                return Ok((k, cov));
+            }
+        }
+        Err(Error::Numerical(format!(
+            "steady-state Kalman covariance did not converge to {tol} in {max_iter} iterations"
+        )))
+    }
+
     /// `−ln p(o | prior) = −ln N(o_obs; C μ⁻, S)` over the observed entries
     /// (0 for an all-missing observation).
     pub fn neg_log_evidence(
