@@ -159,6 +159,21 @@ impl LinearGaussian {
                     n,
                 )?;
             }
+            ObservationNoise::BeaconSaturatingDiag {
+                base,
+                scale,
+                beacon,
+                width,
+            } => {
+                ObservationNoise::beacon_saturating_diag(
+                    base.clone(),
+                    scale.clone(),
+                    beacon.clone(),
+                    *width,
+                    m,
+                    n,
+                )?;
+            }
         }
         if prior.dim() != n {
             return Err(Error::Shape {

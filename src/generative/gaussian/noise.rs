@@ -35,6 +35,20 @@ pub enum ObservationNoise {
         /// The beacon position in state space (n).
         beacon: DVector<f64>,
     },
+    /// `R(x) = diag(base + scale · (1 − exp(−‖x − beacon‖² / (2 width²))))`: a
+    /// sensor sharp within about `width` of the beacon and uniformly poor far
+    /// from it (so, unlike the quadratic sensor, it does not pull a
+    /// pragmatic agent toward the beacon once it is far away).
+    BeaconSaturatingDiag {
+        /// Noise variance at the beacon (m, > 0).
+        base: DVector<f64>,
+        /// Extra variance far from the beacon (m, ≥ 0).
+        scale: DVector<f64>,
+        /// The beacon position in state space (n).
+        beacon: DVector<f64>,
+        /// The sensor's range (> 0).
+        width: f64,
+    },
 }
 
 impl ObservationNoise {
@@ -91,62 +105,94 @@ impl ObservationNoise {
         })
     }
 
+    /// A validated saturating beacon sensor (see
+    /// [`ObservationNoise::BeaconSaturatingDiag`]).
+    pub fn beacon_saturating_diag(
+        base: DVector<f64>,
+        scale: DVector<f64>,
+        beacon: DVector<f64>,
+        width: f64,
+        m: usize,
+        n: usize,
+    ) -> Result<Self> {
+        if !(width.is_finite() && width > 0.0) {
+            return Err(Error::InvalidValue {
+                what: "beacon sensor width".into(),
+                index: String::new(),
+                value: width.to_string(),
+                reason: "width must be finite and > 0".into(),
+            });
+        }
+        match Self::beacon_quadratic_diag(base, scale, beacon, m, n)? {
+            Self::BeaconQuadraticDiag {
+                base,
+                scale,
+                beacon,
+            } => Ok(Self::BeaconSaturatingDiag {
+                base,
+                scale,
+                beacon,
+                width,
+            }),
+            _ => unreachable!("beacon_quadratic_diag returns that variant"),
+        }
+    }
+
+    /// The diagonal of `R(x)` for the diagonal sensors (`None` for a constant `R`).
+    pub fn variances_at(&self, x: &DVector<f64>) -> Option<DVector<f64>> {
+        match self {
+            Self::Constant { .. } => None,
+            Self::BeaconQuadraticDiag {
+                base,
+                scale,
+                beacon,
+            } => Some(base + scale * (x - beacon).norm_squared()),
+            Self::BeaconSaturatingDiag {
+                base,
+                scale,
+                beacon,
+                width,
+            } => {
+                let d2 = (x - beacon).norm_squared();
+                Some(base + scale * (1.0 - (-d2 / (2.0 * width * width)).exp()))
+            }
+        }
+    }
+
     /// Whether `R` does not depend on the state.
     pub fn is_constant(&self) -> bool {
         matches!(self, Self::Constant { .. })
     }
 
-    fn beacon_var(base: &DVector<f64>, scale: &DVector<f64>, d2: f64) -> DVector<f64> {
-        base + scale * d2
-    }
-
     /// `R(x)`.
     pub fn at(&self, x: &DVector<f64>) -> DMatrix<f64> {
-        match self {
-            Self::Constant { r, .. } => r.clone(),
-            Self::BeaconQuadraticDiag {
-                base,
-                scale,
-                beacon,
-            } => DMatrix::from_diagonal(&Self::beacon_var(base, scale, (x - beacon).norm_squared())),
+        match (self, self.variances_at(x)) {
+            (Self::Constant { r, .. }, _) => r.clone(),
+            (_, v) => DMatrix::from_diagonal(&v.expect("diagonal sensor")),
         }
     }
 
     /// `ln det R(x)`.
     pub fn ln_det_at(&self, x: &DVector<f64>) -> f64 {
-        match self {
-            Self::Constant { ln_det, .. } => *ln_det,
-            Self::BeaconQuadraticDiag {
-                base,
-                scale,
-                beacon,
-            } => Self::beacon_var(base, scale, (x - beacon).norm_squared())
-                .iter()
-                .map(|v| v.ln())
-                .sum(),
+        match (self, self.variances_at(x)) {
+            (Self::Constant { ln_det, .. }, _) => *ln_det,
+            (_, v) => v.expect("diagonal sensor").iter().map(|v| v.ln()).sum(),
         }
     }
 
     /// A lower factor `L(x)` with `R(x) = L Lᵀ` (for sampling).
     pub fn chol_at(&self, x: &DVector<f64>) -> DMatrix<f64> {
-        match self {
-            Self::Constant { chol, .. } => chol.clone(),
-            Self::BeaconQuadraticDiag { .. } => self.at(x).map(f64::sqrt),
+        match (self, self.variances_at(x)) {
+            (Self::Constant { chol, .. }, _) => chol.clone(),
+            (_, v) => DMatrix::from_diagonal(&v.expect("diagonal sensor").map(f64::sqrt)),
         }
     }
 
-    /// `v ↦ L(x) v` without forming `L` for the diagonal sensor (sampling hot path).
+    /// `z ↦ L(x) z` without forming `L` for the diagonal sensors (sampling hot path).
     pub fn scale_noise(&self, x: &DVector<f64>, z: DVector<f64>) -> DVector<f64> {
-        match self {
-            Self::Constant { chol, .. } => chol * z,
-            Self::BeaconQuadraticDiag {
-                base,
-                scale,
-                beacon,
-            } => {
-                let v = Self::beacon_var(base, scale, (x - beacon).norm_squared());
-                z.component_mul(&v.map(f64::sqrt))
-            }
+        match (self, self.variances_at(x)) {
+            (Self::Constant { chol, .. }, _) => chol * z,
+            (_, v) => z.component_mul(&v.expect("diagonal sensor").map(f64::sqrt)),
         }
     }
 
@@ -154,19 +200,15 @@ impl ObservationNoise {
     pub fn ln_density_residual(&self, x: &DVector<f64>, residual: &DVector<f64>) -> f64 {
         let m = residual.len() as f64;
         let ln2pi = (2.0 * std::f64::consts::PI).ln();
-        match self {
-            Self::Constant { chol, ln_det, .. } => {
+        match (self, self.variances_at(x)) {
+            (Self::Constant { chol, ln_det, .. }, _) => {
                 let y = chol
                     .solve_lower_triangular(residual)
                     .expect("validated Cholesky factor");
                 -0.5 * (m * ln2pi + ln_det + y.norm_squared())
             }
-            Self::BeaconQuadraticDiag {
-                base,
-                scale,
-                beacon,
-            } => {
-                let v = Self::beacon_var(base, scale, (x - beacon).norm_squared());
+            (_, v) => {
+                let v = v.expect("diagonal sensor");
                 let mut s = m * ln2pi;
                 for i in 0..v.len() {
                     s += v[i].ln() + residual[i] * residual[i] / v[i];
