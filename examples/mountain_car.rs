@@ -12,13 +12,15 @@
 //! Run: `cargo run --release --example mountain_car [out.svg]`
 //! (default `out/mountain_car.svg`).
 
+#[path = "common/mountain_car.rs"]
+mod mountain_car;
 #[path = "common/svg.rs"]
 mod svg;
 
+use mountain_car::{ENGINE_FORCE_LIMIT, Ekf, GOAL, physics, standard_model};
+
 use actinf::agent::Agent;
-use actinf::belief::{Gaussian, KlDivergence};
-use actinf::generative::{GenerativeModel, ObservationVector, SampleModel, StateVector};
-use actinf::inference::{FreeEnergy, Inference, Posterior};
+use actinf::belief::Gaussian;
 use actinf::planning::Planner;
 use actinf::planning::gaussian_efe::GaussianPreference;
 use actinf::planning::monte_carlo::{MomentMatched, MonteCarloConfig};
@@ -28,126 +30,7 @@ use nalgebra::{DMatrix, DVector, dvector};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
-const ENGINE_FORCE_LIMIT: f64 = 0.04;
-const FRICTION: f64 = 0.1;
-const GOAL: [f64; 2] = [0.5, 0.0];
 const SAMPLES: usize = 40;
-
-/// Horizontal gravity component (RxInfer's `Fg`).
-fn gravity(y: f64) -> f64 {
-    if y < 0.0 {
-        0.05 * (-2.0 * y - 1.0)
-    } else {
-        let q = 1.0 + 5.0 * y * y;
-        0.05 * (-q.powf(-0.5) - y * y * q.powf(-1.5) - y.powi(4) / 16.0)
-    }
-}
-
-/// One step: `v' = v + Fg(y) − 0.1 v + 0.04 tanh(a)`, `y' = y + v'`.
-fn physics(y: f64, v: f64, a: f64) -> (f64, f64) {
-    let v2 = v + gravity(y) - FRICTION * v + ENGINE_FORCE_LIMIT * a.tanh();
-    (y + v2, v2)
-}
-
-/// The agent's model: the physics plus small Gaussian process noise, and a
-/// noisy sensor `o = x + v`.
-struct MountainCar {
-    q: DMatrix<f64>,
-    r: DMatrix<f64>,
-    prior: Gaussian,
-}
-
-impl GenerativeModel for MountainCar {
-    type State = DVector<f64>;
-    type Observation = DVector<f64>;
-    type Action = DVector<f64>;
-    type Belief = Gaussian;
-    type ObservationBelief = Gaussian;
-
-    fn prior(&self) -> Gaussian {
-        self.prior.clone()
-    }
-
-    /// Extended-Kalman prediction: the mean through the physics, the
-    /// covariance through its Jacobian (gravity slope by central difference).
-    fn predict(&self, b: &Gaussian, u: &DVector<f64>) -> Result<Gaussian> {
-        self.check_action(u)?;
-        let (y, v) = (b.mean()[0], b.mean()[1]);
-        let (y2, v2) = physics(y, v, u[0]);
-        let h = 1e-6;
-        let dg = (gravity(y + h) - gravity(y - h)) / (2.0 * h);
-        let dv_dy = dg;
-        let dv_dv = 1.0 - FRICTION;
-        let j = DMatrix::from_row_slice(2, 2, &[1.0 + dv_dy, dv_dv, dv_dy, dv_dv]);
-        let cov = &j * b.cov() * j.transpose() + &self.q;
-        Gaussian::new(dvector![y2, v2], (&cov + cov.transpose()) * 0.5)
-    }
-
-    fn predict_observation(&self, b: &Gaussian) -> Result<Gaussian> {
-        Gaussian::new(b.mean().clone(), b.cov() + &self.r)
-    }
-}
-
-impl SampleModel for MountainCar {
-    fn sample_state<R: Rng + ?Sized>(&self, b: &Gaussian, rng: &mut R) -> DVector<f64> {
-        use rand::distr::Distribution;
-        b.sample(rng)
-    }
-    fn sample_transition<R: Rng + ?Sized>(
-        &self,
-        x: &DVector<f64>,
-        u: &DVector<f64>,
-        rng: &mut R,
-    ) -> DVector<f64> {
-        let (y, v) = physics(x[0], x[1], u[0]);
-        let (z0, z1): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
-        dvector![y + self.q[(0, 0)].sqrt() * z0, v + self.q[(1, 1)].sqrt() * z1]
-    }
-    fn sample_observation<R: Rng + ?Sized>(&self, x: &DVector<f64>, rng: &mut R) -> DVector<f64> {
-        let (z0, z1): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
-        dvector![x[0] + self.r[(0, 0)].sqrt() * z0, x[1] + self.r[(1, 1)].sqrt() * z1]
-    }
-    fn check_action(&self, u: &DVector<f64>) -> Result<()> {
-        if u.len() != 1 || !u[0].is_finite() {
-            return Err(Error::InvalidValue {
-                what: "mountain-car action".into(),
-                index: "[0]".into(),
-                value: format!("{u:?}"),
-                reason: "one finite engine command".into(),
-            });
-        }
-        Ok(())
-    }
-}
-
-impl StateVector for MountainCar {
-    fn state_vector(&self, s: &DVector<f64>) -> DVector<f64> {
-        s.clone()
-    }
-}
-impl ObservationVector for MountainCar {
-    fn observation_vector(&self, o: &DVector<f64>) -> DVector<f64> {
-        o.clone()
-    }
-}
-
-/// Kalman update for the identity sensor `o = x + v`, with its free-energy ledger.
-struct Ekf;
-
-impl Inference<MountainCar> for Ekf {
-    fn infer(&self, m: &MountainCar, prior: &Gaussian, o: &DVector<f64>) -> Result<Posterior<Gaussian>> {
-        let s = prior.cov() + &m.r;
-        let k = prior.cov() * s.clone().try_inverse().ok_or(Error::Numerical("S".into()))?;
-        let mean = prior.mean() + &k * (o - prior.mean());
-        let cov = (DMatrix::identity(2, 2) - &k) * prior.cov();
-        let post = Gaussian::new(mean, (&cov + cov.transpose()) * 0.5)?;
-        let noise = Gaussian::new(o.clone(), m.r.clone())?;
-        let complexity = post.kl_divergence(prior)?;
-        // E_q ln N(o; x, R) = −cross-entropy of q against N(o, R).
-        let accuracy = -post.cross_entropy(&noise)?;
-        Ok(Posterior { belief: post, free_energy: FreeEnergy { complexity, accuracy }, iterations: 1 })
-    }
-}
 
 /// Two-phase plans: engine level l₁ for K steps, then l₂ for the rest of the
 /// horizon (levels are `tanh(a)`; the executed action is the first one, so l₁
@@ -171,13 +54,9 @@ fn main() -> Result<()> {
     let out = std::env::args().nth(1).unwrap_or_else(|| "out/mountain_car.svg".into());
     let steps = 100;
     let horizon = 30;
-    let r = DMatrix::from_diagonal(&dvector![1e-4, 1e-6]);
-    let start = dvector![-0.5, 0.0];
-    let model = MountainCar {
-        q: DMatrix::from_diagonal(&dvector![1e-6, 1e-7]),
-        r: r.clone(),
-        prior: Gaussian::new(start.clone(), DMatrix::from_diagonal(&dvector![1e-4, 1e-6]))?,
-    };
+    let model = standard_model();
+    let r = model.r.clone();
+    let start = model.prior.mean().clone();
     // Preferred states: position 0.5 ± 0.1, velocity loosely around 0.
     let goal = Gaussian::new(dvector![GOAL[0], GOAL[1]], DMatrix::from_diagonal(&dvector![1e-2, 1.0]))?;
     let evaluator = MomentMatched::new(
