@@ -93,7 +93,11 @@ fn bench_model<M>(
         g.bench_with_input(
             BenchmarkId::new("moment_matched", threads),
             &threads,
-            |b, _| b.iter(|| pool.install(|| black_box(mm.evaluate_all(model, &belief, plans).unwrap()))),
+            |b, _| {
+                b.iter(|| {
+                    pool.install(|| black_box(mm.evaluate_all(model, &belief, plans).unwrap()))
+                })
+            },
         );
         if let Some(sb) = sample_based {
             g.bench_with_input(
@@ -109,7 +113,11 @@ fn bench_model<M>(
 fn benches(c: &mut Criterion) {
     let car = mountain_car::standard_model();
     let car_plans = action_grid(&[-2.0], &[2.0], POLICIES, 30).unwrap();
-    let car_goal = Gaussian::new(dvector![0.5, 0.0], DMatrix::from_diagonal(&dvector![1e-2, 1.0])).unwrap();
+    let car_goal = Gaussian::new(
+        dvector![0.5, 0.0],
+        DMatrix::from_diagonal(&dvector![1e-2, 1.0]),
+    )
+    .unwrap();
     bench_model(c, "mountain_car", &car, &car_plans, car_goal, None);
     let lg = linear_gaussian();
     let lg_plans = action_grid(&[-1.0], &[1.0], POLICIES, 10).unwrap();

@@ -52,7 +52,11 @@ impl SampleModel for Room {
         q.sample(rng)[0]
     }
     fn sample_transition<R: Rng + ?Sized>(&self, t: &f64, u: &f64, rng: &mut R) -> f64 {
-        let door = if rng.random::<f64>() < 0.15 { -3.0 } else { 0.0 };
+        let door = if rng.random::<f64>() < 0.15 {
+            -3.0
+        } else {
+            0.0
+        };
         drift(*t, *u) + door + 0.2 * rng.sample::<f64, _>(rand_distr::StandardNormal)
     }
     fn sample_observation<R: Rng + ?Sized>(&self, t: &f64, rng: &mut R) -> f64 {
@@ -91,19 +95,36 @@ fn main() -> Result<()> {
     let efe = evaluator.evaluate_all(&model, &belief, &plans)?;
     let mut order: Vec<usize> = (0..plans.len()).collect();
     order.sort_by(|a, b| efe[*a].total().total_cmp(&efe[*b].total()));
-    println!("Room at 17 °C (sd 1), preferred reading 21 °C; {} plans of 4 heater settings,", plans.len());
+    println!(
+        "Room at 17 °C (sd 1), preferred reading 21 °C; {} plans of 4 heater settings,",
+        plans.len()
+    );
     println!("each scored from 400 sampled futures (door openings included).");
     println!();
-    println!("{:<22} {:>16} {:>10} {:>12}", "plan (power per step)", "G ± s.e.", "risk", "ambiguity");
+    println!(
+        "{:<22} {:>16} {:>10} {:>12}",
+        "plan (power per step)", "G ± s.e.", "risk", "ambiguity"
+    );
     for &i in order.iter().take(5).chain(order.iter().rev().take(2)) {
         let e = &efe[i];
         let se = e.std_error.expect("Monte-Carlo standard errors");
-        println!("{:<22} {:>9.2} ± {:<5.2} {:>10.2} {:>12.2}", format!("{:?}", plans[i].actions()), e.total(), se.total, e.risk, e.ambiguity);
+        println!(
+            "{:<22} {:>9.2} ± {:<5.2} {:>10.2} {:>12.2}",
+            format!("{:?}", plans[i].actions()),
+            e.total(),
+            se.total,
+            e.risk,
+            e.ambiguity
+        );
     }
     println!();
-    println!("What to notice: the user wrote only the model (sampling, likelihood and its entropy)");
+    println!(
+        "What to notice: the user wrote only the model (sampling, likelihood and its entropy)"
+    );
     println!("and a preference; the generic evaluator did the rest, including standard errors.");
-    println!("Plans whose G differ by less than ~2 s.e. are not distinguishable at this sample size —");
+    println!(
+        "Plans whose G differ by less than ~2 s.e. are not distinguishable at this sample size —"
+    );
     println!("raise the sample count to separate them. Ambiguity is the same for every plan here");
     println!("(the thermometer is equally noisy everywhere), so the ranking is all risk.");
     Ok(())

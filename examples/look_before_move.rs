@@ -125,7 +125,10 @@ where
     let dist = |p: &[f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
     Ok(Episode {
         final_error: dist(path.last().expect("non-empty"), GOAL),
-        closest_to_beacon: path.iter().map(|p| dist(p, BEACON)).fold(f64::INFINITY, f64::min),
+        closest_to_beacon: path
+            .iter()
+            .map(|p| dist(p, BEACON))
+            .fold(f64::INFINITY, f64::min),
         path,
         belief_sd,
         belief_error,
@@ -133,19 +136,32 @@ where
 }
 
 fn main() -> Result<()> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "out/look_before_move.svg".into());
-    let goal = Gaussian::new(dvector![GOAL[0], GOAL[1]], DMatrix::identity(2, 2) * PREF_VAR)?;
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "out/look_before_move.svg".into());
+    let goal = Gaussian::new(
+        dvector![GOAL[0], GOAL[1]],
+        DMatrix::identity(2, 2) * PREF_VAR,
+    )?;
     let full = || {
         GaussianEfe::new(GaussianPreference::Outcomes(goal.clone()))
             .with_horizon_belief(HorizonBelief::OpenLoop)
     };
-    let episodes: u64 = std::env::var("EPISODES").ok().and_then(|v| v.parse().ok()).unwrap_or(20);
+    let episodes: u64 = std::env::var("EPISODES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
     let mut summary = Vec::new();
     let mut example_paths = Vec::new();
     for (label, epistemic) in [("full EFE", true), ("pragmatic only", false)] {
-        let (mut err, mut near, mut sd, mut berr) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let (mut err, mut near, mut sd, mut berr) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for seed in 0..episodes {
-            let ep = if epistemic { run(full(), seed)? } else { run(PragmaticOnly(full()), seed)? };
+            let ep = if epistemic {
+                run(full(), seed)?
+            } else {
+                run(PragmaticOnly(full()), seed)?
+            };
             err.push(ep.final_error);
             near.push(ep.closest_to_beacon);
             sd.push(ep.belief_sd);
@@ -158,8 +174,13 @@ fn main() -> Result<()> {
         let (me, se) = actinf::math::mean_and_std_error(&err);
         summary.push((label, me, se, mean(&near), mean(&sd), mean(&berr)));
     }
-    println!("Look before you move — point mass, sensor sharp near the beacon at {BEACON:?}, goal {GOAL:?}");
-    println!("{episodes} episodes × {STEPS} steps, {} two-phase plans, horizon {HORIZON}", policies().len());
+    println!(
+        "Look before you move — point mass, sensor sharp near the beacon at {BEACON:?}, goal {GOAL:?}"
+    );
+    println!(
+        "{episodes} episodes × {STEPS} steps, {} two-phase plans, horizon {HORIZON}",
+        policies().len()
+    );
     println!();
     println!(
         "{:<16} {:>22} {:>18} {:>16} {:>16}",
@@ -169,30 +190,80 @@ fn main() -> Result<()> {
         println!("{label:<16} {me:>14.3} ± {se:.3} {near:>18.3} {sd:>16.3} {be:>16.3}");
     }
     for (label, path) in &example_paths {
-        let pts: Vec<String> = path.iter().step_by(2).map(|p| format!("({:.1},{:.1})", p[0], p[1])).collect();
+        let pts: Vec<String> = path
+            .iter()
+            .step_by(2)
+            .map(|p| format!("({:.1},{:.1})", p[0], p[1]))
+            .collect();
         println!("episode 0, {label:<14}: {}", pts.join(" "));
     }
     println!();
     println!("What to notice: the only difference between the two agents is the information-gain");
-    println!("term ½ ln det S − ½ ln det R, yet their paths differ: the full-EFE agent bends toward");
-    println!("the beacon (closest approach ~0.3 vs ~1.6) while it is uncertain, because that is where");
-    println!("an observation is worth the most, and it ends with a tighter belief. Looking is not free:");
-    println!("the detour costs steps, some episodes linger at the beacon (open-loop EFE keeps valuing");
+    println!(
+        "term ½ ln det S − ½ ln det R, yet their paths differ: the full-EFE agent bends toward"
+    );
+    println!(
+        "the beacon (closest approach ~0.3 vs ~1.6) while it is uncertain, because that is where"
+    );
+    println!(
+        "an observation is worth the most, and it ends with a tighter belief. Looking is not free:"
+    );
+    println!(
+        "the detour costs steps, some episodes linger at the beacon (open-loop EFE keeps valuing"
+    );
     println!("its sharp sensor), and the Kalman filter's plug-in R(μ) is optimistic near a sharp");
-    println!("sensor (|belief − x| above the belief sd), so its final error to the goal is not smaller");
-    println!("here. Try SENSOR_FAR_VAR, SENSOR_RANGE, PREF_VAR and HORIZON to see the trade-off move.");
-    let xs: Vec<Vec<f64>> = example_paths.iter().map(|(_, p)| p.iter().map(|q| q[0]).collect()).collect();
-    let ys: Vec<Vec<f64>> = example_paths.iter().map(|(_, p)| p.iter().map(|q| q[1]).collect()).collect();
-    svg::write_panels(&out, &[
-        svg::Panel { title: "x position (episode 0)", series: vec![
-            svg::Series { label: example_paths[0].0, colour: "#1f77b4", values: &xs[0] },
-            svg::Series { label: example_paths[1].0, colour: "#d62728", values: &xs[1] }],
-            hlines: vec![(GOAL[0], "goal x"), (BEACON[0], "beacon x")] },
-        svg::Panel { title: "y position (episode 0)", series: vec![
-            svg::Series { label: example_paths[0].0, colour: "#1f77b4", values: &ys[0] },
-            svg::Series { label: example_paths[1].0, colour: "#d62728", values: &ys[1] }],
-            hlines: vec![(GOAL[1], "goal y"), (BEACON[1], "beacon y")] },
-    ]).map_err(|e| Error::io(&out, e))?;
+    println!(
+        "sensor (|belief − x| above the belief sd), so its final error to the goal is not smaller"
+    );
+    println!(
+        "here. Try SENSOR_FAR_VAR, SENSOR_RANGE, PREF_VAR and HORIZON to see the trade-off move."
+    );
+    let xs: Vec<Vec<f64>> = example_paths
+        .iter()
+        .map(|(_, p)| p.iter().map(|q| q[0]).collect())
+        .collect();
+    let ys: Vec<Vec<f64>> = example_paths
+        .iter()
+        .map(|(_, p)| p.iter().map(|q| q[1]).collect())
+        .collect();
+    svg::write_panels(
+        &out,
+        &[
+            svg::Panel {
+                title: "x position (episode 0)",
+                series: vec![
+                    svg::Series {
+                        label: example_paths[0].0,
+                        colour: "#1f77b4",
+                        values: &xs[0],
+                    },
+                    svg::Series {
+                        label: example_paths[1].0,
+                        colour: "#d62728",
+                        values: &xs[1],
+                    },
+                ],
+                hlines: vec![(GOAL[0], "goal x"), (BEACON[0], "beacon x")],
+            },
+            svg::Panel {
+                title: "y position (episode 0)",
+                series: vec![
+                    svg::Series {
+                        label: example_paths[0].0,
+                        colour: "#1f77b4",
+                        values: &ys[0],
+                    },
+                    svg::Series {
+                        label: example_paths[1].0,
+                        colour: "#d62728",
+                        values: &ys[1],
+                    },
+                ],
+                hlines: vec![(GOAL[1], "goal y"), (BEACON[1], "beacon y")],
+            },
+        ],
+    )
+    .map_err(|e| Error::io(&out, e))?;
     println!("paths written to {out}");
     Ok(())
 }

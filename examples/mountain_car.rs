@@ -51,14 +51,19 @@ fn policies(horizon: usize) -> Vec<ActionPlan<DVector<f64>>> {
 }
 
 fn main() -> Result<()> {
-    let out = std::env::args().nth(1).unwrap_or_else(|| "out/mountain_car.svg".into());
+    let out = std::env::args()
+        .nth(1)
+        .unwrap_or_else(|| "out/mountain_car.svg".into());
     let steps = 100;
     let horizon = 30;
     let model = standard_model();
     let r = model.r.clone();
     let start = model.prior.mean().clone();
     // Preferred states: position 0.5 ± 0.1, velocity loosely around 0.
-    let goal = Gaussian::new(dvector![GOAL[0], GOAL[1]], DMatrix::from_diagonal(&dvector![1e-2, 1.0]))?;
+    let goal = Gaussian::new(
+        dvector![GOAL[0], GOAL[1]],
+        DMatrix::from_diagonal(&dvector![1e-2, 1.0]),
+    )?;
     let evaluator = MomentMatched::new(
         MonteCarloConfig::new(SAMPLES, 1).with_common_random_numbers(true),
         GaussianPreference::States(goal),
@@ -106,45 +111,114 @@ fn main() -> Result<()> {
     }
     let elapsed = t0.elapsed().as_secs_f64();
 
-    println!("Mountain car (RxInfer physics: engine 0.04·tanh(a), friction 0.1, gravity profile of the example)");
-    println!("start (-0.5, 0), goal position {} — {} plans × {SAMPLES} trajectories × horizon {horizon}", GOAL[0], plans.len());
+    println!(
+        "Mountain car (RxInfer physics: engine 0.04·tanh(a), friction 0.1, gravity profile of the example)"
+    );
+    println!(
+        "start (-0.5, 0), goal position {} — {} plans × {SAMPLES} trajectories × horizon {horizon}",
+        GOAL[0],
+        plans.len()
+    );
     println!();
     let naive_max = naive_y.iter().cloned().fold(f64::MIN, f64::max);
-    println!("naive full throttle : max position {naive_max:.3}, final {:.3}  → {}", naive_y[steps],
-        if naive_max >= GOAL[0] - 0.05 { "reached" } else { "FAILS (engine weaker than the slope)" });
+    println!(
+        "naive full throttle : max position {naive_max:.3}, final {:.3}  → {}",
+        naive_y[steps],
+        if naive_max >= GOAL[0] - 0.05 {
+            "reached"
+        } else {
+            "FAILS (engine weaker than the slope)"
+        }
+    );
     match reached {
-        Some(t) => println!("MC-EFE agent        : within 0.1 of the goal at t = {t}, final position {:.3}, velocity {:.4}", ai_y[steps], ai_v[steps]),
-        None => println!("MC-EFE agent        : did not reach the goal (final {:.3})", ai_y[steps]),
+        Some(t) => println!(
+            "MC-EFE agent        : within 0.1 of the goal at t = {t}, final position {:.3}, velocity {:.4}",
+            ai_y[steps], ai_v[steps]
+        ),
+        None => println!(
+            "MC-EFE agent        : did not reach the goal (final {:.3})",
+            ai_y[steps]
+        ),
     }
     let min_y = ai_y.iter().cloned().fold(f64::MAX, f64::min);
-    println!("                      first swung back to {min_y:.3} (away from the goal) to gain momentum");
+    println!(
+        "                      first swung back to {min_y:.3} (away from the goal) to gain momentum"
+    );
     if let Some(g) = first_g {
-        let best_right = (0..plans.len()).filter(|i| plans[*i].actions()[0][0] > 0.0 && plans[*i].actions().iter().all(|a| a[0] > 0.0))
-            .map(|i| g[i]).fold(f64::INFINITY, f64::min);
+        let best_right = (0..plans.len())
+            .filter(|i| {
+                plans[*i].actions()[0][0] > 0.0 && plans[*i].actions().iter().all(|a| a[0] > 0.0)
+            })
+            .map(|i| g[i])
+            .fold(f64::INFINITY, f64::min);
         let best = g.iter().cloned().fold(f64::INFINITY, f64::min);
         println!();
-        println!("At t = 0: best G over all plans = {best:.1} nats; best plan that only pushes right: {best_right:.1} nats.");
+        println!(
+            "At t = 0: best G over all plans = {best:.1} nats; best plan that only pushes right: {best_right:.1} nats."
+        );
     }
-    println!("planning time {elapsed:.2} s for {steps} steps ({:.0} sampled transitions/s)",
-        (steps * plans.len() * SAMPLES * horizon) as f64 / elapsed);
-    svg::write_panels(&out, &[
-        svg::Panel { title: "position", series: vec![
-            svg::Series { label: "naive full throttle", colour: "#d62728", values: &naive_y },
-            svg::Series { label: "MC-EFE agent", colour: "#1f77b4", values: &ai_y }],
-            hlines: vec![(GOAL[0], "goal"), (-0.5, "start")] },
-        svg::Panel { title: "velocity", series: vec![
-            svg::Series { label: "naive full throttle", colour: "#d62728", values: &naive_v },
-            svg::Series { label: "MC-EFE agent", colour: "#1f77b4", values: &ai_v }],
-            hlines: vec![(0.0, "0")] },
-        svg::Panel { title: "engine force of the agent", series: vec![
-            svg::Series { label: "0.04·tanh(a)", colour: "#2ca02c", values: &ai_a }],
-            hlines: vec![(0.0, "0")] },
-    ]).map_err(|e| Error::io(&out, e))?;
+    println!(
+        "planning time {elapsed:.2} s for {steps} steps ({:.0} sampled transitions/s)",
+        (steps * plans.len() * SAMPLES * horizon) as f64 / elapsed
+    );
+    svg::write_panels(
+        &out,
+        &[
+            svg::Panel {
+                title: "position",
+                series: vec![
+                    svg::Series {
+                        label: "naive full throttle",
+                        colour: "#d62728",
+                        values: &naive_y,
+                    },
+                    svg::Series {
+                        label: "MC-EFE agent",
+                        colour: "#1f77b4",
+                        values: &ai_y,
+                    },
+                ],
+                hlines: vec![(GOAL[0], "goal"), (-0.5, "start")],
+            },
+            svg::Panel {
+                title: "velocity",
+                series: vec![
+                    svg::Series {
+                        label: "naive full throttle",
+                        colour: "#d62728",
+                        values: &naive_v,
+                    },
+                    svg::Series {
+                        label: "MC-EFE agent",
+                        colour: "#1f77b4",
+                        values: &ai_v,
+                    },
+                ],
+                hlines: vec![(0.0, "0")],
+            },
+            svg::Panel {
+                title: "engine force of the agent",
+                series: vec![svg::Series {
+                    label: "0.04·tanh(a)",
+                    colour: "#2ca02c",
+                    values: &ai_a,
+                }],
+                hlines: vec![(0.0, "0")],
+            },
+        ],
+    )
+    .map_err(|e| Error::io(&out, e))?;
     println!("traces written to {out}");
     println!();
-    println!("What to notice: the pushing-right plans look best for the first few steps (they move");
-    println!("toward the goal), but summed over the horizon the plans that first back up the left hill");
-    println!("reach the goal state and stay there, so their expected free energy is lower. Planning");
+    println!(
+        "What to notice: the pushing-right plans look best for the first few steps (they move"
+    );
+    println!(
+        "toward the goal), but summed over the horizon the plans that first back up the left hill"
+    );
+    println!(
+        "reach the goal state and stay there, so their expected free energy is lower. Planning"
+    );
     println!("through sampled futures — no linearisation of the physics — finds the swing.");
     Ok(())
 }

@@ -65,7 +65,10 @@ fn close_mat(a: &DMatrix<f64>, b: &Value, what: &str) {
 }
 
 fn load(name: &str) -> Value {
-    let path = format!("{}/tests/fixtures/cpomdp/{name}", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/tests/fixtures/cpomdp/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
     serde_json::from_str(&text).expect("fixture JSON")
 }
@@ -117,8 +120,12 @@ fn check_fixture(name: &str) {
     let evaluator = GaussianEfe::new(GaussianPreference::Outcomes(pref.clone()));
     // cpomdp's dropped constant ½(m ln 2π − ln det Λ) = −½ ln det Σ_pref + ½ m ln 2π.
     let constant = 0.5 * (m * (2.0 * std::f64::consts::PI).ln() + pref.ln_det_cov());
-    let policies: Vec<ActionPlan<DVector<f64>>> =
-        fx["policies"].as_array().unwrap().iter().map(plan).collect();
+    let policies: Vec<ActionPlan<DVector<f64>>> = fx["policies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(plan)
+        .collect();
     let mut belief = model.prior();
     let steps = fx["expected"]["steps"].as_array().unwrap();
     assert!(!steps.is_empty());
@@ -131,15 +138,31 @@ fn check_fixture(name: &str) {
         close_mat(pred.cov(), &st["predicted_cov"], &at("predicted cov"));
         let qo = model.predict_observation(&pred).unwrap();
         close_mat(qo.cov(), &st["predicted_observation_cov"], &at("S"));
-        close_mat(&model.noise().at(pred.mean()), &st["observation_noise"], &at("R"));
-        close_mat(&Kalman.gain(&model, &pred).unwrap(), &st["gain"], &at("gain"));
+        close_mat(
+            &model.noise().at(pred.mean()),
+            &st["observation_noise"],
+            &at("R"),
+        );
+        close_mat(
+            &Kalman.gain(&model, &pred).unwrap(),
+            &st["gain"],
+            &at("gain"),
+        );
         let post = Kalman.infer(&model, &pred, &o).unwrap();
         close_vec(post.belief.mean(), &st["mean"], &at("posterior mean"));
         close_mat(post.belief.cov(), &st["cov"], &at("posterior cov"));
         let f = post.free_energy;
         close(f.total(), st["free_energy"].as_f64().unwrap(), &at("F"));
-        close(f.complexity, st["complexity"].as_f64().unwrap(), &at("complexity"));
-        close(f.accuracy, st["accuracy"].as_f64().unwrap(), &at("accuracy"));
+        close(
+            f.complexity,
+            st["complexity"].as_f64().unwrap(),
+            &at("complexity"),
+        );
+        close(
+            f.accuracy,
+            st["accuracy"].as_f64().unwrap(),
+            &at("accuracy"),
+        );
         close(
             Kalman.neg_log_evidence(&model, &pred, &o).unwrap(),
             st["neg_log_evidence"].as_f64().unwrap(),
@@ -158,11 +181,27 @@ fn check_fixture(name: &str) {
                 let e = &s.efe;
                 e.check_consistency(1e-10).unwrap();
                 close(e.total() - constant, w["g"].as_f64().unwrap(), &at("g"));
-                close(-e.utility - constant, w["pragmatic"].as_f64().unwrap(), &at("pragmatic"));
-                close(e.state_info_gain, w["epistemic"].as_f64().unwrap(), &at("epistemic"));
+                close(
+                    -e.utility - constant,
+                    w["pragmatic"].as_f64().unwrap(),
+                    &at("pragmatic"),
+                );
+                close(
+                    e.state_info_gain,
+                    w["epistemic"].as_f64().unwrap(),
+                    &at("epistemic"),
+                );
                 close(e.risk, w["risk"].as_f64().unwrap(), &at("risk"));
-                close(e.ambiguity, w["ambiguity"].as_f64().unwrap(), &at("ambiguity"));
-                close(-e.utility, w["cross_entropy"].as_f64().unwrap(), &at("cross-entropy"));
+                close(
+                    e.ambiguity,
+                    w["ambiguity"].as_f64().unwrap(),
+                    &at("ambiguity"),
+                );
+                close(
+                    -e.utility,
+                    w["cross_entropy"].as_f64().unwrap(),
+                    &at("cross-entropy"),
+                );
                 close(constant, w["constant"].as_f64().unwrap(), &at("constant"));
                 if w.get("predicted_mean").is_some() {
                     close_vec(s.predicted_state.mean(), &w["predicted_mean"], &at("μ⁺"));
@@ -179,13 +218,21 @@ fn check_fixture(name: &str) {
             let g = evaluator.evaluate(&model, &post.belief, pol, 0).unwrap();
             let h = pol.len() as f64;
             let at = |x: &str| format!("{name} step {t} policy {k} {x}");
-            close(g.total() - h * constant, want["g"].as_f64().unwrap(), &at("G"));
+            close(
+                g.total() - h * constant,
+                want["g"].as_f64().unwrap(),
+                &at("G"),
+            );
             close(
                 -g.utility - h * constant,
                 want["pragmatic"].as_f64().unwrap(),
                 &at("pragmatic"),
             );
-            close(g.state_info_gain, want["epistemic"].as_f64().unwrap(), &at("epistemic"));
+            close(
+                g.state_info_gain,
+                want["epistemic"].as_f64().unwrap(),
+                &at("epistemic"),
+            );
         }
         for (k, want) in st["one_step_g_first_action"]
             .as_array()
@@ -195,7 +242,11 @@ fn check_fixture(name: &str) {
         {
             let one = ActionPlan::repeat(policies[k].actions()[0].clone(), 1).unwrap();
             let g = evaluator.evaluate(&model, &post.belief, &one, 0).unwrap();
-            close(g.total() - constant, want.as_f64().unwrap(), &at("one-step G"));
+            close(
+                g.total() - constant,
+                want.as_f64().unwrap(),
+                &at("one-step G"),
+            );
         }
         if let Some(sel) = st.get("selector") {
             let cands: Vec<f64> = sel["candidates"]
@@ -205,11 +256,17 @@ fn check_fixture(name: &str) {
                 .map(|c| c[0].as_f64().unwrap())
                 .collect();
             let (lo, hi) = (cands[0], *cands.last().unwrap());
-            let horizon = fx["selector"]["horizon"].as_u64().expect("selector horizon") as usize;
+            let horizon = fx["selector"]["horizon"]
+                .as_u64()
+                .expect("selector horizon") as usize;
             let grid = action_grid(&[lo], &[hi], cands.len(), horizon).unwrap();
             let scores = evaluator.evaluate_all(&model, &post.belief, &grid).unwrap();
             let mut best = (0, f64::INFINITY);
-            for (i, (g, want)) in scores.iter().zip(sel["scores"].as_array().unwrap()).enumerate() {
+            for (i, (g, want)) in scores
+                .iter()
+                .zip(sel["scores"].as_array().unwrap())
+                .enumerate()
+            {
                 close(grid[i].actions()[0][0], cands[i], &at("candidate"));
                 let gc = g.total() - horizon as f64 * constant;
                 close(gc, want.as_f64().unwrap(), &at("selector score"));
@@ -217,7 +274,11 @@ fn check_fixture(name: &str) {
                     best = (i, gc);
                 }
             }
-            close(cands[best.0], sel["chosen"][0].as_f64().unwrap(), &at("selected action"));
+            close(
+                cands[best.0],
+                sel["chosen"][0].as_f64().unwrap(),
+                &at("selected action"),
+            );
         }
         belief = post.belief;
     }

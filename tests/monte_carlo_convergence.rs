@@ -127,7 +127,10 @@ fn assert_root_n(label: &str, small: (f64, f64), large: (f64, f64)) {
     );
     // The reported SE is an honest estimate of the actual error.
     for (rms, se) in [small, large] {
-        assert!(rms < 1.6 * se && rms > 0.6 * se, "{label}: rms {rms} vs se {se}");
+        assert!(
+            rms < 1.6 * se && rms > 0.6 * se,
+            "{label}: rms {rms} vs se {se}"
+        );
     }
 }
 
@@ -154,8 +157,8 @@ fn linear_gaussian_error_shrinks_like_inverse_root_n() {
 // engine lives elsewhere): 3 states, 2 actions, 3 outcomes.
 
 struct Tiny {
-    a: [[f64; 3]; 3],       // a[o][s] = p(o | s)
-    b: [[[f64; 3]; 3]; 2],  // b[u][s'][s] = p(s' | s, u)
+    a: [[f64; 3]; 3],      // a[o][s] = p(o | s)
+    b: [[[f64; 3]; 3]; 2], // b[u][s'][s] = p(s' | s, u)
 }
 
 fn tiny() -> Tiny {
@@ -179,11 +182,19 @@ impl GenerativeModel for Tiny {
     }
     fn predict(&self, q: &Categorical, u: &usize) -> Result<Categorical> {
         let p = q.probs();
-        Categorical::new((0..3).map(|s2| (0..3).map(|s| self.b[*u][s2][s] * p[s]).sum()).collect())
+        Categorical::new(
+            (0..3)
+                .map(|s2| (0..3).map(|s| self.b[*u][s2][s] * p[s]).sum())
+                .collect(),
+        )
     }
     fn predict_observation(&self, q: &Categorical) -> Result<Categorical> {
         let p = q.probs();
-        Categorical::new((0..3).map(|o| (0..3).map(|s| self.a[o][s] * p[s]).sum()).collect())
+        Categorical::new(
+            (0..3)
+                .map(|o| (0..3).map(|s| self.a[o][s] * p[s]).sum())
+                .collect(),
+        )
     }
 }
 
@@ -234,8 +245,15 @@ fn tiny_exact(m: &Tiny, plan: &ActionPlan<usize>, pref: &Categorical) -> Efe {
     for u in plan.actions() {
         q = m.predict(&q, u).unwrap();
         let qo = m.predict_observation(&q).unwrap();
-        let utility: f64 = qo.probs().iter().zip(pref.ln_probs()).map(|(a, b)| a * b).sum();
-        let amb: f64 = (0..3).map(|s| q.probs()[s] * m.likelihood_entropy(&s)).sum();
+        let utility: f64 = qo
+            .probs()
+            .iter()
+            .zip(pref.ln_probs())
+            .map(|(a, b)| a * b)
+            .sum();
+        let amb: f64 = (0..3)
+            .map(|s| q.probs()[s] * m.likelihood_entropy(&s))
+            .sum();
         total.accumulate(&Efe::from_terms(utility, qo.entropy() - amb, 0.0, amb));
     }
     total
@@ -304,6 +322,9 @@ fn results_do_not_depend_on_thread_count() {
     assert_eq!(a1, a2);
     assert_eq!(b1, b2);
     // Different streams give different samples; the same stream repeats exactly.
-    assert_ne!(a1[0].total(), mm.evaluate(&m, &m.prior(), &plans[0], 1).unwrap().total());
+    assert_ne!(
+        a1[0].total(),
+        mm.evaluate(&m, &m.prior(), &plans[0], 1).unwrap().total()
+    );
     assert_eq!(a1[0], mm.evaluate(&m, &m.prior(), &plans[0], 0).unwrap());
 }

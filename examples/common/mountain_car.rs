@@ -87,11 +87,17 @@ impl SampleModel for MountainCar {
     ) -> DVector<f64> {
         let (y, v) = physics(x[0], x[1], u[0]);
         let (z0, z1): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
-        dvector![y + self.q[(0, 0)].sqrt() * z0, v + self.q[(1, 1)].sqrt() * z1]
+        dvector![
+            y + self.q[(0, 0)].sqrt() * z0,
+            v + self.q[(1, 1)].sqrt() * z1
+        ]
     }
     fn sample_observation<R: Rng + ?Sized>(&self, x: &DVector<f64>, rng: &mut R) -> DVector<f64> {
         let (z0, z1): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
-        dvector![x[0] + self.r[(0, 0)].sqrt() * z0, x[1] + self.r[(1, 1)].sqrt() * z1]
+        dvector![
+            x[0] + self.r[(0, 0)].sqrt() * z0,
+            x[1] + self.r[(1, 1)].sqrt() * z1
+        ]
     }
     fn check_action(&self, u: &DVector<f64>) -> Result<()> {
         if u.len() != 1 || !u[0].is_finite() {
@@ -121,9 +127,17 @@ impl ObservationVector for MountainCar {
 pub struct Ekf;
 
 impl Inference<MountainCar> for Ekf {
-    fn infer(&self, m: &MountainCar, prior: &Gaussian, o: &DVector<f64>) -> Result<Posterior<Gaussian>> {
+    fn infer(
+        &self,
+        m: &MountainCar,
+        prior: &Gaussian,
+        o: &DVector<f64>,
+    ) -> Result<Posterior<Gaussian>> {
         let s = prior.cov() + &m.r;
-        let k = prior.cov() * s.clone().try_inverse().ok_or(Error::Numerical("S".into()))?;
+        let k = prior.cov()
+            * s.clone()
+                .try_inverse()
+                .ok_or(Error::Numerical("S".into()))?;
         let mean = prior.mean() + &k * (o - prior.mean());
         let cov = (DMatrix::identity(2, 2) - &k) * prior.cov();
         let post = Gaussian::new(mean, (&cov + cov.transpose()) * 0.5)?;
@@ -131,10 +145,16 @@ impl Inference<MountainCar> for Ekf {
         let complexity = post.kl_divergence(prior)?;
         // E_q ln N(o; x, R) = −cross-entropy of q against N(o, R).
         let accuracy = -post.cross_entropy(&noise)?;
-        Ok(Posterior { belief: post, free_energy: FreeEnergy { complexity, accuracy }, iterations: 1 })
+        Ok(Posterior {
+            belief: post,
+            free_energy: FreeEnergy {
+                complexity,
+                accuracy,
+            },
+            iterations: 1,
+        })
     }
 }
-
 
 /// The agent model used by the example and the bench: small process noise,
 /// a precise sensor, starting at rest at the valley floor.
@@ -142,7 +162,10 @@ pub fn standard_model() -> MountainCar {
     MountainCar {
         q: DMatrix::from_diagonal(&dvector![1e-6, 1e-7]),
         r: DMatrix::from_diagonal(&dvector![1e-4, 1e-6]),
-        prior: Gaussian::new(dvector![-0.5, 0.0], DMatrix::from_diagonal(&dvector![1e-4, 1e-6]))
-            .expect("valid prior"),
+        prior: Gaussian::new(
+            dvector![-0.5, 0.0],
+            DMatrix::from_diagonal(&dvector![1e-4, 1e-6]),
+        )
+        .expect("valid prior"),
     }
 }

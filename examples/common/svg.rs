@@ -29,10 +29,21 @@ pub fn write_panels(path: &str, panels: &[Panel]) -> std::io::Result<()> {
     let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
     for (k, p) in panels.iter().enumerate() {
         let y0 = k as f64 * ph;
-        let n = p.series.iter().map(|s| s.values.len()).max().unwrap_or(1).max(2);
+        let n = p
+            .series
+            .iter()
+            .map(|s| s.values.len())
+            .max()
+            .unwrap_or(1)
+            .max(2);
         let mut lo = f64::INFINITY;
         let mut hi = f64::NEG_INFINITY;
-        for v in p.series.iter().flat_map(|s| s.values.iter()).chain(p.hlines.iter().map(|h| &h.0)) {
+        for v in p
+            .series
+            .iter()
+            .flat_map(|s| s.values.iter())
+            .chain(p.hlines.iter().map(|h| &h.0))
+        {
             lo = lo.min(*v);
             hi = hi.max(*v);
         }

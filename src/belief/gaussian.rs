@@ -215,7 +215,8 @@ impl Gaussian {
             .solve_lower_triangular(&self.chol)
             .expect("Cholesky factor has a positive diagonal");
         let tr = m.norm_squared();
-        Ok(0.5 * (n as f64 * (2.0 * PI).ln() + other.ln_det + tr + other.mahalanobis_sq(&self.mean)))
+        Ok(0.5
+            * (n as f64 * (2.0 * PI).ln() + other.ln_det + tr + other.mahalanobis_sq(&self.mean)))
     }
 }
 
@@ -244,8 +245,8 @@ impl KlDivergence for Gaussian {
             .solve_lower_triangular(&self.chol)
             .expect("Cholesky factor has a positive diagonal");
         let tr = m.norm_squared();
-        let kl = 0.5
-            * (tr + other.mahalanobis_sq(&self.mean) - n as f64 + other.ln_det - self.ln_det);
+        let kl =
+            0.5 * (tr + other.mahalanobis_sq(&self.mean) - n as f64 + other.ln_det - self.ln_det);
         Ok(kl.max(0.0))
     }
 }
@@ -400,15 +401,24 @@ mod tests {
     fn rejects_bad_input() {
         let m = DVector::from_vec(vec![0.0, 0.0]);
         assert!(matches!(
-            Gaussian::new(m.clone(), DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0])),
+            Gaussian::new(
+                m.clone(),
+                DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0])
+            ),
             Err(Error::NotPositiveDefinite { .. })
         ));
         assert!(matches!(
-            Gaussian::new(m.clone(), DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, 0.0, 1.0])),
+            Gaussian::new(
+                m.clone(),
+                DMatrix::from_row_slice(2, 2, &[1.0, f64::NAN, 0.0, 1.0])
+            ),
             Err(Error::InvalidValue { .. })
         ));
         assert!(matches!(
-            Gaussian::new(m.clone(), DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0])),
+            Gaussian::new(
+                m.clone(),
+                DMatrix::from_row_slice(2, 2, &[1.0, 0.5, 0.0, 1.0])
+            ),
             Err(Error::InvalidValue { .. })
         ));
         assert!(matches!(
@@ -416,7 +426,10 @@ mod tests {
             Err(Error::Shape { .. })
         ));
         assert!(matches!(
-            Gaussian::new(DVector::from_vec(vec![f64::NAN, 0.0]), DMatrix::identity(2, 2)),
+            Gaussian::new(
+                DVector::from_vec(vec![f64::NAN, 0.0]),
+                DMatrix::identity(2, 2)
+            ),
             Err(Error::InvalidValue { .. })
         ));
         assert!(matches!(
@@ -490,10 +503,9 @@ mod tests {
         let n = 40_000;
         let xs: Vec<DVector<f64>> = (0..n).map(|_| g.sample(&mut rng)).collect();
         let mean = xs.iter().fold(DVector::zeros(2), |a, x| a + x) / n as f64;
-        let cov = xs
-            .iter()
-            .fold(DMatrix::zeros(2, 2), |a, x| a + (x - &mean) * (x - &mean).transpose())
-            / (n as f64 - 1.0);
+        let cov = xs.iter().fold(DMatrix::zeros(2, 2), |a, x| {
+            a + (x - &mean) * (x - &mean).transpose()
+        }) / (n as f64 - 1.0);
         // Standard error of a mean entry is ≤ sqrt(2/n) ≈ 0.007; use 5 SE.
         assert!((&mean - g.mean()).amax() < 0.036, "{mean}");
         assert!((&cov - g.cov()).amax() < 0.08, "{cov}");

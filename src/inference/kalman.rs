@@ -111,14 +111,17 @@ fn update(model: &LinearGaussian, prior: &Gaussian, o: &DVector<f64>) -> Result<
     let r_l = cholesky_lower(&r, "observation noise R (observed rows)")?;
     let ln_det_r = 2.0 * r_l.diagonal().iter().map(|d| d.ln()).sum::<f64>();
     let resid = &y - &c * posterior.mean();
-    let w = r_l.solve_lower_triangular(&resid).expect("positive diagonal");
+    let w = r_l
+        .solve_lower_triangular(&resid)
+        .expect("positive diagonal");
     let lc = r_l
         .solve_lower_triangular(&(&c * posterior.cholesky_l()))
         .expect("positive diagonal");
     let kf = k as f64;
-    let accuracy =
-        -0.5 * (kf * (2.0 * PI).ln() + ln_det_r + lc.norm_squared() + w.norm_squared());
-    let wi = s_l.solve_lower_triangular(&innov).expect("positive diagonal");
+    let accuracy = -0.5 * (kf * (2.0 * PI).ln() + ln_det_r + lc.norm_squared() + w.norm_squared());
+    let wi = s_l
+        .solve_lower_triangular(&innov)
+        .expect("positive diagonal");
     let ln_det_s = 2.0 * s_l.diagonal().iter().map(|d| d.ln()).sum::<f64>();
     let neg_log_evidence = 0.5 * (kf * (2.0 * PI).ln() + ln_det_s + wi.norm_squared());
     Ok(Some(Update {

@@ -251,8 +251,12 @@ mod tests {
         let kl = tr[0].predicted_state.kl_divergence(&sp).unwrap();
         assert!((tr[0].efe.total() - (kl + tr[0].efe.ambiguity)).abs() < 1e-12);
         assert!(
-            ev.trace(&m, &m.prior(), &ActionPlan::repeat(dvector![1.0], 1).unwrap())
-                .is_err()
+            ev.trace(
+                &m,
+                &m.prior(),
+                &ActionPlan::repeat(dvector![1.0], 1).unwrap()
+            )
+            .is_err()
         );
     }
 
@@ -263,10 +267,20 @@ mod tests {
         let pref = Gaussian::new(dvector![0.0, 0.0], DMatrix::identity(2, 2) * 100.0).unwrap();
         let ev = GaussianEfe::new(GaussianPreference::Outcomes(pref));
         let to = ev
-            .evaluate(&m, &m.prior(), &ActionPlan::repeat(dvector![1.0, 0.0], 2).unwrap(), 0)
+            .evaluate(
+                &m,
+                &m.prior(),
+                &ActionPlan::repeat(dvector![1.0, 0.0], 2).unwrap(),
+                0,
+            )
             .unwrap();
         let away = ev
-            .evaluate(&m, &m.prior(), &ActionPlan::repeat(dvector![-1.0, 0.0], 2).unwrap(), 0)
+            .evaluate(
+                &m,
+                &m.prior(),
+                &ActionPlan::repeat(dvector![-1.0, 0.0], 2).unwrap(),
+                0,
+            )
             .unwrap();
         assert!(to.state_info_gain > away.state_info_gain + 0.5);
         assert!(to.ambiguity < away.ambiguity);

@@ -25,6 +25,7 @@
 mod efe;
 mod evaluator;
 mod planner;
+
 pub mod gaussian_efe;
 pub mod monte_carlo;
 pub mod policies;

@@ -303,7 +303,9 @@ impl SampleModel for LinearGaussian {
         action: &DVector<f64>,
         rng: &mut R,
     ) -> DVector<f64> {
-        let z = DVector::from_fn(self.state_dim(), |_, _| rng.sample::<f64, _>(StandardNormal));
+        let z = DVector::from_fn(self.state_dim(), |_, _| {
+            rng.sample::<f64, _>(StandardNormal)
+        });
         self.mean_step(state, action) + &self.q_chol * z
     }
 
@@ -410,7 +412,10 @@ mod tests {
             Err(Error::InvalidValue { .. })
         ));
         let bad = Gaussian::new(dvector![0.0], dmatrix![1.0]).unwrap();
-        assert!(matches!(m.predict_observation(&bad), Err(Error::Shape { .. })));
+        assert!(matches!(
+            m.predict_observation(&bad),
+            Err(Error::Shape { .. })
+        ));
     }
 
     #[test]
@@ -428,12 +433,15 @@ mod tests {
             })
             .collect();
         let mean = xs.iter().fold(DVector::zeros(2), |a, x| a + x) / n as f64;
-        let cov = xs
-            .iter()
-            .fold(DMatrix::zeros(2, 2), |a, x| a + (x - &mean) * (x - &mean).transpose())
-            / (n as f64 - 1.0);
+        let cov = xs.iter().fold(DMatrix::zeros(2, 2), |a, x| {
+            a + (x - &mean) * (x - &mean).transpose()
+        }) / (n as f64 - 1.0);
         // 5 standard errors: sd ≤ 0.75 ⇒ se(mean) ≤ 0.0053, se(cov) ≤ ~0.006.
-        assert!((&mean - pred.mean()).amax() < 0.027, "{mean} vs {}", pred.mean());
+        assert!(
+            (&mean - pred.mean()).amax() < 0.027,
+            "{mean} vs {}",
+            pred.mean()
+        );
         assert!((&cov - pred.cov()).amax() < 0.03, "{cov} vs {}", pred.cov());
     }
 
@@ -463,8 +471,14 @@ mod tests {
         let want = -0.5 * ((2.0 * std::f64::consts::PI * 4.1).ln() + 1.0 / 4.1);
         assert!((m.ln_likelihood(&o, &x) - want).abs() < 1e-14);
         assert!(
-            ObservationNoise::beacon_quadratic_diag(dvector![0.0], dvector![1.0], dvector![0.0, 0.0], 1, 2)
-                .is_err()
+            ObservationNoise::beacon_quadratic_diag(
+                dvector![0.0],
+                dvector![1.0],
+                dvector![0.0, 0.0],
+                1,
+                2
+            )
+            .is_err()
         );
     }
 }

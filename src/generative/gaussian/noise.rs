@@ -68,7 +68,11 @@ impl ObservationNoise {
         m: usize,
         n: usize,
     ) -> Result<Self> {
-        for (what, v, len) in [("base", &base, m), ("scale", &scale, m), ("beacon", &beacon, n)] {
+        for (what, v, len) in [
+            ("base", &base, m),
+            ("scale", &scale, m),
+            ("beacon", &beacon, n),
+        ] {
             if v.len() != len {
                 return Err(Error::Shape {
                     what: format!("beacon sensor {what}"),

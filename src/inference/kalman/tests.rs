@@ -77,7 +77,8 @@ fn batch_posterior(
         for j in 0..s {
             let c = m.a() * cov.view((n * (s - 1), n * j), (n, n));
             cov.view_mut((n * s, n * j), (n, n)).copy_from(&c);
-            cov.view_mut((n * j, n * s), (n, n)).copy_from(&c.transpose());
+            cov.view_mut((n * j, n * s), (n, n))
+                .copy_from(&c.transpose());
         }
         let v = m.a() * cov.view((n * (s - 1), n * (s - 1)), (n, n)) * m.a().transpose() + m.q();
         cov.view_mut((n * s, n * s), (n, n)).copy_from(&v);

@@ -97,7 +97,11 @@ impl MonteCarloConfig {
     /// (or 0 with common random numbers).
     pub fn rng(&self, stream: u64) -> ChaCha8Rng {
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        rng.set_stream(if self.common_random_numbers { 0 } else { stream });
+        rng.set_stream(if self.common_random_numbers {
+            0
+        } else {
+            stream
+        });
         rng
     }
 }

@@ -119,8 +119,8 @@ fn step_terms(
         .expect("positive diagonal");
     let cond = &soo - w.transpose() * &w;
     let cond = (&cond + cond.transpose()) * 0.5;
-    let lc =
-        cholesky_lower(&cond, "S_o|x").map_err(|_| singular("conditional observation covariance"))?;
+    let lc = cholesky_lower(&cond, "S_o|x")
+        .map_err(|_| singular("conditional observation covariance"))?;
     let (ld_oo, ld_c) = (ln_det_from_cholesky(&loo), ln_det_from_cholesky(&lc));
     let k = m as f64 * (2.0 * PI * E).ln();
     let h_o = 0.5 * (k + ld_oo);
