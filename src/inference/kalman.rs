@@ -149,8 +149,9 @@ impl Kalman {
 
     /// Steady-state gain and posterior covariance: iterate
     /// `Σ⁻ = A Σ Aᵀ + Q`, `K = Σ⁻ Cᵀ S⁻¹`, `Σ ← (I − K C) Σ⁻` from `cov0` until
-    /// successive posterior covariances agree entrywise within `tol`
-    /// (cpomdp's `steady_state=True` rule, `R` read at `mean`); errors with
+    /// an iteration's output agrees entrywise within `tol` with its input, and
+    /// return that iteration's gain and *input* covariance (cpomdp's
+    /// `steady_state=True` rule, `R` read at `mean`); errors with
     /// [`Error::Numerical`] if that takes more than `max_iter` iterations.
     pub fn steady_state(
         &self,
@@ -167,11 +168,10 @@ impl Kalman {
             let pred = Gaussian::new(mean.clone(), (&pred + pred.transpose()) * 0.5)?;
             let k = self.gain(model, &pred)?;
             let next = (DMatrix::identity(n, n) - &k * model.c()) * pred.cov();
-            let done = (&next - &cov).amax() <= tol;
-            cov = next;
-            if done {
+            if (&next - &cov).amax() <= tol {
                 return Ok((k, cov));
             }
+            cov = next;
         }
         Err(Error::Numerical(format!(
             "steady-state Kalman covariance did not converge to {tol} in {max_iter} iterations"
