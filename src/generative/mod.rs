@@ -44,6 +44,9 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+pub mod location;
+pub mod pose;
+
 use crate::Result;
 use rand::Rng;
 

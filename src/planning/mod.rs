@@ -25,6 +25,7 @@
 mod efe;
 mod evaluator;
 mod planner;
+pub mod route;
 
 pub use efe::{Efe, EfeStdError};
 pub use evaluator::{Policy, PolicyEvaluator};

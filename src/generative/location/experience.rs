@@ -1,0 +1,481 @@
+//! The experience map: RatSLAM's topological-metric map as paper 003's
+//! higher-level location model (§4.3, eq. 16).
+
+use super::relax::relax_links;
+use super::{LocationModel, MapUpdate, Move};
+use crate::belief::Categorical;
+use crate::generative::pose::{Pose2, cosine_distance_with_norms, state_norm};
+use crate::{Error, Result};
+use petgraph::Direction;
+use petgraph::graph::{DiGraph, NodeIndex};
+use petgraph::visit::EdgeRef;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the experience map. Defaults: paper 003 §5.2 (δ_s = 0.04,
+/// δ_p = 6 pose cells, over the default 61 × 61 × 36 pose-cell cube) and
+/// RatSLAM (correction 0.5, 20 relaxation loops).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ExperienceConfig {
+    /// States match when their cosine distance is below δ_s.
+    pub state_threshold: f64,
+    /// Poses match when their (wrapped) Euclidean distance is below δ_p.
+    pub pose_threshold: f64,
+    /// Period of each pose axis (`None`: no wrap), so pose-cell coordinates
+    /// are compared across the cube's edges.
+    pub pose_periods: [Option<f64>; 3],
+    /// Relaxation correction factor (eq. 16's ½).
+    pub correction: f64,
+    /// Relaxation passes after each map change.
+    pub relax_loops: usize,
+    /// Relaxation stops early, and the map counts as consistent, once the
+    /// largest link residual is below this.
+    pub relax_tolerance: f64,
+    /// `ε` in the localisation `Q(l) ∝ 1 / (D + ε)` (keeps an exact match finite).
+    pub distance_floor: f64,
+}
+
+impl Default for ExperienceConfig {
+    fn default() -> Self {
+        Self {
+            state_threshold: 0.04,
+            pose_threshold: 6.0,
+            pose_periods: [Some(61.0), Some(61.0), Some(36.0)],
+            correction: 0.5,
+            relax_loops: 20,
+            relax_tolerance: 1e-9,
+            distance_floor: 1e-6,
+        }
+    }
+}
+
+impl ExperienceConfig {
+    /// Checks every parameter.
+    pub fn validate(&self) -> Result<()> {
+        let pos = |name: &str, v: f64| -> Result<()> {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::InvalidValue {
+                    what: format!("experience map config {name}"),
+                    index: String::new(),
+                    value: v.to_string(),
+                    reason: "must be finite and > 0".into(),
+                })
+            }
+        };
+        pos("state_threshold", self.state_threshold)?;
+        pos("pose_threshold", self.pose_threshold)?;
+        pos("distance_floor", self.distance_floor)?;
+        pos("correction", self.correction)?;
+        if self.correction > 1.0 {
+            return Err(Error::Config(format!(
+                "relaxation correction {} must be in (0, 1]",
+                self.correction
+            )));
+        }
+        if !(self.relax_tolerance.is_finite() && self.relax_tolerance >= 0.0) {
+            return Err(Error::Config(format!(
+                "relaxation tolerance {} must be finite and ≥ 0",
+                self.relax_tolerance
+            )));
+        }
+        for (a, p) in self.pose_periods.iter().enumerate() {
+            if let Some(p) = p {
+                pos(&format!("pose_periods[{a}]"), *p)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Pose distance `√Σ_a d_a²` with `d_a` the wrapped difference on periodic axes.
+    pub fn pose_distance(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
+        let mut s = 0.0;
+        for k in 0..3 {
+            let mut d = (a[k] - b[k]).abs();
+            if let Some(p) = self.pose_periods[k] {
+                d = d.rem_euclid(p);
+                d = d.min(p - d);
+            }
+            s += d * d;
+        }
+        s.sqrt()
+    }
+}
+
+/// The evidence of the experience map: a latent state `s` and a pose `p`
+/// (pose-cell coordinates, the decoded centre of `Q(p_t)`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StatePose {
+    /// Latent state `s` (e.g. 32-d).
+    pub state: Vec<f64>,
+    /// Pose `p` in the coordinates `pose_periods` refer to.
+    pub pose: [f64; 3],
+}
+
+/// One node (location) of the experience map.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Experience {
+    /// The latent state stored at creation.
+    pub state: Vec<f64>,
+    /// Its norm (recomputed on load).
+    #[serde(skip)]
+    pub state_norm: f64,
+    /// The pose (pose-cell coordinates) stored at creation.
+    pub pose: [f64; 3],
+    /// Position and heading in the map frame (moved by relaxation).
+    pub map_pose: Pose2,
+    /// Frames of evidence this node has explained (≥ 1).
+    pub visits: u64,
+    /// Sum of squared cosine distances of that evidence to `state`.
+    pub state_sq: f64,
+    /// Sum of squared pose distances of that evidence to `pose`.
+    pub pose_sq: f64,
+}
+
+/// A link between two experiences: the odometric transform from the source's
+/// map frame to the target's, and its Euclidean length.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Link {
+    /// `p_to = p_from ⊕ transform`, as measured by odometry.
+    pub transform: Pose2,
+    /// `‖transform.xy‖` in metres.
+    pub length: f64,
+}
+
+/// The experience map (paper 003 §4.3; RatSLAM): a petgraph graph of
+/// experiences (latent state, pose) joined by odometric links.
+///
+/// [`learn`](LocationModel::learn) matches the evidence against every node:
+/// a node matches when the cosine distance of the states is below δ_s **and**
+/// the pose distance below δ_p. If the current node still matches, the agent
+/// stays; if another node matches, the agent moves there and, when the two
+/// are not yet linked, a loop-closure link carrying the odometry since the
+/// current node is added; otherwise a new node is created at the odometric
+/// pose and linked to the current one. After every change (and while the
+/// map is not yet consistent) [`relax_links`] runs `relax_loops` passes.
+///
+/// Localisation: `Q(l | s, p) ∝ 1 / (D_l + ε)`, with
+/// `D_l = d_cos(s, s_l)/δ_s + ‖p − p_l‖/δ_p`, each term in units of its threshold.
+#[derive(Debug, Clone)]
+pub struct ExperienceMap {
+    pub(super) cfg: ExperienceConfig,
+    pub(super) graph: DiGraph<Experience, Link>,
+    pub(super) current: Option<NodeIndex>,
+    /// Odometry since the current node, in its map frame.
+    pub(super) rel: Pose2,
+    pub(super) residual: f64,
+}
+
+impl ExperienceMap {
+    /// An empty map.
+    pub fn new(cfg: ExperienceConfig) -> Result<Self> {
+        cfg.validate()?;
+        Ok(Self {
+            cfg,
+            graph: DiGraph::new(),
+            current: None,
+            rel: Pose2::default(),
+            residual: 0.0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ExperienceConfig {
+        &self.cfg
+    }
+
+    /// The underlying petgraph graph (node index = location number).
+    pub fn graph(&self) -> &DiGraph<Experience, Link> {
+        &self.graph
+    }
+
+    /// One node.
+    pub fn node(&self, location: usize) -> Result<&Experience> {
+        self.check_location(location)?;
+        Ok(&self.graph[NodeIndex::new(location)])
+    }
+
+    /// Number of links.
+    pub fn link_count(&self) -> usize {
+        self.graph.edge_count()
+    }
+
+    /// The robot's odometric pose in the map frame: current node ⊕ odometry since.
+    pub fn robot_pose(&self) -> Option<Pose2> {
+        self.current
+            .map(|c| self.graph[c].map_pose.compose(&self.rel))
+    }
+
+    /// Largest link residual after the last relaxation (0 for a tree).
+    pub fn residual(&self) -> f64 {
+        self.residual
+    }
+
+    /// Bytes held by the map: nodes with their states, links, graph overhead.
+    pub fn memory_bytes(&self) -> usize {
+        let nodes: usize = self
+            .graph
+            .node_weights()
+            .map(|e| e.state.capacity() * size_of::<f64>())
+            .sum();
+        nodes
+            + self.graph.node_count() * size_of::<petgraph::graph::Node<Experience>>()
+            + self.graph.edge_count() * size_of::<petgraph::graph::Edge<Link>>()
+            + size_of::<Self>()
+    }
+
+    /// [`ExperienceMap::memory_bytes`] divided by the number of nodes (0 when empty).
+    pub fn memory_per_node(&self) -> f64 {
+        if self.graph.node_count() == 0 {
+            0.0
+        } else {
+            self.memory_bytes() as f64 / self.graph.node_count() as f64
+        }
+    }
+
+    /// Runs relaxation for at most `loops` passes; returns the largest residual.
+    pub fn relax(&mut self, loops: usize) -> f64 {
+        let mut poses: Vec<Pose2> = self.graph.node_weights().map(|e| e.map_pose).collect();
+        let links: Vec<(usize, usize, Pose2)> = self
+            .graph
+            .edge_references()
+            .map(|e| (e.source().index(), e.target().index(), e.weight().transform))
+            .collect();
+        let r = relax_links(
+            &mut poses,
+            &links,
+            self.cfg.correction,
+            loops,
+            self.cfg.relax_tolerance,
+        );
+        for (e, p) in self.graph.node_weights_mut().zip(poses) {
+            e.map_pose = p;
+        }
+        self.residual = r;
+        r
+    }
+
+    fn check_evidence(&self, e: &StatePose) -> Result<f64> {
+        let n = state_norm(&e.state, "experience state")?;
+        if let Some(first) = self.graph.node_weights().next()
+            && first.state.len() != e.state.len()
+        {
+            return Err(Error::Shape {
+                what: "experience state".into(),
+                expected: format!("{} entries", first.state.len()),
+                found: format!("{} entries", e.state.len()),
+            });
+        }
+        if let Some(i) = e.pose.iter().position(|v| !v.is_finite()) {
+            return Err(Error::InvalidValue {
+                what: "experience pose".into(),
+                index: format!("[{i}]"),
+                value: e.pose[i].to_string(),
+                reason: "poses must be finite".into(),
+            });
+        }
+        Ok(n)
+    }
+
+    /// Cosine and pose distance of the evidence to every node.
+    fn distances(&self, e: &StatePose, norm: f64) -> impl Iterator<Item = (usize, f64, f64)> + '_ {
+        let pose = e.pose;
+        let state = e.state.clone();
+        self.graph.node_weights().enumerate().map(move |(i, n)| {
+            (
+                i,
+                cosine_distance_with_norms(&state, norm, &n.state, n.state_norm),
+                self.cfg.pose_distance(&pose, &n.pose),
+            )
+        })
+    }
+
+    fn combined(&self, ds: f64, dp: f64) -> f64 {
+        ds / self.cfg.state_threshold + dp / self.cfg.pose_threshold
+    }
+
+    fn add_node(&mut self, e: &StatePose, norm: f64, map_pose: Pose2) -> NodeIndex {
+        self.graph.add_node(Experience {
+            state: e.state.clone(),
+            state_norm: norm,
+            pose: e.pose,
+            map_pose,
+            visits: 1,
+            state_sq: 0.0,
+            pose_sq: 0.0,
+        })
+    }
+
+    fn linked(&self, a: NodeIndex, b: NodeIndex) -> bool {
+        self.graph.find_edge(a, b).is_some() || self.graph.find_edge(b, a).is_some()
+    }
+}
+
+impl LocationModel for ExperienceMap {
+    type Evidence = StatePose;
+    type Motion = Pose2;
+
+    fn len(&self) -> usize {
+        self.graph.node_count()
+    }
+
+    fn current(&self) -> Option<usize> {
+        self.current.map(|c| c.index())
+    }
+
+    fn localise(&self, evidence: &StatePose) -> Result<Categorical> {
+        let norm = self.check_evidence(evidence)?;
+        if self.graph.node_count() == 0 {
+            return Err(Error::Config("cannot localise in an empty map".into()));
+        }
+        let eps = self.cfg.distance_floor;
+        let w: Vec<f64> = self
+            .distances(evidence, norm)
+            .map(|(_, ds, dp)| 1.0 / (self.combined(ds, dp) + eps))
+            .collect();
+        let s: f64 = w.iter().sum();
+        Categorical::new(w.into_iter().map(|v| v / s).collect())
+    }
+
+    fn learn(&mut self, evidence: &StatePose, motion: &Pose2) -> Result<MapUpdate> {
+        let norm = self.check_evidence(evidence)?;
+        if !motion.is_finite() {
+            return Err(Error::InvalidValue {
+                what: "experience map motion".into(),
+                index: String::new(),
+                value: format!("{motion:?}"),
+                reason: "odometry must be finite".into(),
+            });
+        }
+        let Some(cur) = self.current else {
+            let n = self.add_node(evidence, norm, Pose2::default());
+            self.current = Some(n);
+            self.rel = Pose2::default();
+            return Ok(MapUpdate {
+                location: n.index(),
+                created: true,
+                linked: false,
+                loop_closure: false,
+            });
+        };
+        self.rel = self.rel.compose(motion);
+        let (ts, tp) = (self.cfg.state_threshold, self.cfg.pose_threshold);
+        let mut best: Option<(usize, f64, f64, f64)> = None;
+        let mut current_match: Option<(f64, f64)> = None;
+        for (i, ds, dp) in self.distances(evidence, norm) {
+            if ds < ts && dp < tp {
+                if i == cur.index() {
+                    current_match = Some((ds, dp));
+                }
+                let d = self.combined(ds, dp);
+                if best.is_none_or(|b| d < b.3) {
+                    best = Some((i, ds, dp, d));
+                }
+            }
+        }
+        let mut update = MapUpdate {
+            location: cur.index(),
+            created: false,
+            linked: false,
+            loop_closure: false,
+        };
+        let visit = |e: &mut Experience, ds: f64, dp: f64| {
+            e.visits += 1;
+            e.state_sq += ds * ds;
+            e.pose_sq += dp * dp;
+        };
+        if let Some((ds, dp)) = current_match {
+            visit(&mut self.graph[cur], ds, dp);
+        } else if let Some((i, ds, dp, _)) = best {
+            let to = NodeIndex::new(i);
+            if !self.linked(cur, to) {
+                let t = self.rel;
+                self.graph.add_edge(
+                    cur,
+                    to,
+                    Link {
+                        transform: t,
+                        length: t.norm(),
+                    },
+                );
+                update.linked = true;
+                update.loop_closure = true;
+            }
+            visit(&mut self.graph[to], ds, dp);
+            self.current = Some(to);
+            self.rel = Pose2::default();
+            update.location = i;
+        } else {
+            let t = self.rel;
+            let map_pose = self.graph[cur].map_pose.compose(&t);
+            let n = self.add_node(evidence, norm, map_pose);
+            self.graph.add_edge(
+                cur,
+                n,
+                Link {
+                    transform: t,
+                    length: t.norm(),
+                },
+            );
+            self.current = Some(n);
+            self.rel = Pose2::default();
+            update.location = n.index();
+            update.created = true;
+            update.linked = true;
+        }
+        if update.linked || self.residual >= self.cfg.relax_tolerance {
+            self.relax(self.cfg.relax_loops);
+        }
+        Ok(update)
+    }
+
+    fn moves(&self, location: usize) -> Result<Vec<Move>> {
+        self.check_location(location)?;
+        let n = NodeIndex::new(location);
+        let mut out: Vec<Move> = Vec::new();
+        for dir in [Direction::Outgoing, Direction::Incoming] {
+            for e in self.graph.edges_directed(n, dir) {
+                let to = if dir == Direction::Outgoing {
+                    e.target()
+                } else {
+                    e.source()
+                };
+                if to == n {
+                    continue;
+                }
+                match out.iter_mut().find(|m| m.to == to.index()) {
+                    Some(m) => m.length = m.length.min(e.weight().length),
+                    None => out.push(Move {
+                        from: location,
+                        to: to.index(),
+                        length: e.weight().length,
+                    }),
+                }
+            }
+        }
+        out.sort_by_key(|m| m.to);
+        Ok(out)
+    }
+
+    fn expected_evidence(&self, location: usize) -> Result<StatePose> {
+        let e = self.node(location)?;
+        Ok(StatePose {
+            state: e.state.clone(),
+            pose: e.pose,
+        })
+    }
+
+    /// Mean squared deviation of the evidence this node explained from its
+    /// stored `(s, p)`, each in units of its threshold squared:
+    /// `E[d_cos²]/δ_s² + E[d_p²]/δ_p²` (0 for a node seen once).
+    fn ambiguity(&self, location: usize) -> Result<f64> {
+        let e = self.node(location)?;
+        let n = e.visits.max(1) as f64;
+        Ok(e.state_sq / n / self.cfg.state_threshold.powi(2)
+            + e.pose_sq / n / self.cfg.pose_threshold.powi(2))
+    }
+
+    fn distance(&self, a: usize, b: usize) -> Result<f64> {
+        Ok(self.node(a)?.map_pose.distance(&self.node(b)?.map_pose))
+    }
+}

@@ -1,0 +1,255 @@
+//! Tests of the experience map.
+
+use super::*;
+use crate::generative::pose::{Pose2, cosine_distance};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+use std::f64::consts::FRAC_PI_2;
+
+fn ev(state: Vec<f64>, pose: [f64; 3]) -> StatePose {
+    StatePose { state, pose }
+}
+
+/// A unit vector at cosine distance `d` from `e_0` in the (e_0, e_1) plane.
+fn at_distance(d: f64) -> Vec<f64> {
+    let c = 1.0 - d;
+    vec![c, (1.0 - c * c).sqrt(), 0.0, 0.0]
+}
+
+#[test]
+fn node_creation_follows_both_thresholds() {
+    let base = ev(vec![1.0, 0.0, 0.0, 0.0], [30.0, 30.0, 10.0]);
+    let step = Pose2::new(0.1, 0.0, 0.0);
+    let mut map = ExperienceMap::new(ExperienceConfig::default()).unwrap();
+    assert!(map.learn(&base, &step).unwrap().created);
+    // within δ_s = 0.04 and δ_p = 6: the same location
+    let near = ev(at_distance(0.03), [33.0, 32.0, 11.0]);
+    assert!((cosine_distance(&near.state, &base.state).unwrap() - 0.03).abs() < 1e-12);
+    let u = map.learn(&near, &step).unwrap();
+    assert!(!u.created && u.location == 0 && map.len() == 1);
+    // state too different
+    let u = map.learn(&ev(at_distance(0.05), [30.0, 30.0, 10.0]), &step).unwrap();
+    assert!(u.created && u.location == 1);
+    // back to the first state and pose: matches node 0 again (loop closure)
+    let u = map.learn(&base, &step).unwrap();
+    assert!(!u.created && u.location == 0 && !u.linked, "revisit along the existing link");
+    // same state, pose 7 cells away: a new location
+    let u = map.learn(&ev(base.state.clone(), [37.0, 30.0, 10.0]), &step).unwrap();
+    assert!(u.created && u.location == 2);
+    // pose-cell coordinates wrap: 60.5 is 1 cell from 0.5 on a 61-cell axis
+    let mut m2 = ExperienceMap::new(ExperienceConfig::default()).unwrap();
+    m2.learn(&ev(base.state.clone(), [0.5, 3.0, 0.0]), &step).unwrap();
+    assert!(!m2.learn(&ev(base.state.clone(), [60.5, 3.0, 35.5]), &step).unwrap().created);
+    // thresholds are configurable
+    let cfg = ExperienceConfig {
+        state_threshold: 0.1,
+        pose_threshold: 2.0,
+        ..ExperienceConfig::default()
+    };
+    let mut m3 = ExperienceMap::new(cfg).unwrap();
+    m3.learn(&base, &step).unwrap();
+    assert!(!m3.learn(&ev(at_distance(0.05), [31.0, 30.0, 10.0]), &step).unwrap().created);
+    assert!(m3.learn(&ev(at_distance(0.05), [33.0, 30.0, 10.0]), &step).unwrap().created);
+    assert!(ExperienceMap::new(ExperienceConfig {
+        state_threshold: -1.0,
+        ..ExperienceConfig::default()
+    })
+    .is_err());
+}
+
+/// Drives `laps` laps of a 10 m square in 1 m steps with drifting odometry
+/// (heading bias per step, scale error). Every step sees a distinct random
+/// latent state; the start is re-recognised at the end of each lap. Returns
+/// the map, the true node positions, and the node positions as first created
+/// (raw odometry).
+fn drive_square(laps: usize) -> (ExperienceMap, Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let states: Vec<Vec<f64>> = (0..40)
+        .map(|_| (0..16).map(|_| StandardNormal.sample(&mut rng)).collect())
+        .collect();
+    let cfg = ExperienceConfig {
+        pose_periods: [None; 3],
+        ..ExperienceConfig::default()
+    };
+    let mut map = ExperienceMap::new(cfg).unwrap();
+    let mut truth = Vec::new();
+    let mut raw = Vec::new();
+    let mut pose = Pose2::default();
+    for lap in 0..laps {
+        for k in 0..40 {
+            // true motion into waypoint k: 1 m forward, turning 90° after each side
+            let turn = if k % 10 == 0 && (lap > 0 || k > 0) { FRAC_PI_2 } else { 0.0 };
+            let true_step = Pose2::new(turn.cos(), turn.sin(), turn);
+            if lap > 0 || k > 0 {
+                pose = pose.compose(&true_step);
+            }
+            // odometry: 4% long and 1.5° of heading bias per step
+            let odo = Pose2::new(1.04 * true_step.x, 1.04 * true_step.y, true_step.theta + 0.026);
+            let e = ev(states[k].clone(), [10.0 * k as f64, 0.0, 0.0]);
+            let u = map.learn(&e, &odo).unwrap();
+            assert_eq!(u.location, k);
+            if lap == 0 {
+                truth.push([pose.x, pose.y]);
+                raw.push([map.node(k).unwrap().map_pose.x, map.node(k).unwrap().map_pose.y]);
+            }
+        }
+    }
+    (map, truth, raw)
+}
+
+#[test]
+fn relaxation_closes_a_drifted_square_loop() {
+    let (open, truth, raw) = drive_square(1);
+    assert_eq!(open.len(), 40);
+    assert_eq!(open.link_count(), 39);
+    assert!(open.link_residual() < 1e-9, "a tree is already consistent");
+    let before = align_similarity(&raw, &truth, false).unwrap().rms;
+    // close the loop: the start is seen again and the laps repeat
+    let (map, _, _) = drive_square(3);
+    assert_eq!(map.len(), 40, "revisits must not create nodes");
+    assert_eq!(map.link_count(), 40, "exactly one loop-closure link");
+    let relaxed: Vec<[f64; 2]> = (0..40)
+        .map(|k| {
+            let p = map.node(k).unwrap().map_pose;
+            [p.x, p.y]
+        })
+        .collect();
+    let after = align_similarity(&relaxed, &truth, false).unwrap().rms;
+    // measured: before ≈ 2.2 m, after ≈ 0.2 m (the 4% scale error remains)
+    assert!(before > 1.5, "drift too small to test: {before}");
+    assert!(after < 0.2 * before, "rms {before} → {after}");
+    // the remaining error is the odometric scale error, which a similarity removes
+    let sim = align_similarity(&relaxed, &truth, true).unwrap();
+    assert!(sim.rms < after && (sim.scale - 1.0 / 1.04).abs() < 0.02, "{sim:?}");
+}
+
+#[test]
+fn localisation_is_inversely_proportional_to_distance() {
+    let mut map = ExperienceMap::new(ExperienceConfig::default()).unwrap();
+    let s = [vec![1.0, 0.0, 0.0], vec![0.0, 1.0, 0.0], vec![1.0, 1.0, 1.0]];
+    let p = [[0.0, 0.0, 0.0], [20.0, 0.0, 0.0], [40.0, 0.0, 0.0]];
+    for k in 0..3 {
+        map.learn(&ev(s[k].clone(), p[k]), &Pose2::new(1.0, 0.0, 0.0)).unwrap();
+    }
+    let e = ev(vec![1.0, 0.2, 0.0], [3.0, 4.0, 0.0]);
+    let q = map.localise(&e).unwrap();
+    let cfg = map.config().clone();
+    let d: Vec<f64> = (0..3)
+        .map(|k| {
+            cosine_distance(&e.state, &s[k]).unwrap() / cfg.state_threshold
+                + cfg.pose_distance(&e.pose, &p[k]) / cfg.pose_threshold
+                + cfg.distance_floor
+        })
+        .collect();
+    let z: f64 = d.iter().map(|v| 1.0 / v).sum();
+    for k in 0..3 {
+        assert!((q.probs()[k] - 1.0 / d[k] / z).abs() < 1e-12);
+    }
+    assert!(q.probs()[0] > q.probs()[2] && q.probs()[2] > q.probs()[1]);
+    // the dynamics from the adjacency of the chain 0 – 1 – 2
+    let t = map.transition(1, None).unwrap();
+    assert_eq!(t.probs(), &[1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0]);
+    let t = map.transition(0, None).unwrap();
+    assert_eq!(t.probs(), &[0.5, 0.5, 0.0]);
+    let mv = map.moves(1).unwrap();
+    assert_eq!(mv.len(), 2);
+    assert_eq!(map.transition(1, Some(&mv[1])).unwrap().probs(), &[0.0, 0.0, 1.0]);
+    let bad = Move {
+        from: 0,
+        to: 2,
+        length: 1.0,
+    };
+    assert!(map.transition(0, Some(&bad)).is_err());
+    // posterior with that prior moves mass off the unreachable location
+    let post = map.posterior(&e, &map.transition(0, None).unwrap()).unwrap();
+    assert_eq!(post.probs()[2], 0.0);
+    // bad evidence
+    assert!(map.localise(&ev(vec![0.0; 3], [0.0; 3])).is_err());
+    assert!(map.localise(&ev(vec![1.0; 4], [0.0; 3])).is_err());
+    assert!(map.localise(&ev(vec![1.0; 3], [f64::NAN, 0.0, 0.0])).is_err());
+    assert!(map.moves(3).is_err());
+}
+
+fn temp_path(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("actinf-location-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn save_load_round_trip() {
+    let (mut map, _, _) = drive_square(2);
+    let path = temp_path("square.json");
+    map.save(&path).unwrap();
+    let mut back = ExperienceMap::load(&path).unwrap();
+    assert_eq!(back.len(), map.len());
+    assert_eq!(back.link_count(), map.link_count());
+    assert_eq!(back.current(), map.current());
+    assert_eq!(back.robot_pose(), map.robot_pose());
+    for k in 0..map.len() {
+        let (a, b) = (map.node(k).unwrap(), back.node(k).unwrap());
+        assert_eq!(a, b);
+        assert_eq!(map.moves(k).unwrap(), back.moves(k).unwrap());
+    }
+    // the reloaded map continues exactly like the original
+    let e = map.expected_evidence(5).unwrap();
+    let step = Pose2::new(0.5, 0.1, 0.02);
+    assert_eq!(map.learn(&e, &step).unwrap(), back.learn(&e, &step).unwrap());
+    for k in 0..map.len() {
+        assert_eq!(map.node(k).unwrap().map_pose, back.node(k).unwrap().map_pose);
+    }
+    // no temporary file is left behind
+    let left: Vec<_> = std::fs::read_dir(path.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(left.is_empty());
+    let per_node = map.memory_per_node();
+    assert!(per_node > 16.0 * 8.0 && per_node < 1024.0, "{per_node}");
+}
+
+#[test]
+fn corrupt_files_are_refused_with_typed_errors() {
+    let (map, _, _) = drive_square(1);
+    let json = map.to_json().unwrap();
+    let path = temp_path("corrupt.json");
+    std::fs::write(&path, &json[..json.len() / 2]).unwrap();
+    match ExperienceMap::load(&path) {
+        Err(crate::Error::Parse { source_name, .. }) => {
+            assert!(source_name.contains("corrupt.json"))
+        }
+        other => panic!("truncated file: {other:?}"),
+    }
+    let wrong = json.replace("actinf-experience-map", "something-else");
+    assert!(matches!(
+        ExperienceMap::from_json(&wrong, "x"),
+        Err(crate::Error::Parse { .. })
+    ));
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let mut bad_link = v.clone();
+    bad_link["links"][0]["to"] = serde_json::json!(4000);
+    assert!(matches!(
+        ExperienceMap::from_json(&bad_link.to_string(), "x"),
+        Err(crate::Error::OutOfRange { index: 4000, .. })
+    ));
+    let mut zero = v.clone();
+    zero["nodes"][3]["state"] = serde_json::json!(vec![0.0; 16]);
+    assert!(matches!(
+        ExperienceMap::from_json(&zero.to_string(), "x"),
+        Err(crate::Error::InvalidValue { .. })
+    ));
+    let mut short = v.clone();
+    short["nodes"][2]["state"] = serde_json::json!([1.0, 2.0]);
+    assert!(matches!(
+        ExperienceMap::from_json(&short.to_string(), "x"),
+        Err(crate::Error::Shape { .. })
+    ));
+    let mut cfg = v;
+    cfg["config"]["correction"] = serde_json::json!(3.0);
+    assert!(ExperienceMap::from_json(&cfg.to_string(), "x").is_err());
+    assert!(matches!(
+        ExperienceMap::load(temp_path("missing.json")),
+        Err(crate::Error::Io { .. })
+    ));
+}

@@ -1,0 +1,41 @@
+//! Path integration: odometry kinematics and the pose-cell continuous
+//! attractor network that represents the pose posterior `Q(p_t)` (paper 003
+//! §4.2, eq. 14–15; RatSLAM / OpenRatSLAM dynamics).
+//!
+//! * [`Pose2`], [`Twist`] — planar poses, twist commands, eq. 14 integration.
+//! * [`PoseCells`] — the wrapping `(x, y, θ)` attractor network (default
+//!   61 × 61 × 36): path integration with sub-cell shifts, view-energy
+//!   injection, excitation/inhibition, packet decoding; exposes `Q(p_t)` as a
+//!   [`Categorical`](crate::belief::Categorical) and the eq. 10 pose-estimation
+//!   term of each step.
+//! * [`ViewMemory`] — the episodic (state, pose-cell) memory that injects
+//!   energy when the current latent state matches a stored one.
+//!
+//! ```
+//! use actinf::generative::pose::{PoseCells, PoseCellConfig, Twist};
+//! use std::f64::consts::FRAC_PI_2;
+//! let mut pc = PoseCells::new(PoseCellConfig::default())?;   // packet at (30, 30, 18)
+//! // θ-layer 18 of 36 heads along π: drive 1 m/s for 2 s at 1 m per cell.
+//! for _ in 0..4 {
+//!     pc.step(&Twist::new(1.0, 0.0), 0.5, &[])?;
+//! }
+//! let [x, y, th] = pc.cell_pose();
+//! assert!((x - 28.0).abs() < 1e-6 && (y - 30.0).abs() < 1e-6 && (th - 18.0).abs() < 1e-6);
+//! # let _ = FRAC_PI_2;
+//! # Ok::<(), actinf::Error>(())
+//! ```
+
+mod cells;
+mod grid;
+mod odometry;
+mod view;
+
+pub use cells::{Injection, PoseCellConfig, PoseCells, PoseStep};
+pub use odometry::{Pose2, Twist, wrap_angle};
+pub use view::{
+    ViewConfig, ViewMatch, ViewMemory, ViewTemplate, cosine_distance, cosine_distance_with_norms,
+    state_norm,
+};
+
+#[cfg(test)]
+mod tests;
