@@ -27,8 +27,8 @@ pub struct ExperienceConfig {
     pub correction: f64,
     /// Relaxation passes after each map change.
     pub relax_loops: usize,
-    /// Relaxation stops early, and the map counts as consistent, once the
-    /// largest link residual is below this.
+    /// Relaxation stops early, and the map counts as settled, once no pose
+    /// moves by more than this in a pass.
     pub relax_tolerance: f64,
     /// `ε` in the localisation `Q(l) ∝ 1 / (D + ε)` (keeps an exact match finite).
     pub distance_floor: f64,
@@ -151,8 +151,9 @@ pub struct Link {
 /// stays; if another node matches, the agent moves there and, when the two
 /// are not yet linked, a loop-closure link carrying the odometry since the
 /// current node is added; otherwise a new node is created at the odometric
-/// pose and linked to the current one. After every change (and while the
-/// map is not yet consistent) [`relax_links`] runs `relax_loops` passes.
+/// pose and linked to the current one. After every change, and on every
+/// frame until the map has settled, [`relax_links`] runs `relax_loops` passes
+/// (RatSLAM relaxes every frame; a settled map needs no more).
 ///
 /// Localisation: `Q(l | s, p) ∝ 1 / (D_l + ε)`, with
 /// `D_l = d_cos(s, s_l)/δ_s + ‖p − p_l‖/δ_p`, each term in units of its threshold.
@@ -163,7 +164,8 @@ pub struct ExperienceMap {
     pub(super) current: Option<NodeIndex>,
     /// Odometry since the current node, in its map frame.
     pub(super) rel: Pose2,
-    pub(super) residual: f64,
+    /// Largest pose movement of the last relaxation pass.
+    pub(super) movement: f64,
 }
 
 impl ExperienceMap {
@@ -175,7 +177,7 @@ impl ExperienceMap {
             graph: DiGraph::new(),
             current: None,
             rel: Pose2::default(),
-            residual: 0.0,
+            movement: 0.0,
         })
     }
 
@@ -206,9 +208,10 @@ impl ExperienceMap {
             .map(|c| self.graph[c].map_pose.compose(&self.rel))
     }
 
-    /// Largest link residual after the last relaxation (0 for a tree).
-    pub fn residual(&self) -> f64 {
-        self.residual
+    /// Largest pose movement in the last relaxation pass: 0 once the map has
+    /// settled (for a tree, immediately).
+    pub fn relaxation_movement(&self) -> f64 {
+        self.movement
     }
 
     /// Bytes held by the map: nodes with their states, links, graph overhead.
@@ -233,7 +236,8 @@ impl ExperienceMap {
         }
     }
 
-    /// Runs relaxation for at most `loops` passes; returns the largest residual.
+    /// Runs relaxation for at most `loops` passes; returns the largest pose
+    /// movement of the last pass.
     pub fn relax(&mut self, loops: usize) -> f64 {
         let mut poses: Vec<Pose2> = self.graph.node_weights().map(|e| e.map_pose).collect();
         let links: Vec<(usize, usize, Pose2)> = self
@@ -251,7 +255,7 @@ impl ExperienceMap {
         for (e, p) in self.graph.node_weights_mut().zip(poses) {
             e.map_pose = p;
         }
-        self.residual = r;
+        self.movement = r;
         r
     }
 
@@ -423,7 +427,7 @@ impl LocationModel for ExperienceMap {
             update.created = true;
             update.linked = true;
         }
-        if update.linked || self.residual >= self.cfg.relax_tolerance {
+        if update.linked || self.movement >= self.cfg.relax_tolerance {
             self.relax(self.cfg.relax_loops);
         }
         Ok(update)

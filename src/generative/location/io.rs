@@ -27,6 +27,7 @@ struct MapFile {
     config: ExperienceConfig,
     current: Option<usize>,
     odometry_since_current: Pose2,
+    relaxation_movement: f64,
     nodes: Vec<Experience>,
     links: Vec<LinkRecord>,
 }
@@ -40,6 +41,7 @@ impl ExperienceMap {
             config: self.cfg.clone(),
             current: self.current.map(|c| c.index()),
             odometry_since_current: self.rel,
+            relaxation_movement: self.movement,
             nodes: self.graph.node_weights().cloned().collect(),
             links: self
                 .graph
@@ -140,11 +142,17 @@ impl ExperienceMap {
         if !file.odometry_since_current.is_finite() {
             return Err(parse("odometry since the current node is not finite".into()));
         }
+        if !(file.relaxation_movement.is_finite() && file.relaxation_movement >= 0.0) {
+            return Err(parse(format!(
+                "relaxation movement {} must be finite and ≥ 0",
+                file.relaxation_movement
+            )));
+        }
         let mut map = ExperienceMap::new(file.config)?;
         map.graph = graph;
         map.current = file.current.map(NodeIndex::new);
         map.rel = file.odometry_since_current;
-        map.residual = map.link_residual();
+        map.movement = file.relaxation_movement;
         Ok(map)
     }
 

@@ -11,9 +11,11 @@ use crate::generative::pose::{Pose2, wrap_angle};
 /// links the updates add up to eq. 16's `½ Σ (p^j − p^i − Δp^{ij})`, applied
 /// link by link (Gauss–Seidel, as RatSLAM does) rather than all at once.
 ///
-/// Runs at most `loops` passes and stops early once the largest residual seen
-/// in a pass is below `tolerance`. Returns the largest positional residual of
-/// the last pass (before its corrections).
+/// A loop whose odometry does not add up cannot satisfy every link; the passes
+/// converge to the configuration that spreads the disagreement over the loop.
+/// Runs at most `loops` passes and stops early once no pose moved by more than
+/// `tolerance` (metres or radians) in a pass. Returns that largest movement of
+/// the last pass (0 when `loops` is 0).
 ///
 /// Complexity: `O(loops · links)`.
 pub fn relax_links(
@@ -23,9 +25,11 @@ pub fn relax_links(
     loops: usize,
     tolerance: f64,
 ) -> f64 {
-    let mut worst = 0.0;
+    let mut moved = 0.0;
+    let mut before: Vec<Pose2> = Vec::new();
     for _ in 0..loops {
-        worst = 0.0f64;
+        before.clear();
+        before.extend_from_slice(poses);
         for &(i, j, t) in links {
             let (pi, pj) = (poses[i], poses[j]);
             let (s, c) = pi.theta.sin_cos();
@@ -33,7 +37,6 @@ pub fn relax_links(
             let py = pi.y + s * t.x + c * t.y;
             let (ex, ey) = (pj.x - px, pj.y - py);
             let et = wrap_angle(pj.theta - (pi.theta + t.theta));
-            worst = worst.max(ex.hypot(ey)).max(et.abs());
             poses[i] = Pose2::new(
                 pi.x + correction * ex,
                 pi.y + correction * ey,
@@ -45,11 +48,16 @@ pub fn relax_links(
                 pj.theta - correction * et,
             );
         }
-        if worst < tolerance {
+        moved = poses
+            .iter()
+            .zip(&before)
+            .map(|(a, b)| a.distance(b).max(wrap_angle(a.theta - b.theta).abs()))
+            .fold(0.0, f64::max);
+        if moved < tolerance {
             break;
         }
     }
-    worst
+    moved
 }
 
 #[cfg(test)]
@@ -57,18 +65,40 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_single_link_is_satisfied_in_one_pass() {
+    fn a_single_link_is_satisfied() {
         let mut p = vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(3.0, 1.0, 0.4)];
         let t = Pose2::new(2.0, 0.0, 0.0);
-        let r0 = relax_links(&mut p, &[(0, 1, t)], 0.5, 1, 0.0);
-        assert!(r0 > 1.0);
-        let r1 = relax_links(&mut p, &[(0, 1, t)], 0.5, 1, 0.0);
-        // heading correction moves the lever arm, so the position is exact only
-        // up to the rotation of that pass; two passes leave a tiny residual
-        assert!(r1 < r0 * 0.5, "{r1}");
-        let r = relax_links(&mut p, &[(0, 1, t)], 0.5, 50, 1e-12);
-        assert!(r < 1e-12);
+        let m = relax_links(&mut p, &[(0, 1, t)], 0.5, 200, 1e-13);
+        assert!(m < 1e-13);
         let q = p[0].compose(&t);
-        assert!((q.x - p[1].x).abs() < 1e-9 && (q.y - p[1].y).abs() < 1e-9);
+        assert!((q.x - p[1].x).abs() < 1e-12 && (q.y - p[1].y).abs() < 1e-12);
+        assert!(wrap_angle(q.theta - p[1].theta).abs() < 1e-12);
+        // the correction is symmetric: the midpoint of the two ends stays put
+        assert!(((p[0].x + p[1].x) / 2.0 - 1.5).abs() < 0.5);
+    }
+
+    #[test]
+    fn an_inconsistent_triangle_shares_its_error() {
+        // three equal links whose turns add up to 2π + 0.3: no pose set satisfies all
+        let t = Pose2::new(1.0, 0.0, 2.0 * std::f64::consts::PI / 3.0 + 0.1);
+        let mut p = vec![
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(1.1, 0.0, 2.094),
+            Pose2::new(0.5, 0.95, -2.094),
+        ];
+        let links = [(0, 1, t), (1, 2, t), (2, 0, t)];
+        let m = relax_links(&mut p, &links, 0.5, 2000, 1e-12);
+        assert!(m < 1e-12, "converged");
+        // the 0.3 rad disagreement is shared: no link keeps all of it and none is
+        // exact. (The fixed point of the link-by-link passes is not the
+        // least-squares one: measured residuals 0.2, 0.1, 0.1.)
+        let r: Vec<f64> = links
+            .iter()
+            .map(|&(i, j, t)| {
+                let q = p[i].compose(&t);
+                q.distance(&p[j]).max(wrap_angle(q.theta - p[j].theta).abs())
+            })
+            .collect();
+        assert!(r.iter().all(|v| *v > 1e-3 && *v < 0.3 - 1e-3), "{r:?}");
     }
 }

@@ -115,12 +115,16 @@ fn relaxation_closes_a_drifted_square_loop() {
         })
         .collect();
     let after = align_similarity(&relaxed, &truth, false).unwrap().rms;
-    // measured: before ≈ 2.2 m, after ≈ 0.2 m (the 4% scale error remains)
+    // measured: before 1.64 m, after 0.23 m (the 4% scale error remains)
     assert!(before > 1.5, "drift too small to test: {before}");
     assert!(after < 0.2 * before, "rms {before} → {after}");
-    // the remaining error is the odometric scale error, which a similarity removes
+    // the remaining error is the odometric scale error, which a similarity
+    // removes: the uniform heading bias is spread evenly round the loop and the
+    // relaxed map is the true square up to scale (measured rms 8e-15 m)
     let sim = align_similarity(&relaxed, &truth, true).unwrap();
-    assert!(sim.rms < after && (sim.scale - 1.0 / 1.04).abs() < 0.02, "{sim:?}");
+    assert!(sim.rms < 1e-6 && (sim.scale - 1.0 / 1.04).abs() < 1e-6, "{sim:?}");
+    assert!(map.relaxation_movement() < map.config().relax_tolerance);
+    assert!(map.link_residual() > 0.01, "the drifted links cannot all hold");
 }
 
 #[test]

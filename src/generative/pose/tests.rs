@@ -93,8 +93,9 @@ fn packet_follows_commanded_odometry() {
     // Full dynamics, 40 steps from θ-layer 4 (40°). Path integration alone is
     // exact (tests above); the attractor then reshapes the sheared, asymmetric
     // packet and its clamping moves the centre slightly: measured speed ratios
-    // 0.95–1.02 and heading errors below 1° for these commands (the known
-    // speed non-linearity of RatSLAM's network). The test demands that the
+    // 0.94–1.02, direction errors ≤ 1.2° and θ errors ≤ 0.36 cell after 40
+    // steps for these commands (the known speed non-linearity of RatSLAM's
+    // network). The test demands that the
     // packet travels the closed-form distance within 10 % and direction
     // within 2°, and its θ centre within 0.01 cell per step.
     let cfg = PoseCellConfig::default();
