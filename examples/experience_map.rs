@@ -27,9 +27,7 @@ use actinf::Result;
 use actinf::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, StatePose, align_similarity,
 };
-use actinf::generative::pose::{
-    PoseCellConfig, PoseCells, Pose2, Twist, ViewConfig, ViewMemory,
-};
+use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist, ViewConfig, ViewMemory};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -82,7 +80,10 @@ fn lap(path: &str) -> Vec<Twist> {
         _ => {
             let side = 8.0;
             for _ in 0..4 {
-                out.extend(std::iter::repeat_n(Twist::new(v, 0.0), (side / v / DT) as usize));
+                out.extend(std::iter::repeat_n(
+                    Twist::new(v, 0.0),
+                    (side / v / DT) as usize,
+                ));
                 // turn in place by 90° over 2 s
                 out.extend(std::iter::repeat_n(Twist::new(0.0, FRAC_PI_2 / 2.0), 10));
             }
@@ -231,27 +232,64 @@ fn main() -> Result<()> {
     }
 
     let map_max = map_time.iter().copied().fold(0.0, f64::max) * 1e3;
+
     let med = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
         v[v.len() / 2] * 1e3
     };
-    println!("path {} × {} laps, {} frames at {} Hz, seed {}", a.path, a.laps, commands.len(), 1.0 / DT, a.seed);
+    println!(
+        "path {} × {} laps, {} frames at {} Hz, seed {}",
+        a.path,
+        a.laps,
+        commands.len(),
+        1.0 / DT,
+        a.seed
+    );
     println!("  (latent states: synthetic stand-in — smooth function of the true pose + noise)");
     println!();
     println!("| quantity | value |");
     println!("|---|---|");
     println!("| raw odometry: end-point error | {end_err:.2} m |");
-    println!("| raw odometry: RMS error over the path (rigid fit) | {:.2} m |", odo_fit.rms);
-    println!("| map nodes / links | {} / {} |", map.len(), map.link_count());
+    println!(
+        "| raw odometry: RMS error over the path (rigid fit) | {:.2} m |",
+        odo_fit.rms
+    );
+    println!(
+        "| map nodes / links | {} / {} |",
+        map.len(),
+        map.link_count()
+    );
     println!("| loop closures (wrong: > 1 m apart) | {closures} ({wrong}) |");
-    println!("| node RMS error before relaxation (raw odometry, rigid fit) | {:.2} m |", raw_fit.rms);
-    println!("| node RMS error after relaxation (rigid fit) | {:.2} m |", relaxed_fit.rms);
-    println!("| map memory | {} B ({:.0} B/node) |", map.memory_bytes(), map.memory_per_node());
+    println!(
+        "| node RMS error before relaxation (raw odometry, rigid fit) | {:.2} m |",
+        raw_fit.rms
+    );
+    println!(
+        "| node RMS error after relaxation (rigid fit) | {:.2} m |",
+        relaxed_fit.rms
+    );
+    println!(
+        "| map memory | {} B ({:.0} B/node) |",
+        map.memory_bytes(),
+        map.memory_per_node()
+    );
     println!("| view templates | {} |", views.views().len());
-    println!("| pose-cell update, median over the run | {:.3} ms (mean box {} cells) |", med(&mut pc_time), box_cells / commands.len());
-    println!("| pose-cell update vs full-grid reference (10 frames, same state) | {:.3} ms vs {:.1} ms (×{:.0}) |",
-        med(&mut fast_time), med(&mut ref_time), med(&mut ref_time) / med(&mut fast_time));
-    println!("| experience-map learn + relax, median / max | {:.3} / {:.3} ms |", med(&mut map_time), map_max);
+    println!(
+        "| pose-cell update, median over the run | {:.3} ms (mean box {} cells) |",
+        med(&mut pc_time),
+        box_cells / commands.len()
+    );
+    println!(
+        "| pose-cell update vs full-grid reference (10 frames, same state) | {:.3} ms vs {:.1} ms (×{:.0}) |",
+        med(&mut fast_time),
+        med(&mut ref_time),
+        med(&mut ref_time) / med(&mut fast_time)
+    );
+    println!(
+        "| experience-map learn + relax, median / max | {:.3} / {:.3} ms |",
+        med(&mut map_time),
+        map_max
+    );
 
     write_svg(&a.out, &true_path, &odo_path, &odo_fit, &map, &relaxed_fit)?;
     println!();
@@ -291,7 +329,9 @@ fn write_svg(
             let (x, y) = tx(p);
             let _ = write!(d, "{x:.1},{y:.1} ");
         }
-        format!("<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"{width}\" points=\"{d}\"/>\n")
+        format!(
+            "<polyline fill=\"none\" stroke=\"{colour}\" stroke-width=\"{width}\" points=\"{d}\"/>\n"
+        )
     };
     let mut svg = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{w:.0}\" viewBox=\"0 0 {w:.0} {w:.0}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
@@ -299,7 +339,10 @@ fn write_svg(
     svg += &poly(truth, "#2a2", 2.0);
     svg += &poly(&odo, "#d33", 1.0);
     for e in map.graph().raw_edges() {
-        let (a, b) = (tx(&nodes[e.source().index()]), tx(&nodes[e.target().index()]));
+        let (a, b) = (
+            tx(&nodes[e.source().index()]),
+            tx(&nodes[e.target().index()]),
+        );
         let _ = writeln!(
             svg,
             "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#36c\" stroke-width=\"1\"/>",
@@ -308,7 +351,10 @@ fn write_svg(
     }
     for n in &nodes {
         let (x, y) = tx(n);
-        let _ = writeln!(svg, "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2\" fill=\"#36c\"/>");
+        let _ = writeln!(
+            svg,
+            "<circle cx=\"{x:.1}\" cy=\"{y:.1}\" r=\"2\" fill=\"#36c\"/>"
+        );
     }
     let _ = write!(
         svg,

@@ -101,7 +101,11 @@ impl Route {
 }
 
 /// `G_high(l)` of every location for a given goal (the node weights).
-pub fn node_costs<L: LocationModel>(model: &L, goal: usize, cfg: &RouteConfig) -> Result<Vec<RouteStep>> {
+pub fn node_costs<L: LocationModel>(
+    model: &L,
+    goal: usize,
+    cfg: &RouteConfig,
+) -> Result<Vec<RouteStep>> {
     model.check_location(goal)?;
     if !(cfg.length_scale.is_finite() && cfg.length_scale > 0.0) {
         return Err(Error::Config(format!(
@@ -155,7 +159,12 @@ pub fn node_costs<L: LocationModel>(model: &L, goal: usize, cfg: &RouteConfig) -
 ///
 /// Complexity: `O(n)` node costs plus Dijkstra, `O((n + e) log n)`.
 /// Errors when a location is out of range or the goal is unreachable.
-pub fn plan_route<L: LocationModel>(model: &L, start: usize, goal: usize, cfg: &RouteConfig) -> Result<Route> {
+pub fn plan_route<L: LocationModel>(
+    model: &L,
+    start: usize,
+    goal: usize,
+    cfg: &RouteConfig,
+) -> Result<Route> {
     model.check_location(start)?;
     let costs = node_costs(model, goal, cfg)?;
     let n = model.len();
@@ -267,7 +276,15 @@ mod tests {
 
     /// Minimum route cost over all simple paths, by exhaustive DFS.
     fn brute_force(t: &Toy, start: usize, goal: usize, cost: &[f64]) -> Option<f64> {
-        fn dfs(t: &Toy, v: usize, goal: usize, cost: &[f64], seen: &mut Vec<bool>, acc: f64, best: &mut Option<f64>) {
+        fn dfs(
+            t: &Toy,
+            v: usize,
+            goal: usize,
+            cost: &[f64],
+            seen: &mut Vec<bool>,
+            acc: f64,
+            best: &mut Option<f64>,
+        ) {
             if v == goal {
                 *best = Some(best.map_or(acc, |b: f64| b.min(acc)));
                 return;
@@ -302,7 +319,9 @@ mod tests {
             let costs = node_costs(&t, g, &cfg).unwrap();
             let cost: Vec<f64> = costs.iter().map(RouteStep::total).collect();
             // closed form of one node weight
-            let z: f64 = (0..n).map(|l| (-t.distance(l, g).unwrap() / 2.0).exp()).sum();
+            let z: f64 = (0..n)
+                .map(|l| (-t.distance(l, g).unwrap() / 2.0).exp())
+                .sum();
             let l = n - 1;
             let expect = t.distance(l, g).unwrap() / 2.0 + z.ln() + 1.5 * t.amb[l];
             assert!((cost[l] - expect).abs() < 1e-12);
@@ -346,7 +365,12 @@ mod tests {
         )
         .unwrap();
         assert_eq!(r.total(), r.steps[0].risk + r.steps[1].risk);
-        assert_eq!(plan_route(&t, 3, 3, &RouteConfig::default()).unwrap().next(), None);
+        assert_eq!(
+            plan_route(&t, 3, 3, &RouteConfig::default())
+                .unwrap()
+                .next(),
+            None
+        );
         assert!(plan_route(&t, 0, 9, &RouteConfig::default()).is_err());
     }
 

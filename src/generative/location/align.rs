@@ -32,7 +32,11 @@ impl Similarity2 {
 ///
 /// Errors when the sets differ in length, hold fewer than two points, or
 /// contain non-finite coordinates.
-pub fn align_similarity(src: &[[f64; 2]], dst: &[[f64; 2]], with_scale: bool) -> Result<Similarity2> {
+pub fn align_similarity(
+    src: &[[f64; 2]],
+    dst: &[[f64; 2]],
+    with_scale: bool,
+) -> Result<Similarity2> {
     if src.len() != dst.len() || src.len() < 2 {
         return Err(Error::Shape {
             what: "point sets to align".into(),

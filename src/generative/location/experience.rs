@@ -245,13 +245,15 @@ impl ExperienceMap {
             .edge_references()
             .map(|e| (e.source().index(), e.target().index(), e.weight().transform))
             .collect();
+        // endpoints come from the graph itself, so they are always in range
         let r = relax_links(
             &mut poses,
             &links,
             self.cfg.correction,
             loops,
             self.cfg.relax_tolerance,
-        );
+        )
+        .unwrap_or(f64::INFINITY);
         for (e, p) in self.graph.node_weights_mut().zip(poses) {
             e.map_pose = p;
         }

@@ -140,7 +140,9 @@ impl ExperienceMap {
             });
         }
         if !file.odometry_since_current.is_finite() {
-            return Err(parse("odometry since the current node is not finite".into()));
+            return Err(parse(
+                "odometry since the current node is not finite".into(),
+            ));
         }
         if !(file.relaxation_movement.is_finite() && file.relaxation_movement >= 0.0) {
             return Err(parse(format!(
@@ -161,7 +163,9 @@ impl ExperienceMap {
         self.graph
             .edge_references()
             .map(|e| {
-                let p = self.graph[e.source()].map_pose.compose(&e.weight().transform);
+                let p = self.graph[e.source()]
+                    .map_pose
+                    .compose(&e.weight().transform);
                 let q = self.graph[e.target()].map_pose;
                 p.distance(&q)
                     .max(crate::generative::pose::wrap_angle(q.theta - p.theta).abs())

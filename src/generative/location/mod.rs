@@ -170,7 +170,12 @@ pub trait LocationModel {
                 found: format!("{} locations", prior.len()),
             });
         }
-        let p: Vec<f64> = lik.probs().iter().zip(prior.probs()).map(|(a, b)| a * b).collect();
+        let p: Vec<f64> = lik
+            .probs()
+            .iter()
+            .zip(prior.probs())
+            .map(|(a, b)| a * b)
+            .collect();
         let s: f64 = p.iter().sum();
         if s <= 0.0 {
             return Err(Error::Numerical(

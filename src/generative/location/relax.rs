@@ -1,6 +1,7 @@
 //! Graph relaxation of the experience map (paper 003 eq. 16; RatSLAM).
 
 use crate::generative::pose::{Pose2, wrap_angle};
+use crate::{Error, Result};
 
 /// Relaxes map poses so that they agree with the odometric link transforms.
 ///
@@ -17,47 +18,81 @@ use crate::generative::pose::{Pose2, wrap_angle};
 /// `tolerance` (metres or radians) in a pass. Returns that largest movement of
 /// the last pass (0 when `loops` is 0).
 ///
-/// Complexity: `O(loops · links)`.
+/// Complexity: `O(loops · links)`. Errors when a link names a pose that does
+/// not exist.
 pub fn relax_links(
     poses: &mut [Pose2],
     links: &[(usize, usize, Pose2)],
     correction: f64,
     loops: usize,
     tolerance: f64,
-) -> f64 {
-    let mut moved = 0.0;
-    let mut before: Vec<Pose2> = Vec::new();
-    for _ in 0..loops {
-        before.clear();
-        before.extend_from_slice(poses);
-        for &(i, j, t) in links {
-            let (pi, pj) = (poses[i], poses[j]);
-            let (s, c) = pi.theta.sin_cos();
-            let px = pi.x + c * t.x - s * t.y;
-            let py = pi.y + s * t.x + c * t.y;
-            let (ex, ey) = (pj.x - px, pj.y - py);
-            let et = wrap_angle(pj.theta - (pi.theta + t.theta));
-            poses[i] = Pose2::new(
-                pi.x + correction * ex,
-                pi.y + correction * ey,
-                pi.theta + correction * et,
-            );
-            poses[j] = Pose2::new(
-                pj.x - correction * ex,
-                pj.y - correction * ey,
-                pj.theta - correction * et,
-            );
+) -> Result<f64> {
+    let n = poses.len();
+    for (k, &(i, j, _)) in links.iter().enumerate() {
+        if i.max(j) >= n {
+            return Err(Error::OutOfRange {
+                what: format!("relaxation link {k} endpoint"),
+                index: i.max(j),
+                bound: n,
+            });
         }
-        moved = poses
-            .iter()
-            .zip(&before)
-            .map(|(a, b)| a.distance(b).max(wrap_angle(a.theta - b.theta).abs()))
-            .fold(0.0, f64::max);
+    }
+    let mut p: Vec<[f64; 3]> = poses.iter().map(|q| [q.x, q.y, q.theta]).collect();
+    let mut before = p.clone();
+    let mut moved = 0.0;
+    for _ in 0..loops {
+        before.copy_from_slice(&p);
+        for &(i, j, t) in links {
+            let (pi, pj) = (p[i], p[j]);
+            let (s, c) = pi[2].sin_cos();
+            let ex = pj[0] - (pi[0] + c * t.x - s * t.y);
+            let ey = pj[1] - (pi[1] + s * t.x + c * t.y);
+            let et = wrap_near(pj[2] - (pi[2] + t.theta));
+            p[i] = [
+                pi[0] + correction * ex,
+                pi[1] + correction * ey,
+                wrap_near(pi[2] + correction * et),
+            ];
+            p[j] = [
+                pj[0] - correction * ex,
+                pj[1] - correction * ey,
+                wrap_near(pj[2] - correction * et),
+            ];
+        }
+        let mut m2 = 0.0f64;
+        for (a, b) in p.iter().zip(&before) {
+            let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+            let dt = wrap_near(a[2] - b[2]);
+            m2 = m2.max(dx * dx + dy * dy).max(dt * dt);
+        }
+        moved = m2.sqrt();
         if moved < tolerance {
             break;
         }
     }
-    moved
+    for (q, a) in poses.iter_mut().zip(&p) {
+        *q = Pose2::new(a[0], a[1], a[2]);
+    }
+    Ok(moved)
+}
+
+/// Wraps an angle to `(−π, π]` by adding or subtracting 2π as needed; exact
+/// and cheap for the small excursions of relaxation (falls back to
+/// [`wrap_angle`] for large ones).
+#[inline]
+fn wrap_near(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > PI {
+        if a - TAU > PI { wrap_angle(a) } else { a - TAU }
+    } else if a <= -PI {
+        if a + TAU <= -PI {
+            wrap_angle(a)
+        } else {
+            a + TAU
+        }
+    } else {
+        a
+    }
 }
 
 #[cfg(test)]
@@ -68,7 +103,8 @@ mod tests {
     fn a_single_link_is_satisfied() {
         let mut p = vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(3.0, 1.0, 0.4)];
         let t = Pose2::new(2.0, 0.0, 0.0);
-        let m = relax_links(&mut p, &[(0, 1, t)], 0.5, 200, 1e-13);
+        let m = relax_links(&mut p, &[(0, 1, t)], 0.5, 200, 1e-13).unwrap();
+        assert!(relax_links(&mut p, &[(0, 2, t)], 0.5, 1, 0.0).is_err());
         assert!(m < 1e-13);
         let q = p[0].compose(&t);
         assert!((q.x - p[1].x).abs() < 1e-12 && (q.y - p[1].y).abs() < 1e-12);
@@ -87,7 +123,7 @@ mod tests {
             Pose2::new(0.5, 0.95, -2.094),
         ];
         let links = [(0, 1, t), (1, 2, t), (2, 0, t)];
-        let m = relax_links(&mut p, &links, 0.5, 2000, 1e-12);
+        let m = relax_links(&mut p, &links, 0.5, 2000, 1e-12).unwrap();
         assert!(m < 1e-12, "converged");
         // the 0.3 rad disagreement is shared: no link keeps all of it and none is
         // exact. (The fixed point of the link-by-link passes is not the
@@ -96,7 +132,8 @@ mod tests {
             .iter()
             .map(|&(i, j, t)| {
                 let q = p[i].compose(&t);
-                q.distance(&p[j]).max(wrap_angle(q.theta - p[j].theta).abs())
+                q.distance(&p[j])
+                    .max(wrap_angle(q.theta - p[j].theta).abs())
             })
             .collect();
         assert!(r.iter().all(|v| *v > 1e-3 && *v < 0.3 - 1e-3), "{r:?}");

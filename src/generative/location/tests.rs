@@ -28,18 +28,30 @@ fn node_creation_follows_both_thresholds() {
     let u = map.learn(&near, &step).unwrap();
     assert!(!u.created && u.location == 0 && map.len() == 1);
     // state too different
-    let u = map.learn(&ev(at_distance(0.05), [30.0, 30.0, 10.0]), &step).unwrap();
+    let u = map
+        .learn(&ev(at_distance(0.05), [30.0, 30.0, 10.0]), &step)
+        .unwrap();
     assert!(u.created && u.location == 1);
     // back to the first state and pose: matches node 0 again (loop closure)
     let u = map.learn(&base, &step).unwrap();
-    assert!(!u.created && u.location == 0 && !u.linked, "revisit along the existing link");
+    assert!(
+        !u.created && u.location == 0 && !u.linked,
+        "revisit along the existing link"
+    );
     // same state, pose 7 cells away: a new location
-    let u = map.learn(&ev(base.state.clone(), [37.0, 30.0, 10.0]), &step).unwrap();
+    let u = map
+        .learn(&ev(base.state.clone(), [37.0, 30.0, 10.0]), &step)
+        .unwrap();
     assert!(u.created && u.location == 2);
     // pose-cell coordinates wrap: 60.5 is 1 cell from 0.5 on a 61-cell axis
     let mut m2 = ExperienceMap::new(ExperienceConfig::default()).unwrap();
-    m2.learn(&ev(base.state.clone(), [0.5, 3.0, 0.0]), &step).unwrap();
-    assert!(!m2.learn(&ev(base.state.clone(), [60.5, 3.0, 35.5]), &step).unwrap().created);
+    m2.learn(&ev(base.state.clone(), [0.5, 3.0, 0.0]), &step)
+        .unwrap();
+    assert!(
+        !m2.learn(&ev(base.state.clone(), [60.5, 3.0, 35.5]), &step)
+            .unwrap()
+            .created
+    );
     // thresholds are configurable
     let cfg = ExperienceConfig {
         state_threshold: 0.1,
@@ -48,13 +60,23 @@ fn node_creation_follows_both_thresholds() {
     };
     let mut m3 = ExperienceMap::new(cfg).unwrap();
     m3.learn(&base, &step).unwrap();
-    assert!(!m3.learn(&ev(at_distance(0.05), [31.0, 30.0, 10.0]), &step).unwrap().created);
-    assert!(m3.learn(&ev(at_distance(0.05), [33.0, 30.0, 10.0]), &step).unwrap().created);
-    assert!(ExperienceMap::new(ExperienceConfig {
-        state_threshold: -1.0,
-        ..ExperienceConfig::default()
-    })
-    .is_err());
+    assert!(
+        !m3.learn(&ev(at_distance(0.05), [31.0, 30.0, 10.0]), &step)
+            .unwrap()
+            .created
+    );
+    assert!(
+        m3.learn(&ev(at_distance(0.05), [33.0, 30.0, 10.0]), &step)
+            .unwrap()
+            .created
+    );
+    assert!(
+        ExperienceMap::new(ExperienceConfig {
+            state_threshold: -1.0,
+            ..ExperienceConfig::default()
+        })
+        .is_err()
+    );
 }
 
 /// Drives `laps` laps of a 10 m square in 1 m steps with drifting odometry
@@ -76,21 +98,32 @@ fn drive_square(laps: usize) -> (ExperienceMap, Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let mut raw = Vec::new();
     let mut pose = Pose2::default();
     for lap in 0..laps {
-        for k in 0..40 {
+        for (k, state) in states.iter().enumerate() {
             // true motion into waypoint k: 1 m forward, turning 90° after each side
-            let turn = if k % 10 == 0 && (lap > 0 || k > 0) { FRAC_PI_2 } else { 0.0 };
+            let turn = if k % 10 == 0 && (lap > 0 || k > 0) {
+                FRAC_PI_2
+            } else {
+                0.0
+            };
             let true_step = Pose2::new(turn.cos(), turn.sin(), turn);
             if lap > 0 || k > 0 {
                 pose = pose.compose(&true_step);
             }
             // odometry: 4% long and 1.5° of heading bias per step
-            let odo = Pose2::new(1.04 * true_step.x, 1.04 * true_step.y, true_step.theta + 0.026);
-            let e = ev(states[k].clone(), [10.0 * k as f64, 0.0, 0.0]);
+            let odo = Pose2::new(
+                1.04 * true_step.x,
+                1.04 * true_step.y,
+                true_step.theta + 0.026,
+            );
+            let e = ev(state.clone(), [10.0 * k as f64, 0.0, 0.0]);
             let u = map.learn(&e, &odo).unwrap();
             assert_eq!(u.location, k);
             if lap == 0 {
                 truth.push([pose.x, pose.y]);
-                raw.push([map.node(k).unwrap().map_pose.x, map.node(k).unwrap().map_pose.y]);
+                raw.push([
+                    map.node(k).unwrap().map_pose.x,
+                    map.node(k).unwrap().map_pose.y,
+                ]);
             }
         }
     }
@@ -122,18 +155,29 @@ fn relaxation_closes_a_drifted_square_loop() {
     // removes: the uniform heading bias is spread evenly round the loop and the
     // relaxed map is the true square up to scale (measured rms 8e-15 m)
     let sim = align_similarity(&relaxed, &truth, true).unwrap();
-    assert!(sim.rms < 1e-6 && (sim.scale - 1.0 / 1.04).abs() < 1e-6, "{sim:?}");
+    assert!(
+        sim.rms < 1e-6 && (sim.scale - 1.0 / 1.04).abs() < 1e-6,
+        "{sim:?}"
+    );
     assert!(map.relaxation_movement() < map.config().relax_tolerance);
-    assert!(map.link_residual() > 0.01, "the drifted links cannot all hold");
+    assert!(
+        map.link_residual() > 0.01,
+        "the drifted links cannot all hold"
+    );
 }
 
 #[test]
 fn localisation_is_inversely_proportional_to_distance() {
     let mut map = ExperienceMap::new(ExperienceConfig::default()).unwrap();
-    let s = [vec![1.0, 0.0, 0.0], vec![0.0, 1.0, 0.0], vec![1.0, 1.0, 1.0]];
+    let s = [
+        vec![1.0, 0.0, 0.0],
+        vec![0.0, 1.0, 0.0],
+        vec![1.0, 1.0, 1.0],
+    ];
     let p = [[0.0, 0.0, 0.0], [20.0, 0.0, 0.0], [40.0, 0.0, 0.0]];
     for k in 0..3 {
-        map.learn(&ev(s[k].clone(), p[k]), &Pose2::new(1.0, 0.0, 0.0)).unwrap();
+        map.learn(&ev(s[k].clone(), p[k]), &Pose2::new(1.0, 0.0, 0.0))
+            .unwrap();
     }
     let e = ev(vec![1.0, 0.2, 0.0], [3.0, 4.0, 0.0]);
     let q = map.localise(&e).unwrap();
@@ -146,8 +190,8 @@ fn localisation_is_inversely_proportional_to_distance() {
         })
         .collect();
     let z: f64 = d.iter().map(|v| 1.0 / v).sum();
-    for k in 0..3 {
-        assert!((q.probs()[k] - 1.0 / d[k] / z).abs() < 1e-12);
+    for (qk, dk) in q.probs().iter().zip(&d) {
+        assert!((qk - 1.0 / dk / z).abs() < 1e-12);
     }
     assert!(q.probs()[0] > q.probs()[2] && q.probs()[2] > q.probs()[1]);
     // the dynamics from the adjacency of the chain 0 – 1 – 2
@@ -157,7 +201,10 @@ fn localisation_is_inversely_proportional_to_distance() {
     assert_eq!(t.probs(), &[0.5, 0.5, 0.0]);
     let mv = map.moves(1).unwrap();
     assert_eq!(mv.len(), 2);
-    assert_eq!(map.transition(1, Some(&mv[1])).unwrap().probs(), &[0.0, 0.0, 1.0]);
+    assert_eq!(
+        map.transition(1, Some(&mv[1])).unwrap().probs(),
+        &[0.0, 0.0, 1.0]
+    );
     let bad = Move {
         from: 0,
         to: 2,
@@ -165,12 +212,17 @@ fn localisation_is_inversely_proportional_to_distance() {
     };
     assert!(map.transition(0, Some(&bad)).is_err());
     // posterior with that prior moves mass off the unreachable location
-    let post = map.posterior(&e, &map.transition(0, None).unwrap()).unwrap();
+    let post = map
+        .posterior(&e, &map.transition(0, None).unwrap())
+        .unwrap();
     assert_eq!(post.probs()[2], 0.0);
     // bad evidence
     assert!(map.localise(&ev(vec![0.0; 3], [0.0; 3])).is_err());
     assert!(map.localise(&ev(vec![1.0; 4], [0.0; 3])).is_err());
-    assert!(map.localise(&ev(vec![1.0; 3], [f64::NAN, 0.0, 0.0])).is_err());
+    assert!(
+        map.localise(&ev(vec![1.0; 3], [f64::NAN, 0.0, 0.0]))
+            .is_err()
+    );
     assert!(map.moves(3).is_err());
 }
 
@@ -198,9 +250,15 @@ fn save_load_round_trip() {
     // the reloaded map continues exactly like the original
     let e = map.expected_evidence(5).unwrap();
     let step = Pose2::new(0.5, 0.1, 0.02);
-    assert_eq!(map.learn(&e, &step).unwrap(), back.learn(&e, &step).unwrap());
+    assert_eq!(
+        map.learn(&e, &step).unwrap(),
+        back.learn(&e, &step).unwrap()
+    );
     for k in 0..map.len() {
-        assert_eq!(map.node(k).unwrap().map_pose, back.node(k).unwrap().map_pose);
+        assert_eq!(
+            map.node(k).unwrap().map_pose,
+            back.node(k).unwrap().map_pose
+        );
     }
     // no temporary file is left behind
     let left: Vec<_> = std::fs::read_dir(path.parent().unwrap())

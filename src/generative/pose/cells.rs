@@ -86,7 +86,12 @@ impl PoseCellConfig {
             ));
         }
         if !(self.prior_floor > 0.0 && self.prior_floor < 1.0) {
-            return Err(bad("prior_floor", "", self.prior_floor, "must be in (0, 1)"));
+            return Err(bad(
+                "prior_floor",
+                "",
+                self.prior_floor,
+                "must be in (0, 1)",
+            ));
         }
         Ok(())
     }
@@ -193,12 +198,12 @@ impl PoseCells {
 
     /// Puts all activity in one cell.
     pub fn reset_at(&mut self, cell: [usize; 3]) -> Result<()> {
-        for a in 0..3 {
-            if cell[a] >= self.cfg.dims[a] {
+        for (a, (&c, &d)) in cell.iter().zip(&self.cfg.dims).enumerate() {
+            if c >= d {
                 return Err(Error::OutOfRange {
                     what: format!("pose cell axis {a}"),
-                    index: cell[a],
-                    bound: self.cfg.dims[a],
+                    index: c,
+                    bound: d,
                 });
             }
         }
@@ -275,7 +280,12 @@ impl PoseCells {
     fn check_inputs(&self, twist: &Twist, dt: f64, injections: &[Injection]) -> Result<()> {
         twist.validate("pose-cell odometry")?;
         if !(dt.is_finite() && dt >= 0.0) {
-            return Err(bad("pose-cell time step", "dt", dt, "must be finite and ≥ 0"));
+            return Err(bad(
+                "pose-cell time step",
+                "dt",
+                dt,
+                "must be finite and ≥ 0",
+            ));
         }
         for (i, inj) in injections.iter().enumerate() {
             if !(inj.energy.is_finite() && inj.energy >= 0.0) {
@@ -610,8 +620,7 @@ impl PoseCells {
             let r = (k / 2) as isize;
             let w3 = cube(w);
             let mut out = vec![0.0; n];
-            for idx in 0..n {
-                let v = src[idx];
+            for (idx, &v) in src.iter().enumerate() {
                 if v == 0.0 {
                     continue;
                 }

@@ -78,7 +78,11 @@ fn path_integration_of_a_spread_packet_is_exact() {
     }
     let (tc, rc) = (1.37, 0.3);
     let (dx, dy) = expected_shift(&pc, tc, rc);
-    let (x0, y0, k0) = (centroid(&pc, 0, 30.0), centroid(&pc, 1, 30.0), centroid(&pc, 2, 4.0));
+    let (x0, y0, k0) = (
+        centroid(&pc, 0, 30.0),
+        centroid(&pc, 1, 30.0),
+        centroid(&pc, 2, 4.0),
+    );
     pc.path_integrate_for_test(tc, rc);
     assert!((centroid(&pc, 0, 30.0) - x0 - dx).abs() < 1e-12);
     assert!((centroid(&pc, 1, 30.0) - y0 - dy).abs() < 1e-12);
@@ -125,7 +129,10 @@ fn packet_follows_commanded_odometry() {
         let ratio = gx.hypot(gy) / px.hypot(py);
         let angle = (gy.atan2(gx) - py.atan2(px)).abs().to_degrees();
         let th = wrapped_gap(last[2], start[2] + pk, nt);
-        assert!((ratio - 1.0).abs() < 0.1, "v {v} r {r}: speed ratio {ratio}");
+        assert!(
+            (ratio - 1.0).abs() < 0.1,
+            "v {v} r {r}: speed ratio {ratio}"
+        );
         assert!(angle < 2.0, "v {v} r {r}: direction off by {angle}°");
         assert!(th < 0.4, "v {v} r {r}: θ off by {th} cells");
         assert!(px.hypot(py) > 10.0);
@@ -147,24 +154,37 @@ fn packet_wraps_on_every_axis() {
     // +2 θ cells: 35 → 1 across the θ edge (an integer shift keeps the
     // symmetric packet symmetric, so this is exact)
     let st = pc.step(&Twist::new(0.0, 2.0 * TAU / nt), 1.0, &[]).unwrap();
-    assert!(wrapped_gap(st.cell_pose[2], 1.0, nt) < 1e-9, "{:?}", st.cell_pose);
+    assert!(
+        wrapped_gap(st.cell_pose[2], 1.0, nt) < 1e-9,
+        "{:?}",
+        st.cell_pose
+    );
     assert!(wrapped_gap(st.cell_pose[0], 59.0, nx) < 1e-9);
     // 3 cells along layer 1 (10°): across x = 0
     let (dx, dy) = expected_shift(&pc, 3.0, 0.0);
     let st = pc.step(&Twist::new(3.0, 0.0), 1.0, &[]).unwrap();
     let ex = (59.0 + dx).rem_euclid(nx);
     assert!(ex < 2.0, "expected a wrap past x = 0, {ex}");
-    assert!(wrapped_gap(st.cell_pose[0], ex, nx) < TOL_TRACK, "{:?} vs {ex}", st.cell_pose);
+    assert!(
+        wrapped_gap(st.cell_pose[0], ex, nx) < TOL_TRACK,
+        "{:?} vs {ex}",
+        st.cell_pose
+    );
     assert!(wrapped_gap(st.cell_pose[1], 2.0 + dy, ny) < TOL_TRACK);
     // turn to layer 27 (270°) and drive 3 cells: across y = 0
-    pc.step(&Twist::new(0.0, 26.0 * TAU / nt), 1.0, &[]).unwrap();
+    pc.step(&Twist::new(0.0, 26.0 * TAU / nt), 1.0, &[])
+        .unwrap();
     let before = pc.cell_pose();
     assert!(wrapped_gap(before[2], 27.0, nt) < TOL_TRACK, "{before:?}");
     let (dx, dy) = expected_shift(&pc, 3.0, 0.0);
     let st = pc.step(&Twist::new(3.0, 0.0), 1.0, &[]).unwrap();
     assert!(before[1] + dy < 0.0, "expected a wrap past y = 0");
     assert!(wrapped_gap(st.cell_pose[0], before[0] + dx, nx) < TOL_TRACK);
-    assert!(wrapped_gap(st.cell_pose[1], before[1] + dy, ny) < TOL_TRACK, "{:?}", st.cell_pose);
+    assert!(
+        wrapped_gap(st.cell_pose[1], before[1] + dy, ny) < TOL_TRACK,
+        "{:?}",
+        st.cell_pose
+    );
     assert!(st.cell_pose[1] > ny - 2.0);
 }
 
@@ -201,13 +221,19 @@ fn circular_mean_across_the_wrap_boundary() {
     pc.reset_at([nx - 1, 4, 0]).unwrap();
     pc.path_integrate_for_test(0.5, 0.0);
     let m = pc.circular_mean_around([0, 4, 0]);
-    assert!(wrapped_gap(m[0], nx as f64 - 0.5, nx as f64) < 1e-12, "{m:?}");
+    assert!(
+        wrapped_gap(m[0], nx as f64 - 0.5, nx as f64) < 1e-12,
+        "{m:?}"
+    );
     assert!((m[1] - 4.0).abs() < 1e-12);
     // the same across θ: layer nt−1 and layer 0
     pc.reset_at([3, ny - 1, nt - 1]).unwrap();
     pc.path_integrate_for_test(0.0, 0.5);
     let m = pc.circular_mean_around([3, ny - 1, 0]);
-    assert!(wrapped_gap(m[2], nt as f64 - 0.5, nt as f64) < 1e-12, "{m:?}");
+    assert!(
+        wrapped_gap(m[2], nt as f64 - 0.5, nt as f64) < 1e-12,
+        "{m:?}"
+    );
     // a naive linear mean would sit in the middle of the axis instead
     assert!(m[2] > nt as f64 - 1.0);
 }
@@ -273,7 +299,11 @@ fn pose_estimation_term_is_the_kl_to_the_odometry_prediction() {
     }];
     let st = pc.step(&Twist::new(0.5, 0.0), 1.0, &inj).unwrap();
     let kl = pc.belief().kl_divergence(&prior).unwrap();
-    assert!((st.pose_estimation - kl).abs() < 1e-9, "{} vs {kl}", st.pose_estimation);
+    assert!(
+        (st.pose_estimation - kl).abs() < 1e-9,
+        "{} vs {kl}",
+        st.pose_estimation
+    );
     // surprising view evidence costs more than a step that only odometry drives
     let quiet = pc.step(&Twist::new(0.5, 0.0), 1.0, &[]).unwrap();
     assert!(st.pose_estimation > quiet.pose_estimation && quiet.pose_estimation >= 0.0);
@@ -364,6 +394,3 @@ fn view_memory_decays_and_restores() {
     assert!(vm.observe(&[0.0; 8], [0.0; 3]).is_err());
     assert!(vm.observe(&[1.0; 3], [0.0; 3]).is_err());
 }
-
-
-
