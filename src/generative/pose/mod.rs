@@ -13,15 +13,19 @@
 //!
 //! ```
 //! use actinf::generative::pose::{PoseCells, PoseCellConfig, Twist};
-//! use std::f64::consts::FRAC_PI_2;
 //! let mut pc = PoseCells::new(PoseCellConfig::default())?;   // packet at (30, 30, 18)
 //! // θ-layer 18 of 36 heads along π: drive 1 m/s for 2 s at 1 m per cell.
 //! for _ in 0..4 {
-//!     pc.step(&Twist::new(1.0, 0.0), 0.5, &[])?;
+//!     let step = pc.step(&Twist::new(1.0, 0.0), 0.5, &[])?;
+//!     assert!(step.pose_estimation >= 0.0); // eq. 10 pose-estimation term
 //! }
 //! let [x, y, th] = pc.cell_pose();
-//! assert!((x - 28.0).abs() < 1e-6 && (y - 30.0).abs() < 1e-6 && (th - 18.0).abs() < 1e-6);
-//! # let _ = FRAC_PI_2;
+//! // about 2 cells along −x (a little less: the packet is spread over a few
+//! // headings), and by symmetry exactly no drift in y or θ
+//! assert!(x < 28.3 && x > 27.9, "{x}");
+//! assert!((y - 30.0).abs() < 1e-9 && (th - 18.0).abs() < 1e-9);
+//! // Q(p_t) as a categorical over the 61·61·36 cells
+//! assert_eq!(pc.belief().len(), 61 * 61 * 36);
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
