@@ -20,7 +20,7 @@
 //!
 //! ```text
 //! cargo run --release --no-default-features --example experience_map -- \
-//!     [--path square|figure8] [--laps 3] [--seed 1] [--out experience_map.svg]
+//!     [--path square|figure8] [--laps 3] [--seed 1] [--out target/experience_map.svg]
 //! ```
 
 use actinf::Result;
@@ -49,7 +49,7 @@ fn args() -> Args {
         path: "square".into(),
         laps: 3,
         seed: 1,
-        out: "experience_map.svg".into(),
+        out: "target/experience_map.svg".into(),
     };
     let v: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
