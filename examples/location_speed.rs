@@ -37,10 +37,11 @@ fn main() -> Result<()> {
         pc.step(&twist, 0.2, &[])?;
     }
     let mut reference = pc.clone();
+    let mut box_cells = 0;
     let fast: Vec<f64> = (0..200)
         .map(|_| {
             let t = Instant::now();
-            pc.step(&twist, 0.2, &[]).unwrap();
+            box_cells = pc.step(&twist, 0.2, &[]).unwrap().box_cells;
             t.elapsed().as_secs_f64()
         })
         .collect();
@@ -55,9 +56,28 @@ fn main() -> Result<()> {
     println!("| measurement | time | reference | ratio |");
     println!("|---|---|---|---|");
     println!(
-        "| pose-cell update, 61×61×36 (active box {} cells) | {f:.3} ms | {s:.1} ms (full grid) | ×{:.0} |",
-        pc.active_box_cells(),
+        "| pose-cell update, 61×61×36 (box {box_cells} of 133956 cells) | {f:.3} ms | {s:.1} ms (full grid) | ×{:.0} |",
         s / f
+    );
+
+    // Worst case: view energy injected across the cube from the packet, so
+    // the bounding box of the active cells spans most of the grid.
+    let far = [actinf::generative::pose::Injection {
+        cell: [0.0, 0.0, 0.0],
+        energy: 0.2,
+    }];
+    let mut two = pc.clone();
+    let mut two_ref = pc.clone();
+    let t = Instant::now();
+    let st = two.step(&twist, 0.2, &far)?;
+    let f2 = t.elapsed().as_secs_f64() * 1e3;
+    let t = Instant::now();
+    two_ref.step_reference(&twist, 0.2, &far)?;
+    let s2 = t.elapsed().as_secs_f64() * 1e3;
+    println!(
+        "| pose-cell update with a far injection (box {} cells) | {f2:.3} ms | {s2:.1} ms | ×{:.0} |",
+        st.box_cells,
+        s2 / f2
     );
 
     // Relaxation: a ring of 5000 links with noisy odometry, 20 full passes.

@@ -37,27 +37,49 @@ pub fn relax_links(
             });
         }
     }
-    let mut p: Vec<[f64; 3]> = poses.iter().map(|q| [q.x, q.y, q.theta]).collect();
-    let mut before = p.clone();
+    // Per node: x, y, θ and the cached sin θ, cos θ. Headings move by small
+    // corrections, so the cache is rotated by each correction (a short series
+    // for sin/cos of the small angle) and refreshed exactly every pass.
+    let mut p: Vec<[f64; 5]> = poses
+        .iter()
+        .map(|q| [q.x, q.y, q.theta, 0.0, 0.0])
+        .collect();
+    let mut before: Vec<[f64; 3]> = vec![[0.0; 3]; n];
     let mut moved = 0.0;
     for _ in 0..loops {
-        before.copy_from_slice(&p);
+        for (b, a) in before.iter_mut().zip(p.iter_mut()) {
+            *b = [a[0], a[1], a[2]];
+            let (s, c) = a[2].sin_cos();
+            a[3] = s;
+            a[4] = c;
+        }
         for &(i, j, t) in links {
             let (pi, pj) = (p[i], p[j]);
-            let (s, c) = pi[2].sin_cos();
+            let (s, c) = (pi[3], pi[4]);
             let ex = pj[0] - (pi[0] + c * t.x - s * t.y);
             let ey = pj[1] - (pi[1] + s * t.x + c * t.y);
             let et = wrap_near(pj[2] - (pi[2] + t.theta));
-            p[i] = [
-                pi[0] + correction * ex,
-                pi[1] + correction * ey,
-                wrap_near(pi[2] + correction * et),
-            ];
-            p[j] = [
-                pj[0] - correction * ex,
-                pj[1] - correction * ey,
-                wrap_near(pj[2] - correction * et),
-            ];
+            let d = correction * et;
+            p[i] = turn(
+                [
+                    pi[0] + correction * ex,
+                    pi[1] + correction * ey,
+                    pi[2],
+                    s,
+                    c,
+                ],
+                d,
+            );
+            p[j] = turn(
+                [
+                    pj[0] - correction * ex,
+                    pj[1] - correction * ey,
+                    pj[2],
+                    pj[3],
+                    pj[4],
+                ],
+                -d,
+            );
         }
         let mut m2 = 0.0f64;
         for (a, b) in p.iter().zip(&before) {
@@ -74,6 +96,29 @@ pub fn relax_links(
         *q = Pose2::new(a[0], a[1], a[2]);
     }
     Ok(moved)
+}
+
+/// Rotates a node's heading by `d`, keeping its cached `(sin θ, cos θ)` in step.
+#[inline]
+fn turn(mut a: [f64; 5], d: f64) -> [f64; 5] {
+    if d == 0.0 {
+        return a;
+    }
+    let (sd, cd) = if d.abs() < 0.05 {
+        // |error| < |d|⁷/5040 < 2e-13
+        let d2 = d * d;
+        (
+            d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+            1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0)),
+        )
+    } else {
+        d.sin_cos()
+    };
+    let (s, c) = (a[3], a[4]);
+    a[2] = wrap_near(a[2] + d);
+    a[3] = s * cd + c * sd;
+    a[4] = c * cd - s * sd;
+    a
 }
 
 /// Wraps an angle to `(−π, π]` by adding or subtracting 2π as needed; exact
