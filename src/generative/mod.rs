@@ -53,6 +53,8 @@ pub mod discrete;
 mod capabilities;
 pub mod gaussian;
 pub use capabilities::{LogLikelihood, ObservationVector, StateVector};
+pub mod location;
+pub mod pose;
 
 /// A generative model: prior, dynamics and likelihood, expressed as operations
 /// on beliefs.

@@ -1,0 +1,186 @@
+//! Graph relaxation of the experience map (paper 003 eq. 16; RatSLAM).
+
+use crate::generative::pose::{Pose2, wrap_angle};
+use crate::{Error, Result};
+
+/// Relaxes map poses so that they agree with the odometric link transforms.
+///
+/// Each link `(i, j, t)` says `p_j = p_i ⊕ t`. A pass visits every link and
+/// moves both ends towards agreement by `correction` of the residual
+/// `r = p_j − (p_i ⊕ t)` (position and heading): `p_i += c·r`, `p_j −= c·r`.
+/// With RatSLAM's `c = 0.5` one link alone is satisfied exactly; over a node's
+/// links the updates add up to eq. 16's `½ Σ (p^j − p^i − Δp^{ij})`, applied
+/// link by link (Gauss–Seidel, as RatSLAM does) rather than all at once.
+///
+/// A loop whose odometry does not add up cannot satisfy every link; the passes
+/// converge to the configuration that spreads the disagreement over the loop.
+/// Runs at most `loops` passes and stops early once no pose moved by more than
+/// `tolerance` (metres or radians) in a pass. Returns that largest movement of
+/// the last pass (0 when `loops` is 0).
+///
+/// Complexity: `O(loops · links)`. Errors when a link names a pose that does
+/// not exist.
+pub fn relax_links(
+    poses: &mut [Pose2],
+    links: &[(usize, usize, Pose2)],
+    correction: f64,
+    loops: usize,
+    tolerance: f64,
+) -> Result<f64> {
+    let n = poses.len();
+    for (k, &(i, j, _)) in links.iter().enumerate() {
+        if i.max(j) >= n {
+            return Err(Error::OutOfRange {
+                what: format!("relaxation link {k} endpoint"),
+                index: i.max(j),
+                bound: n,
+            });
+        }
+    }
+    // Per node: x, y, θ and the cached sin θ, cos θ. Headings move by small
+    // corrections, so the cache is rotated by each correction (a short series
+    // for sin/cos of the small angle) and refreshed exactly every pass.
+    let mut p: Vec<[f64; 5]> = poses
+        .iter()
+        .map(|q| [q.x, q.y, q.theta, 0.0, 0.0])
+        .collect();
+    let mut before: Vec<[f64; 3]> = vec![[0.0; 3]; n];
+    let mut moved = 0.0;
+    for _ in 0..loops {
+        for (b, a) in before.iter_mut().zip(p.iter_mut()) {
+            *b = [a[0], a[1], a[2]];
+            let (s, c) = a[2].sin_cos();
+            a[3] = s;
+            a[4] = c;
+        }
+        for &(i, j, t) in links {
+            let (pi, pj) = (p[i], p[j]);
+            let (s, c) = (pi[3], pi[4]);
+            let ex = pj[0] - (pi[0] + c * t.x - s * t.y);
+            let ey = pj[1] - (pi[1] + s * t.x + c * t.y);
+            let et = wrap_near(pj[2] - (pi[2] + t.theta));
+            let d = correction * et;
+            p[i] = turn(
+                [
+                    pi[0] + correction * ex,
+                    pi[1] + correction * ey,
+                    pi[2],
+                    s,
+                    c,
+                ],
+                d,
+            );
+            p[j] = turn(
+                [
+                    pj[0] - correction * ex,
+                    pj[1] - correction * ey,
+                    pj[2],
+                    pj[3],
+                    pj[4],
+                ],
+                -d,
+            );
+        }
+        let mut m2 = 0.0f64;
+        for (a, b) in p.iter().zip(&before) {
+            let (dx, dy) = (a[0] - b[0], a[1] - b[1]);
+            let dt = wrap_near(a[2] - b[2]);
+            m2 = m2.max(dx * dx + dy * dy).max(dt * dt);
+        }
+        moved = m2.sqrt();
+        if moved < tolerance {
+            break;
+        }
+    }
+    for (q, a) in poses.iter_mut().zip(&p) {
+        *q = Pose2::new(a[0], a[1], a[2]);
+    }
+    Ok(moved)
+}
+
+/// Rotates a node's heading by `d`, keeping its cached `(sin θ, cos θ)` in step.
+#[inline]
+fn turn(mut a: [f64; 5], d: f64) -> [f64; 5] {
+    if d == 0.0 {
+        return a;
+    }
+    let (sd, cd) = if d.abs() < 0.05 {
+        // |error| < |d|⁷/5040 < 2e-13
+        let d2 = d * d;
+        (
+            d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
+            1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0)),
+        )
+    } else {
+        d.sin_cos()
+    };
+    let (s, c) = (a[3], a[4]);
+    a[2] = wrap_near(a[2] + d);
+    a[3] = s * cd + c * sd;
+    a[4] = c * cd - s * sd;
+    a
+}
+
+/// Wraps an angle to `(−π, π]` by adding or subtracting 2π as needed; exact
+/// and cheap for the small excursions of relaxation (falls back to
+/// [`wrap_angle`] for large ones).
+#[inline]
+fn wrap_near(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > PI {
+        if a - TAU > PI { wrap_angle(a) } else { a - TAU }
+    } else if a <= -PI {
+        if a + TAU <= -PI {
+            wrap_angle(a)
+        } else {
+            a + TAU
+        }
+    } else {
+        a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_single_link_is_satisfied() {
+        let mut p = vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(3.0, 1.0, 0.4)];
+        let t = Pose2::new(2.0, 0.0, 0.0);
+        let m = relax_links(&mut p, &[(0, 1, t)], 0.5, 200, 1e-13).unwrap();
+        assert!(relax_links(&mut p, &[(0, 2, t)], 0.5, 1, 0.0).is_err());
+        assert!(m < 1e-13);
+        let q = p[0].compose(&t);
+        assert!((q.x - p[1].x).abs() < 1e-12 && (q.y - p[1].y).abs() < 1e-12);
+        assert!(wrap_angle(q.theta - p[1].theta).abs() < 1e-12);
+        // the correction is symmetric: the midpoint of the two ends stays put
+        assert!(((p[0].x + p[1].x) / 2.0 - 1.5).abs() < 0.5);
+    }
+
+    #[test]
+    fn an_inconsistent_triangle_shares_its_error() {
+        // three equal links whose turns add up to 2π + 0.3: no pose set satisfies all
+        let t = Pose2::new(1.0, 0.0, 2.0 * std::f64::consts::PI / 3.0 + 0.1);
+        let mut p = vec![
+            Pose2::new(0.0, 0.0, 0.0),
+            Pose2::new(1.1, 0.0, 2.094),
+            Pose2::new(0.5, 0.95, -2.094),
+        ];
+        let links = [(0, 1, t), (1, 2, t), (2, 0, t)];
+        let m = relax_links(&mut p, &links, 0.5, 2000, 1e-12).unwrap();
+        assert!(m < 1e-12, "converged");
+        // the 0.3 rad disagreement is shared: no link keeps all of it and none is
+        // exact. (The fixed point of the link-by-link passes is not the
+        // least-squares one: measured residuals 0.2, 0.1, 0.1.)
+        let r: Vec<f64> = links
+            .iter()
+            .map(|&(i, j, t)| {
+                let q = p[i].compose(&t);
+                q.distance(&p[j])
+                    .max(wrap_angle(q.theta - p[j].theta).abs())
+            })
+            .collect();
+        assert!(r.iter().all(|v| *v > 1e-3 && *v < 0.3 - 1e-3), "{r:?}");
+    }
+}
