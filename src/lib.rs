@@ -9,5 +9,6 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod generative;
 
 pub use error::{Error, Result};

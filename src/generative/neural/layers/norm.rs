@@ -1,0 +1,37 @@
+//! Layer normalisation module with a working gradient (see [`ops::layer_norm`]).
+
+use crate::generative::neural::ops;
+use candle_core::{Module, Tensor};
+use candle_nn::{Init, VarBuilder};
+
+/// `y = (x − μ)/√(σ² + ε) ⊙ γ + β` over the last axis (Ba et al. 2016); `γ` starts at 1,
+/// `β` at 0.
+#[derive(Clone, Debug)]
+pub struct LayerNorm {
+    gamma: Tensor,
+    beta: Tensor,
+    eps: f64,
+}
+
+impl LayerNorm {
+    /// Creates `weight` and `bias` of size `dim` under `vb`.
+    ///
+    /// # Errors
+    /// `dim == 0` or `eps` not positive.
+    pub fn new(dim: usize, eps: f64, vb: VarBuilder) -> candle_core::Result<Self> {
+        if dim == 0 || eps.is_nan() || eps <= 0.0 {
+            candle_core::bail!("LayerNorm: invalid dim {dim} / eps {eps}");
+        }
+        Ok(Self {
+            gamma: vb.get_with_hints(dim, "weight", Init::Const(1.0))?,
+            beta: vb.get_with_hints(dim, "bias", Init::Const(0.0))?,
+            eps,
+        })
+    }
+}
+
+impl Module for LayerNorm {
+    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        ops::layer_norm(x, &self.gamma, &self.beta, self.eps)
+    }
+}

@@ -1,0 +1,20 @@
+//! Differentiable CPU ops that candle 0.11 lacks or gets wrong, as candle custom ops
+//! (convolution, nearest upsampling, max pooling, LeakyReLU) or as compositions of candle
+//! primitives whose gradients are correct (softmax, layer norm).
+
+mod conv;
+pub(crate) mod kernels;
+mod lstm;
+mod norm;
+mod pointwise;
+mod pool;
+mod upsample;
+pub(crate) mod util;
+
+pub use conv::{Conv2dParams, conv2d};
+pub use kernels::num_threads;
+pub use lstm::lstm_pointwise;
+pub use norm::{layer_norm, log_softmax, softmax};
+pub use pointwise::leaky_relu;
+pub use pool::max_pool2d;
+pub use upsample::upsample_nearest;

@@ -1,0 +1,56 @@
+//! Softmax and layer normalisation composed from candle primitives so that autograd
+//! reaches the input (candle_nn's fused `softmax_last_dim` and `LayerNorm` return no
+//! gradient).
+
+use candle_core::{D, Tensor};
+
+/// `softmax(x)_i = exp(x_i − m) / Σ_j exp(x_j − m)` along `dim`, with `m = max_j x_j`
+/// treated as a constant (it cancels, so the gradient is exact).
+///
+/// # Errors
+/// An invalid `dim`.
+///
+/// # Example
+/// ```
+/// use actinf::generative::neural::ops::softmax;
+/// use candle_core::{Device, Tensor, D};
+/// let p = softmax(&Tensor::new(&[0f64, 0.], &Device::Cpu)?, D::Minus1)?;
+/// assert_eq!(p.to_vec1::<f64>()?, [0.5, 0.5]);
+/// # Ok::<(), candle_core::Error>(())
+/// ```
+pub fn softmax<I: candle_core::shape::Dim>(x: &Tensor, dim: I) -> candle_core::Result<Tensor> {
+    let dim = dim.to_index(x.shape(), "softmax")?;
+    let m = x.max_keepdim(dim)?.detach();
+    let e = x.broadcast_sub(&m)?.exp()?;
+    e.broadcast_div(&e.sum_keepdim(dim)?)
+}
+
+/// `log softmax(x)_i = x_i − m − ln Σ_j exp(x_j − m)` along `dim`.
+///
+/// # Errors
+/// An invalid `dim`.
+pub fn log_softmax<I: candle_core::shape::Dim>(x: &Tensor, dim: I) -> candle_core::Result<Tensor> {
+    let dim = dim.to_index(x.shape(), "log_softmax")?;
+    let m = x.max_keepdim(dim)?.detach();
+    let z = x.broadcast_sub(&m)?;
+    z.broadcast_sub(&z.exp()?.sum_keepdim(dim)?.log()?)
+}
+
+/// Layer normalisation over the last dimension (Ba et al. 2016):
+/// `y = (x − μ) / √(σ² + ε) · γ + β` with `μ`, `σ²` the mean and biased variance of the
+/// last axis. `gamma`/`beta` have the size of the last axis.
+///
+/// # Errors
+/// Shape mismatches between `x` and `gamma`/`beta`.
+pub fn layer_norm(
+    x: &Tensor,
+    gamma: &Tensor,
+    beta: &Tensor,
+    eps: f64,
+) -> candle_core::Result<Tensor> {
+    let mu = x.mean_keepdim(D::Minus1)?;
+    let xc = x.broadcast_sub(&mu)?;
+    let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
+    let xn = xc.broadcast_div(&(var + eps)?.sqrt()?)?;
+    xn.broadcast_mul(gamma)?.broadcast_add(beta)
+}
