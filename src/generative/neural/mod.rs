@@ -20,7 +20,12 @@
 //! # Ok::<(), candle_core::Error>(())
 //! ```
 
+pub mod bench;
 pub mod gradcheck;
 pub mod layers;
 pub mod ops;
 pub mod params;
+pub mod threads;
+pub mod train;
+
+pub use threads::set_num_threads;

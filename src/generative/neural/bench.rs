@@ -1,0 +1,272 @@
+//! `actinf bench neural`: the workloads of issue 5 timed with our ops and, when PyTorch is
+//! installed, with PyTorch (CPU, same thread count) in the same run.
+//!
+//! Workloads (f32; 3×3 convolutions, padding 1, bias, LeakyReLU(0.01)):
+//! * `encoder-train`: the paper-003 encoder (8 convs 32,32,64,64,128,128,256,256, strides
+//!   2/1), batch 8 of 3×64×80, loss `mean(y²)`, backward, AdamW step;
+//! * `encoder-infer`: the same encoder, forward only, batch 30;
+//! * `decoder-train`: the paper-003 decoder from a 32-d latent through a 256×4×5 base to
+//!   3×64×80, batch 8, MSE loss, backward, AdamW;
+//! * `lstm-forward` / `lstm-train`: `LSTMCell(512, 512)`, 10 steps, batch 30 (training adds
+//!   loss `mean(h_10²)`, backward and AdamW).
+//!
+//! Each time is the median over repetitions after warm-up. The PyTorch side is
+//! `scripts/bench_neural_torch.py`, run as a subprocess that prints JSON.
+
+use super::layers::{
+    ConvEncoder, ConvEncoderConfig, LstmCell, LstmConfig, UpsampleDecoder, UpsampleDecoderConfig,
+};
+use super::params::ParamStore;
+use super::train::{AdamW, AdamWConfig};
+use crate::{Error, Result};
+use candle_core::{DType, Device, Module, Tensor};
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Options of [`bench_neural`].
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    /// Timed repetitions per workload (after 2 warm-up runs).
+    pub reps: usize,
+    /// Threads for both sides (0 = leave as configured).
+    pub threads: usize,
+    /// Python interpreter used for the PyTorch side (`None` skips it).
+    pub python: Option<String>,
+    /// The PyTorch timing script.
+    pub torch_script: PathBuf,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        Self {
+            reps: 10,
+            threads: 2,
+            python: Some("python3".into()),
+            torch_script: PathBuf::from(concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/scripts/bench_neural_torch.py"
+            )),
+        }
+    }
+}
+
+/// One workload's result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchLine {
+    /// Workload name.
+    pub name: String,
+    /// Our median time, milliseconds.
+    pub ours_ms: f64,
+    /// PyTorch's median time, milliseconds, when measured.
+    pub torch_ms: Option<f64>,
+}
+
+impl std::fmt::Display for BenchLine {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.torch_ms {
+            Some(t) => write!(
+                f,
+                "{:<15} ours {:>9.2} ms   torch {:>9.2} ms   ratio {:>5.2}x",
+                self.name,
+                self.ours_ms,
+                t,
+                self.ours_ms / t
+            ),
+            None => write!(
+                f,
+                "{:<15} ours {:>9.2} ms   torch      n/a",
+                self.name, self.ours_ms
+            ),
+        }
+    }
+}
+
+/// Result of [`bench_neural`]: one line per workload, plus a note on the PyTorch side.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BenchReport {
+    /// Per-workload timings.
+    pub lines: Vec<BenchLine>,
+    /// Why PyTorch was skipped, or its version.
+    pub torch_note: String,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn time_ms<F: FnMut() -> candle_core::Result<()>>(reps: usize, mut f: F) -> Result<f64> {
+    let err = |e: candle_core::Error| Error::Numerical(format!("bench: {e}"));
+    for _ in 0..2 {
+        f().map_err(err)?;
+    }
+    let mut ts = Vec::with_capacity(reps);
+    for _ in 0..reps.max(1) {
+        let t = Instant::now();
+        f().map_err(err)?;
+        ts.push(t.elapsed().as_secs_f64() * 1e3);
+    }
+    Ok(median(ts))
+}
+
+/// Deterministic pseudo-data in `[-1, 1)`.
+fn data(shape: &[usize], seed: u64) -> candle_core::Result<Tensor> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let n: usize = shape.iter().product();
+    let v: Vec<f32> = (0..n).map(|_| rng.random::<f32>() * 2.0 - 1.0).collect();
+    Tensor::from_vec(v, shape, &Device::Cpu)
+}
+
+/// Times our side of every workload; returns `(name, ms)`.
+///
+/// # Errors
+/// Backend errors.
+pub fn bench_ours(reps: usize) -> Result<Vec<(String, f64)>> {
+    let e = |e: candle_core::Error| Error::Numerical(format!("bench setup: {e}"));
+    let mut out = Vec::new();
+    let adam = AdamWConfig::default();
+
+    let store = ParamStore::new(1);
+    let enc = ConvEncoder::new(
+        &ConvEncoderConfig::paper_003(3),
+        store.var_builder(DType::F32).pp("enc"),
+    )
+    .map_err(e)?;
+    let mut opt = AdamW::new(store.named_vars(), adam);
+    let x8 = data(&[8, 3, 64, 80], 2).map_err(e)?;
+    out.push((
+        "encoder-train".into(),
+        time_ms(reps, || {
+            let loss = enc.forward(&x8)?.sqr()?.mean_all()?;
+            let g = loss.backward()?;
+            opt.step(&g, 1e-4, None).map(|_| ())
+        })?,
+    ));
+    let x30 = data(&[30, 3, 64, 80], 3).map_err(e)?;
+    out.push((
+        "encoder-infer".into(),
+        time_ms(reps, || enc.forward(&x30).map(|_| ()))?,
+    ));
+
+    let store = ParamStore::new(4);
+    let dcfg = UpsampleDecoderConfig::paper_003(32, (4, 5), 3);
+    let dec = UpsampleDecoder::new(&dcfg, store.var_builder(DType::F32).pp("dec")).map_err(e)?;
+    let mut opt = AdamW::new(store.named_vars(), adam);
+    let z = data(&[8, 32], 5).map_err(e)?;
+    let target = data(&[8, 3, 64, 80], 6).map_err(e)?;
+    out.push((
+        "decoder-train".into(),
+        time_ms(reps, || {
+            let loss = dec.forward(&z)?.sub(&target)?.sqr()?.mean_all()?;
+            let g = loss.backward()?;
+            opt.step(&g, 1e-4, None).map(|_| ())
+        })?,
+    ));
+
+    let store = ParamStore::new(7);
+    let cell = LstmCell::new(
+        &LstmConfig {
+            input: 512,
+            hidden: 512,
+        },
+        store.var_builder(DType::F32).pp("lstm"),
+    )
+    .map_err(e)?;
+    let mut opt = AdamW::new(store.named_vars(), adam);
+    let xs: Vec<Tensor> = (0..10)
+        .map(|t| data(&[30, 512], 10 + t))
+        .collect::<candle_core::Result<_>>()
+        .map_err(e)?;
+    let run = |cell: &LstmCell| -> candle_core::Result<Tensor> {
+        let mut s = cell.zero_state(30, DType::F32)?;
+        for x in &xs {
+            s = cell.step(x, &s)?;
+        }
+        Ok(s.h)
+    };
+    out.push((
+        "lstm-forward".into(),
+        time_ms(reps, || run(&cell).map(|_| ()))?,
+    ));
+    out.push((
+        "lstm-train".into(),
+        time_ms(reps, || {
+            let loss = run(&cell)?.sqr()?.mean_all()?;
+            let g = loss.backward()?;
+            opt.step(&g, 1e-4, None).map(|_| ())
+        })?,
+    ));
+    Ok(out)
+}
+
+/// Runs the PyTorch script; `Err(note)` explains why it was skipped.
+fn bench_torch(opts: &BenchOptions) -> std::result::Result<(Vec<(String, f64)>, String), String> {
+    let py = opts.python.as_ref().ok_or("PyTorch side disabled")?;
+    if !opts.torch_script.exists() {
+        return Err(format!(
+            "PyTorch script {} not found",
+            opts.torch_script.display()
+        ));
+    }
+    let out = std::process::Command::new(py)
+        .arg(&opts.torch_script)
+        .arg("--reps")
+        .arg(opts.reps.to_string())
+        .arg("--threads")
+        .arg(opts.threads.max(1).to_string())
+        .output()
+        .map_err(|e| format!("could not run {py}: {e}"))?;
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    if !out.status.success() {
+        let err = String::from_utf8_lossy(&out.stderr);
+        return Err(format!(
+            "PyTorch skipped: {}",
+            err.lines().last().unwrap_or("script failed")
+        ));
+    }
+    let v: serde_json::Value = serde_json::from_str(stdout.trim())
+        .map_err(|e| format!("bad JSON from PyTorch script: {e}"))?;
+    let version = v["torch"].as_str().unwrap_or("?").to_string();
+    if let Some(skip) = v["skipped"].as_str() {
+        return Err(skip.to_string());
+    }
+    let times = v["times_ms"]
+        .as_object()
+        .ok_or("PyTorch script printed no times")?;
+    let lines = times
+        .iter()
+        .filter_map(|(k, t)| t.as_f64().map(|t| (k.clone(), t)))
+        .collect();
+    Ok((
+        lines,
+        format!("PyTorch {version}, {} threads", v["threads"]),
+    ))
+}
+
+/// Runs every workload on our side and, if possible, on PyTorch's.
+///
+/// # Errors
+/// [`Error::Config`] when the thread count cannot be applied; backend errors.
+pub fn bench_neural(opts: &BenchOptions) -> Result<BenchReport> {
+    if opts.threads > 0 {
+        super::set_num_threads(opts.threads)?;
+    }
+    let ours = bench_ours(opts.reps)?;
+    let (torch, torch_note) = match bench_torch(opts) {
+        Ok((t, note)) => (t, note),
+        Err(note) => (Vec::new(), note),
+    };
+    let lines = ours
+        .into_iter()
+        .map(|(name, ms)| {
+            let torch_ms = torch.iter().find(|(n, _)| *n == name).map(|(_, t)| *t);
+            BenchLine {
+                name,
+                ours_ms: ms,
+                torch_ms,
+            }
+        })
+        .collect();
+    Ok(BenchReport { lines, torch_note })
+}

@@ -1,0 +1,191 @@
+//! Training utilities: AdamW, learning-rate schedules, global-norm clipping, a progress bar
+//! with loss and throughput, periodic atomic checkpoints, resume, and early stop on a
+//! non-finite loss.
+//!
+//! ```
+//! use actinf::generative::neural::params::ParamStore;
+//! use actinf::generative::neural::train::{LrSchedule, TrainConfig, Trainer};
+//! use candle_core::{DType, Module, Tensor};
+//! let store = ParamStore::new(0);
+//! let lin = candle_nn::linear(2, 1, store.var_builder(DType::F32).pp("lin"))?;
+//! let x = Tensor::new(&[[1f32, 2.], [3., 4.]], &candle_core::Device::Cpu)?;
+//! let y = Tensor::new(&[[1f32], [2.]], &candle_core::Device::Cpu)?;
+//! let cfg = TrainConfig { steps: 200, lr: LrSchedule::Constant(0.05), ..TrainConfig::default() };
+//! let mut trainer = Trainer::new(&store, cfg);
+//! let report = trainer.run(|_| Ok((lin.forward(&x)?.sub(&y)?.sqr()?.mean_all()?, 2)))?;
+//! assert!(report.final_loss < 1e-2);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+mod adamw;
+mod checkpoint;
+mod schedule;
+
+pub use adamw::{AdamW, AdamWConfig, StepStats};
+pub use checkpoint::{load_checkpoint, save_checkpoint};
+pub use schedule::LrSchedule;
+
+use crate::generative::neural::params::ParamStore;
+use crate::{Error, Result};
+use candle_core::Tensor;
+use std::path::PathBuf;
+use std::time::Instant;
+
+/// Configuration of a [`Trainer`] run.
+#[derive(Clone, Debug)]
+pub struct TrainConfig {
+    /// Total optimiser steps (a resumed run continues to this count).
+    pub steps: usize,
+    /// Learning-rate schedule.
+    pub lr: LrSchedule,
+    /// AdamW hyper-parameters.
+    pub adamw: AdamWConfig,
+    /// Clip the global gradient norm to this value.
+    pub clip_norm: Option<f64>,
+    /// Write a checkpoint every this many steps (and at the end) when `checkpoint` is set.
+    pub checkpoint_every: usize,
+    /// Checkpoint file.
+    pub checkpoint: Option<PathBuf>,
+    /// Show a progress bar on stderr (loss, samples/s).
+    pub progress: bool,
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        Self {
+            steps: 1000,
+            lr: LrSchedule::Constant(1e-3),
+            adamw: AdamWConfig::default(),
+            clip_norm: None,
+            checkpoint_every: 100,
+            checkpoint: None,
+            progress: false,
+        }
+    }
+}
+
+/// Summary of a run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainReport {
+    /// Steps completed in total (including those before a resume).
+    pub steps: usize,
+    /// Loss of the last step.
+    pub final_loss: f64,
+    /// Loss of every step of this run.
+    pub losses: Vec<f64>,
+    /// Samples per second over this run.
+    pub samples_per_sec: f64,
+}
+
+/// Runs AdamW over all variables of a [`ParamStore`].
+#[derive(Debug)]
+pub struct Trainer {
+    opt: AdamW,
+    cfg: TrainConfig,
+}
+
+fn tensor_err(what: &str, e: candle_core::Error) -> Error {
+    Error::Numerical(format!("{what}: {e}"))
+}
+
+impl Trainer {
+    /// A trainer over every variable currently in `store` (create the model first).
+    pub fn new(store: &ParamStore, cfg: TrainConfig) -> Self {
+        Self {
+            opt: AdamW::new(store.named_vars(), cfg.adamw),
+            cfg,
+        }
+    }
+
+    /// Restores parameters, optimiser state and step count from a checkpoint.
+    ///
+    /// # Errors
+    /// As [`load_checkpoint`].
+    pub fn resume(&mut self, path: &std::path::Path) -> Result<()> {
+        load_checkpoint(&mut self.opt, path)
+    }
+
+    /// The optimiser (step count, moments).
+    pub fn optimizer(&self) -> &AdamW {
+        &self.opt
+    }
+
+    /// Trains until `cfg.steps` steps are done. `step_fn(t)` returns the scalar loss of step
+    /// `t` and the number of samples it used.
+    ///
+    /// # Errors
+    /// [`Error::Numerical`] naming the step when the loss or gradient norm is not finite
+    /// (parameters keep their last finite values and the last checkpoint is not overwritten),
+    /// or errors from `step_fn`, the backend and checkpoint I/O.
+    pub fn run<F>(&mut self, mut step_fn: F) -> Result<TrainReport>
+    where
+        F: FnMut(usize) -> candle_core::Result<(Tensor, usize)>,
+    {
+        let start = self.opt.steps() as usize;
+        let bar = if self.cfg.progress {
+            let b = indicatif::ProgressBar::new(self.cfg.steps as u64);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
+                )
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            b.set_position(start as u64);
+            b
+        } else {
+            indicatif::ProgressBar::hidden()
+        };
+        let t0 = Instant::now();
+        let mut samples = 0usize;
+        let mut losses = Vec::with_capacity(self.cfg.steps.saturating_sub(start));
+        for t in start..self.cfg.steps {
+            let (loss, n) = step_fn(t).map_err(|e| tensor_err(&format!("training step {t}"), e))?;
+            let lv = loss
+                .to_dtype(candle_core::DType::F64)
+                .and_then(|l| l.to_scalar::<f64>())
+                .map_err(|e| tensor_err("loss", e))?;
+            if !lv.is_finite() {
+                bar.abandon_with_message(format!("stopped: loss {lv} at step {t}"));
+                return Err(Error::Numerical(format!(
+                    "training loss is {lv} at step {t}"
+                )));
+            }
+            let grads = loss
+                .backward()
+                .map_err(|e| tensor_err(&format!("backward at step {t}"), e))?;
+            let norm = self
+                .opt
+                .grad_norm(&grads)
+                .map_err(|e| tensor_err("gradient norm", e))?;
+            if !norm.is_finite() {
+                bar.abandon_with_message(format!("stopped: gradient norm {norm} at step {t}"));
+                return Err(Error::Numerical(format!(
+                    "gradient norm is {norm} at step {t}"
+                )));
+            }
+            self.opt
+                .step(&grads, self.cfg.lr.at(t), self.cfg.clip_norm)
+                .map_err(|e| tensor_err("AdamW step", e))?;
+            samples += n;
+            losses.push(lv);
+            let rate = samples as f64 / t0.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("loss {lv:.4e}  {rate:.1} samples/s"));
+            bar.inc(1);
+            if let Some(p) = &self.cfg.checkpoint {
+                let done = t + 1;
+                if (self.cfg.checkpoint_every > 0 && done % self.cfg.checkpoint_every == 0)
+                    || done == self.cfg.steps
+                {
+                    save_checkpoint(&self.opt, p)?;
+                }
+            }
+        }
+        bar.finish();
+        Ok(TrainReport {
+            steps: self.opt.steps() as usize,
+            final_loss: losses.last().copied().unwrap_or(f64::NAN),
+            samples_per_sec: samples as f64 / t0.elapsed().as_secs_f64().max(1e-9),
+            losses,
+        })
+    }
+}
