@@ -22,8 +22,11 @@ pub fn normalized_adjacency(a: &Tensor, self_loops: bool) -> candle_core::Result
         a.clone()
     };
     let deg = a.sum_keepdim(r - 1)?; // (.., N, 1)
-    let inv_sqrt = deg.sqrt()?.recip()?;
-    let inv_sqrt = inv_sqrt.where_cond(&deg.gt(0.0)?, &deg.zeros_like()?)?;
+    let pos = deg.gt(0.0)?;
+    let ones = deg.ones_like()?;
+    // Zero-degree rows: use 1 inside the root (no inf/NaN), then zero them.
+    let inv_sqrt = pos.where_cond(&deg, &ones)?.sqrt()?.recip()?;
+    let inv_sqrt = pos.where_cond(&inv_sqrt, &deg.zeros_like()?)?;
     let dt = inv_sqrt.transpose(r - 2, r - 1)?; // (.., 1, N)
     a.broadcast_mul(&inv_sqrt)?.broadcast_mul(&dt)
 }

@@ -32,7 +32,8 @@ pub struct LstmState {
 pub struct LstmCell {
     w_ih: Tensor,
     w_hh: Tensor,
-    bias: Tensor,
+    b_ih: Tensor,
+    b_hh: Tensor,
     hidden: usize,
 }
 
@@ -52,11 +53,11 @@ impl LstmCell {
         let w_hh = vb.get_with_hints((h4, cfg.hidden), "weight_hh", init)?;
         let b_ih = vb.get_with_hints(h4, "bias_ih", init)?;
         let b_hh = vb.get_with_hints(h4, "bias_hh", init)?;
-        let bias = (b_ih + b_hh)?.unsqueeze(0)?;
         Ok(Self {
             w_ih,
             w_hh,
-            bias,
+            b_ih,
+            b_hh,
             hidden: cfg.hidden,
         })
     }
@@ -78,7 +79,7 @@ impl LstmCell {
         let a = x
             .matmul(&self.w_ih.t()?)?
             .add(&s.h.matmul(&self.w_hh.t()?)?)?
-            .broadcast_add(&self.bias)?;
+            .broadcast_add(&(&self.b_ih + &self.b_hh)?)?;
         let hc = lstm_pointwise(&a, &s.c)?;
         let h = self.hidden;
         Ok(LstmState {
