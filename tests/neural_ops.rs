@@ -164,3 +164,37 @@ fn leaky_relu_softmax_layer_norm_gradients() {
     assert!(r.max_rel_error < 1e-7, "layer_norm {r:?}");
     assert!(r.max_abs_grad.iter().all(|&m| m > 0.0));
 }
+
+#[test]
+fn conv2d_bias_matches_broadcast_add_and_gradients() {
+    let x = var(&[2, 3, 15, 20], 21);
+    let w = var(&[4, 3, 3, 3], 22);
+    let b = var(&[4], 23);
+    let fused = ops::conv2d_bias(&x, &w, &b, params(2, 1, 1)).unwrap();
+    let plain = ops::conv2d(&x, &w, params(2, 1, 1))
+        .unwrap()
+        .broadcast_add(&b.reshape((1, 4, 1, 1)).unwrap())
+        .unwrap();
+    let d = (fused - plain)
+        .unwrap()
+        .abs()
+        .unwrap()
+        .max_all()
+        .unwrap()
+        .to_scalar::<f64>()
+        .unwrap();
+    assert!(d < 1e-12, "{d}");
+    let (x, w, b) = (
+        var(&[2, 2, 5, 7], 24),
+        var(&[3, 2, 3, 3], 25),
+        var(&[3], 26),
+    );
+    let r = check_gradients(
+        &[x, w, b],
+        |v| probe_loss(&ops::conv2d_bias(&v[0], &v[1], &v[2], params(2, 1, 1))?),
+        1e-5,
+    )
+    .unwrap();
+    assert!(r.max_rel_error < 1e-7, "{r:?}");
+    assert!(r.max_abs_grad.iter().all(|&m| m > 0.0));
+}

@@ -152,10 +152,9 @@ impl Conv2d {
 
 impl Module for Conv2d {
     fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        let y = ops::conv2d(x, &self.weight, self.params)?;
         match &self.bias {
-            Some(b) => y.broadcast_add(&b.reshape((1, b.dim(0)?, 1, 1))?),
-            None => Ok(y),
+            Some(b) => ops::conv2d_bias(x, &self.weight, b, self.params),
+            None => ops::conv2d(x, &self.weight, self.params),
         }
     }
 }

@@ -9,13 +9,13 @@
 //!
 //! Any stride, zero padding, group count and odd spatial size is supported (dilation 1).
 //! The column matrices computed by the forward pass are kept with the op and reused by the
-//! weight gradient. Batches are split over images (one sequential GEMM per image per thread);
-//! a batch of one uses the GEMM's own parallelism. Reductions over images use a fixed
-//! partition, so results depend only on the thread count.
+//! weight gradient. The whole batch is one column matrix `(C_g·kh·kw, N·Ho·Wo)`, so each pass
+//! is one large GEMM per group (parallel inside the GEMM, which splits only output blocks, so
+//! results do not depend on scheduling).
 
-use super::kernels::{ConvGeom, MatRef, col2im, gemm, im2col, num_threads};
-use super::util::{dispatch_float, slice, split_ranges};
-use candle_core::{CpuStorage, CustomOp2, Layout, Shape, Tensor, WithDType};
+use super::kernels::{ConvGeom, MatRef, col2im, gemm, im2col};
+use super::util::{dispatch_float, slice};
+use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Shape, Tensor, WithDType};
 use rayon::prelude::*;
 use std::sync::Mutex;
 
@@ -99,144 +99,118 @@ impl Dims {
     }
 }
 
-/// `y_n = W · im2col(x_n)` for every group, writing `col_n` as a by-product.
-fn forward_one<T: WithDType>(d: &Dims, x: &[T], w: &[T], y: &mut [T], col: &mut [T], par: bool) {
-    im2col(x, &d.g, col);
-    let (og, ck, hw) = (d.og(), d.ckk_g(), d.hw());
-    for gi in 0..d.groups {
-        let wg = MatRef::dense(&w[gi * og * ck..(gi + 1) * og * ck], og, ck);
-        let cg = MatRef::dense(&col[gi * ck * hw..(gi + 1) * ck * hw], ck, hw);
-        gemm(
-            &mut y[gi * og * hw..(gi + 1) * og * hw],
-            hw,
-            wg,
-            cg,
-            false,
-            par,
-        );
-    }
+/// `(N, O, HW)` ↔ `(O, N·HW)` layout change (`to_batched = true` goes right).
+fn relayout<T: WithDType>(src: &[T], n: usize, o: usize, hw: usize, to_batched: bool) -> Vec<T> {
+    relayout_bias(src, n, o, hw, to_batched, None)
 }
 
-fn forward<T: WithDType>(d: &Dims, x: &[T], w: &[T]) -> (Vec<T>, Vec<T>) {
-    let zero = T::from_f64(0.0);
-    let (in_len, out_len, col_len) = (d.g.c * d.g.h * d.g.w, d.o * d.hw(), d.col_len());
-    let mut y = vec![zero; d.n * out_len];
-    let mut cols = vec![zero; d.n * col_len];
-    if d.n == 0 || out_len == 0 {
-        return (y, cols);
+/// [`relayout`], adding `bias[o]` to every element of channel `o` on the way.
+fn relayout_bias<T: WithDType>(
+    src: &[T],
+    n: usize,
+    o: usize,
+    hw: usize,
+    to_batched: bool,
+    bias: Option<&[T]>,
+) -> Vec<T> {
+    let mut dst = vec![T::from_f64(0.0); n * o * hw];
+    if dst.is_empty() {
+        return dst;
     }
-    if d.n >= 2 && num_threads() > 1 {
-        y.par_chunks_mut(out_len)
-            .zip(cols.par_chunks_mut(col_len.max(1)))
+    if to_batched {
+        dst.par_chunks_mut(n * hw)
             .enumerate()
-            .for_each(|(i, (yi, ci))| {
-                forward_one(d, &x[i * in_len..(i + 1) * in_len], w, yi, ci, false)
+            .for_each(|(oc, row)| {
+                for b in 0..n {
+                    row[b * hw..(b + 1) * hw]
+                        .copy_from_slice(&src[(b * o + oc) * hw..(b * o + oc + 1) * hw]);
+                }
             });
     } else {
-        for i in 0..d.n {
-            let (yi, ci) = (
-                &mut y[i * out_len..(i + 1) * out_len],
-                &mut cols[i * col_len..(i + 1) * col_len],
-            );
-            forward_one(d, &x[i * in_len..(i + 1) * in_len], w, yi, ci, true);
-        }
+        dst.par_chunks_mut(o * hw).enumerate().for_each(|(b, img)| {
+            for oc in 0..o {
+                let (d, sr) = (
+                    &mut img[oc * hw..(oc + 1) * hw],
+                    &src[oc * n * hw + b * hw..oc * n * hw + (b + 1) * hw],
+                );
+                match bias {
+                    Some(bs) => d.iter_mut().zip(sr).for_each(|(v, &u)| *v = u + bs[oc]),
+                    None => d.copy_from_slice(sr),
+                }
+            }
+        });
     }
-    (y, cols)
+    dst
 }
 
-/// `∂W = Σ_n ∂y_n · col_nᵀ`, accumulated over a fixed partition of the batch.
-fn weight_grad<T: WithDType>(d: &Dims, gy: &[T], cols: &[T]) -> Vec<T> {
+/// Forward: `cols = im2col(x)` `(C·k², N·HW)`, `Y = W_g · cols_g` per group `(O, N·HW)`,
+/// then back to `(N, O, Ho, Wo)`. One large GEMM per group (parallel inside).
+fn forward<T: WithDType>(d: &Dims, x: &[T], w: &[T], bias: Option<&[T]>) -> (Vec<T>, Vec<T>) {
+    let zero = T::from_f64(0.0);
     let (og, ck, hw) = (d.og(), d.ckk_g(), d.hw());
-    let wlen = d.o * ck;
-    let out_len = d.o * hw;
-    let col_len = d.col_len();
-    let threads = num_threads();
-    let parts = if d.n >= 2 && threads > 1 {
-        split_ranges(d.n, threads)
-    } else {
-        vec![0..d.n]
-    };
-    let par_gemm = parts.len() == 1;
-    let partial = |r: std::ops::Range<usize>| {
-        let mut dw = vec![T::from_f64(0.0); wlen];
-        for (k, i) in r.enumerate() {
-            for gi in 0..d.groups {
-                let gyg = MatRef::dense(
-                    &gy[i * out_len + gi * og * hw..i * out_len + (gi + 1) * og * hw],
-                    og,
-                    hw,
-                );
-                let cg = MatRef::dense(
-                    &cols[i * col_len + gi * ck * hw..i * col_len + (gi + 1) * ck * hw],
-                    ck,
-                    hw,
-                );
-                gemm(
-                    &mut dw[gi * og * ck..(gi + 1) * og * ck],
-                    ck,
-                    gyg,
-                    cg.t(),
-                    k > 0,
-                    par_gemm,
-                );
-            }
+    let ld = d.n * hw;
+    let mut cols = vec![zero; d.n * d.col_len()];
+    im2col(x, d.n, &d.g, &mut cols);
+    let mut yt = vec![zero; d.o * ld];
+    if ld > 0 {
+        for gi in 0..d.groups {
+            let wg = MatRef::dense(&w[gi * og * ck..(gi + 1) * og * ck], og, ck);
+            let cg = MatRef::dense(&cols[gi * ck * ld..(gi + 1) * ck * ld], ck, ld);
+            gemm(
+                &mut yt[gi * og * ld..(gi + 1) * og * ld],
+                ld,
+                wg,
+                cg,
+                false,
+                true,
+            );
         }
-        dw
-    };
-    let mut parts: Vec<Vec<T>> = if par_gemm {
-        parts.into_iter().map(partial).collect()
-    } else {
-        parts.into_par_iter().map(partial).collect()
-    };
-    let mut dw = parts.remove(0);
-    for p in parts {
-        for (a, b) in dw.iter_mut().zip(p) {
-            *a += b;
-        }
+    }
+    (relayout_bias(&yt, d.n, d.o, hw, false, bias), cols)
+}
+
+/// `∂W_g = ∂Y_g · cols_gᵀ` with `∂Y` in `(O, N·HW)` layout (one GEMM, K = N·HW).
+fn weight_grad<T: WithDType>(d: &Dims, gyt: &[T], cols: &[T]) -> Vec<T> {
+    let (og, ck) = (d.og(), d.ckk_g());
+    let ld = d.n * d.hw();
+    let mut dw = vec![T::from_f64(0.0); d.o * ck];
+    for gi in 0..d.groups {
+        let gyg = MatRef::dense(&gyt[gi * og * ld..(gi + 1) * og * ld], og, ld);
+        let cg = MatRef::dense(&cols[gi * ck * ld..(gi + 1) * ck * ld], ck, ld);
+        gemm(
+            &mut dw[gi * og * ck..(gi + 1) * og * ck],
+            ck,
+            gyg,
+            cg.t(),
+            false,
+            true,
+        );
     }
     dw
 }
 
-/// `∂x_n = col2im(Wᵀ · ∂y_n)`.
-fn input_grad<T: WithDType>(d: &Dims, gy: &[T], w: &[T]) -> Vec<T> {
+/// `∂x = col2im(W_gᵀ · ∂Y_g)`.
+fn input_grad<T: WithDType>(d: &Dims, gyt: &[T], w: &[T]) -> Vec<T> {
     let zero = T::from_f64(0.0);
-    let (og, ck, hw) = (d.og(), d.ckk_g(), d.hw());
-    let in_len = d.g.c * d.g.h * d.g.w;
-    let out_len = d.o * hw;
-    let mut dx = vec![zero; d.n * in_len];
-    if in_len == 0 {
-        return dx;
-    }
-    let one = |i: usize, dxi: &mut [T], dcol: &mut Vec<T>, par: bool| {
+    let (og, ck) = (d.og(), d.ckk_g());
+    let ld = d.n * d.hw();
+    let mut dcols = vec![zero; d.n * d.col_len()];
+    if ld > 0 {
         for gi in 0..d.groups {
             let wg = MatRef::dense(&w[gi * og * ck..(gi + 1) * og * ck], og, ck);
-            let gyg = MatRef::dense(
-                &gy[i * out_len + gi * og * hw..i * out_len + (gi + 1) * og * hw],
-                og,
-                hw,
-            );
+            let gyg = MatRef::dense(&gyt[gi * og * ld..(gi + 1) * og * ld], og, ld);
             gemm(
-                &mut dcol[gi * ck * hw..(gi + 1) * ck * hw],
-                hw,
+                &mut dcols[gi * ck * ld..(gi + 1) * ck * ld],
+                ld,
                 wg.t(),
                 gyg,
                 false,
-                par,
+                true,
             );
         }
-        col2im(dcol, &d.g, dxi);
-    };
-    if d.n >= 2 && num_threads() > 1 {
-        dx.par_chunks_mut(in_len).enumerate().for_each_init(
-            || vec![zero; d.col_len()],
-            |dcol, (i, dxi)| one(i, dxi, dcol, false),
-        );
-    } else {
-        let mut dcol = vec![zero; d.col_len()];
-        for (i, dxi) in dx.chunks_mut(in_len).enumerate() {
-            one(i, dxi, &mut dcol, true);
-        }
     }
+    let mut dx = vec![zero; d.n * d.g.c * d.g.h * d.g.w];
+    col2im(&dcols, d.n, &d.g, &mut dx);
     dx
 }
 
@@ -256,7 +230,7 @@ impl CustomOp2 for Conv2dOp {
         dispatch_float!(s1, "conv2d", |T| {
             let x = slice::<T>(s1, l1, "conv2d")?;
             let w = slice::<T>(s2, l2, "conv2d")?;
-            let (y, cols) = forward(&d, x, w);
+            let (y, cols) = forward(&d, x, w, None);
             *self.cols.lock().expect("conv cache poisoned") = Some(T::wrap_cols(cols));
             Ok((T::to_cpu_storage_owned(y), d.out_shape()))
         })
@@ -293,6 +267,84 @@ impl CustomOp2 for Conv2dOp {
             None
         };
         Ok((dx, dw))
+    }
+}
+
+/// Convolution plus per-channel bias `y = W ⋆ x + b`, the bias fused into the output
+/// relayout (forward) and its gradient `∂b_o = Σ_{n,p} ∂y_{n,o,p}` a single pass.
+struct Conv2dBiasOp(Conv2dOp);
+
+impl CustomOp3 for Conv2dBiasOp {
+    fn name(&self) -> &'static str {
+        "actinf-conv2d-bias"
+    }
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+        s3: &CpuStorage,
+        l3: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
+        let d = Dims::new(l1.dims(), l2.dims(), &self.0.p)?;
+        if l3.dims() != [d.o] {
+            candle_core::bail!("conv2d: bias must be ({}), got {:?}", d.o, l3.dims());
+        }
+        dispatch_float!(s1, "conv2d", |T| {
+            let x = slice::<T>(s1, l1, "conv2d")?;
+            let w = slice::<T>(s2, l2, "conv2d")?;
+            let b = slice::<T>(s3, l3, "conv2d")?;
+            let (y, cols) = forward(&d, x, w, Some(b));
+            *self.0.cols.lock().expect("conv cache poisoned") = Some(T::wrap_cols(cols));
+            Ok((T::to_cpu_storage_owned(y), d.out_shape()))
+        })
+    }
+    fn bwd(
+        &self,
+        x: &Tensor,
+        w: &Tensor,
+        b: &Tensor,
+        res: &Tensor,
+        grad: &Tensor,
+    ) -> candle_core::Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        let (dx, dw) = self.0.bwd(x, w, res, grad)?;
+        let db = if b.track_op() {
+            Some(grad.contiguous()?.apply_op1_no_bwd(&BiasGrad)?)
+        } else {
+            None
+        };
+        Ok((dx, dw, db))
+    }
+}
+
+/// `∂y (N, O, H, W) ↦ Σ_{n,h,w} ∂y` `(O)`.
+struct BiasGrad;
+
+impl CustomOp1 for BiasGrad {
+    fn name(&self) -> &'static str {
+        "actinf-conv2d-bias-grad"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
+        let &[n, o, h, w] = l.dims() else {
+            candle_core::bail!("conv2d bias grad: expected 4-D, got {:?}", l.dims())
+        };
+        dispatch_float!(s, "conv2d-bias-grad", |T| {
+            let g = slice::<T>(s, l, "conv2d-bias-grad")?;
+            let hw = h * w;
+            let mut db = vec![T::from_f64(0.0); o];
+            for b in 0..n {
+                for (oc, acc) in db.iter_mut().enumerate() {
+                    let row = &g[(b * o + oc) * hw..(b * o + oc + 1) * hw];
+                    let mut sacc = T::from_f64(0.0);
+                    for &v in row {
+                        sacc += v;
+                    }
+                    *acc += sacc;
+                }
+            }
+            Ok((T::to_cpu_storage_owned(db), Shape::from(o)))
+        })
     }
 }
 
@@ -345,7 +397,8 @@ impl CustomOp2 for InputGrad {
         dispatch_float!(s1, "conv2d-input-grad", |T| {
             let gy = slice::<T>(s1, l1, "conv2d-input-grad")?;
             let w = slice::<T>(s2, l2, "conv2d-input-grad")?;
-            let dx = input_grad(&d, gy, w);
+            let gyt = relayout(gy, d.n, d.o, d.hw(), true);
+            let dx = input_grad(&d, &gyt, w);
             Ok((
                 T::to_cpu_storage_owned(dx),
                 Shape::from(self.x_dims.clone()),
@@ -379,21 +432,14 @@ impl CustomOp2 for WeightGrad<'_> {
                 .as_ref()
                 .and_then(T::unwrap_cols)
                 .filter(|c| c.len() == d.n * d.col_len());
+            let gyt = relayout(gy, d.n, d.o, d.hw(), true);
             let dw = match cached {
-                Some(cols) => weight_grad(&d, gy, cols),
+                Some(cols) => weight_grad(&d, &gyt, cols),
                 None => {
                     let x = slice::<T>(s2, l2, "conv2d-weight-grad")?;
-                    let col_len = d.col_len();
-                    let in_len = d.g.c * d.g.h * d.g.w;
-                    let mut cols = vec![T::from_f64(0.0); d.n * col_len];
-                    for i in 0..d.n {
-                        im2col(
-                            &x[i * in_len..(i + 1) * in_len],
-                            &d.g,
-                            &mut cols[i * col_len..(i + 1) * col_len],
-                        );
-                    }
-                    weight_grad(&d, gy, &cols)
+                    let mut cols = vec![T::from_f64(0.0); d.n * d.col_len()];
+                    im2col(x, d.n, &d.g, &mut cols);
+                    weight_grad(&d, &gyt, &cols)
                 }
             };
             Ok((
@@ -434,5 +480,29 @@ pub fn conv2d(x: &Tensor, w: &Tensor, p: Conv2dParams) -> candle_core::Result<Te
             p,
             cols: Mutex::new(None),
         },
+    )
+}
+
+/// [`conv2d`] plus a per-channel bias `b` `(O)`: `y[n, o] = (W ⋆ x)[n, o] + b[o]`, with the
+/// bias fused into the op (one pass less forward and backward than a broadcast add).
+///
+/// # Errors
+/// As [`conv2d`], and a bias whose length is not `O`.
+pub fn conv2d_bias(
+    x: &Tensor,
+    w: &Tensor,
+    b: &Tensor,
+    p: Conv2dParams,
+) -> candle_core::Result<Tensor> {
+    let x = x.contiguous()?;
+    let w = w.contiguous()?;
+    let b = b.contiguous()?;
+    x.apply_op3(
+        &w,
+        &b,
+        Conv2dBiasOp(Conv2dOp {
+            p,
+            cols: Mutex::new(None),
+        }),
     )
 }

@@ -7,6 +7,7 @@
 //! convolutional neural networks for document processing").
 
 use candle_core::WithDType;
+use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 static NUM_THREADS: AtomicUsize = AtomicUsize::new(0);
@@ -193,73 +194,89 @@ impl ConvGeom {
     }
 }
 
-/// Fills `col` (`col_rows × col_cols`) from one image `x` (`c × h × w`).
-pub(crate) fn im2col<T: WithDType>(x: &[T], g: &ConvGeom, col: &mut [T]) {
+/// Fills one row segment: `dst[oy·Wo + ox] = x_c[oy·sh − ph + i, ox·sw − pw + j]` (0 outside).
+fn im2col_row<T: WithDType>(xc: &[T], g: &ConvGeom, i: usize, j: usize, dst: &mut [T]) {
     let zero = T::from_f64(0.0);
-    let (hw, ncol) = (g.h * g.w, g.col_cols());
-    for c in 0..g.c {
-        let xc = &x[c * hw..(c + 1) * hw];
-        for i in 0..g.kh {
-            for j in 0..g.kw {
-                let row = (c * g.kh + i) * g.kw + j;
-                let dst = &mut col[row * ncol..(row + 1) * ncol];
-                let (lo, hi) = ConvGeom::valid_range(g.wo, g.w, g.sw, g.pw, j);
-                for oy in 0..g.ho {
-                    let d = &mut dst[oy * g.wo..(oy + 1) * g.wo];
-                    let iy = (oy * g.sh + i) as isize - g.ph as isize;
-                    if iy < 0 || iy >= g.h as isize {
-                        d.fill(zero);
-                        continue;
-                    }
-                    let src = &xc[iy as usize * g.w..(iy as usize + 1) * g.w];
-                    d[..lo].fill(zero);
-                    d[hi..].fill(zero);
-                    if g.sw == 1 {
-                        let ix0 = lo + j - g.pw;
-                        d[lo..hi].copy_from_slice(&src[ix0..ix0 + hi - lo]);
-                    } else {
-                        for (ox, v) in d[lo..hi].iter_mut().enumerate() {
-                            *v = src[(ox + lo) * g.sw + j - g.pw];
-                        }
-                    }
-                }
+    let (lo, hi) = ConvGeom::valid_range(g.wo, g.w, g.sw, g.pw, j);
+    for oy in 0..g.ho {
+        let d = &mut dst[oy * g.wo..(oy + 1) * g.wo];
+        let iy = (oy * g.sh + i) as isize - g.ph as isize;
+        if iy < 0 || iy >= g.h as isize {
+            d.fill(zero);
+            continue;
+        }
+        let src = &xc[iy as usize * g.w..(iy as usize + 1) * g.w];
+        d[..lo].fill(zero);
+        d[hi..].fill(zero);
+        if g.sw == 1 {
+            let ix0 = lo + j - g.pw;
+            d[lo..hi].copy_from_slice(&src[ix0..ix0 + hi - lo]);
+        } else {
+            for (ox, v) in d[lo..hi].iter_mut().enumerate() {
+                *v = src[(ox + lo) * g.sw + j - g.pw];
             }
         }
     }
 }
 
-/// Adds the columns of `col` back into image `dx` (`c × h × w`); the adjoint of [`im2col`].
-/// `dx` is accumulated into (zero it first).
-pub(crate) fn col2im<T: WithDType>(col: &[T], g: &ConvGeom, dx: &mut [T]) {
-    let (hw, ncol) = (g.h * g.w, g.col_cols());
-    for c in 0..g.c {
-        let xc = &mut dx[c * hw..(c + 1) * hw];
-        for i in 0..g.kh {
-            for j in 0..g.kw {
-                let row = (c * g.kh + i) * g.kw + j;
-                let srcrow = &col[row * ncol..(row + 1) * ncol];
-                let (lo, hi) = ConvGeom::valid_range(g.wo, g.w, g.sw, g.pw, j);
-                for oy in 0..g.ho {
-                    let iy = (oy * g.sh + i) as isize - g.ph as isize;
-                    if iy < 0 || iy >= g.h as isize {
-                        continue;
-                    }
-                    let s = &srcrow[oy * g.wo..(oy + 1) * g.wo];
-                    let d = &mut xc[iy as usize * g.w..(iy as usize + 1) * g.w];
-                    if g.sw == 1 {
-                        let ix0 = lo + j - g.pw;
-                        for (dv, sv) in d[ix0..ix0 + hi - lo].iter_mut().zip(&s[lo..hi]) {
-                            *dv += *sv;
-                        }
-                    } else {
-                        for ox in lo..hi {
-                            d[ox * g.sw + j - g.pw] += s[ox];
-                        }
-                    }
-                }
+/// The adjoint of [`im2col_row`]: adds `src` into channel plane `dc`.
+fn col2im_row<T: WithDType>(src: &[T], g: &ConvGeom, i: usize, j: usize, dc: &mut [T]) {
+    let (lo, hi) = ConvGeom::valid_range(g.wo, g.w, g.sw, g.pw, j);
+    for oy in 0..g.ho {
+        let iy = (oy * g.sh + i) as isize - g.ph as isize;
+        if iy < 0 || iy >= g.h as isize {
+            continue;
+        }
+        let s = &src[oy * g.wo..(oy + 1) * g.wo];
+        let d = &mut dc[iy as usize * g.w..(iy as usize + 1) * g.w];
+        if g.sw == 1 {
+            let ix0 = lo + j - g.pw;
+            for (dv, sv) in d[ix0..ix0 + hi - lo].iter_mut().zip(&s[lo..hi]) {
+                *dv += *sv;
+            }
+        } else {
+            for ox in lo..hi {
+                d[ox * g.sw + j - g.pw] += s[ox];
             }
         }
     }
+}
+
+/// Batched im2col: fills `col` of shape `(C·kh·kw, N·Ho·Wo)` from `x` `(N, C, H, W)`;
+/// column `n·Ho·Wo + oy·Wo + ox` belongs to image `n`. Parallel over rows.
+pub(crate) fn im2col<T: WithDType>(x: &[T], n: usize, g: &ConvGeom, col: &mut [T]) {
+    let (hw_in, hw) = (g.h * g.w, g.col_cols());
+    let ld = n * hw;
+    if ld == 0 {
+        return;
+    }
+    let kk = g.kh * g.kw;
+    col.par_chunks_mut(ld).enumerate().for_each(|(r, row)| {
+        let (c, i, j) = (r / kk, (r % kk) / g.kw, r % g.kw);
+        for b in 0..n {
+            let xc = &x[(b * g.c + c) * hw_in..(b * g.c + c + 1) * hw_in];
+            im2col_row(xc, g, i, j, &mut row[b * hw..(b + 1) * hw]);
+        }
+    });
+}
+
+/// Batched col2im, the adjoint of [`im2col`]: accumulates `col` `(C·kh·kw, N·Ho·Wo)` into
+/// `dx` `(N, C, H, W)` (zero it first). Parallel over `(n, c)` planes, so no write conflicts.
+pub(crate) fn col2im<T: WithDType>(col: &[T], n: usize, g: &ConvGeom, dx: &mut [T]) {
+    let (hw_in, hw) = (g.h * g.w, g.col_cols());
+    let ld = n * hw;
+    if hw_in == 0 || ld == 0 {
+        return;
+    }
+    dx.par_chunks_mut(hw_in).enumerate().for_each(|(q, plane)| {
+        let (b, c) = (q / g.c, q % g.c);
+        for i in 0..g.kh {
+            for j in 0..g.kw {
+                let r = (c * g.kh + i) * g.kw + j;
+                col2im_row(&col[r * ld + b * hw..r * ld + (b + 1) * hw], g, i, j, plane);
+            }
+        }
+    });
 }
 
 #[cfg(test)]
@@ -302,12 +319,23 @@ mod tests {
             let g = ConvGeom::new(2, h, w, k, k, s, s, p, p).unwrap();
             let x: Vec<f64> = (0..2 * h * w).map(|i| (i as f64 * 0.37).sin()).collect();
             let mut col = vec![f64::NAN; g.col_rows() * g.col_cols()];
-            im2col(&x, &g, &mut col);
+            im2col(&x, 1, &g, &mut col);
             assert_eq!(col, im2col_naive(&x, &g), "im2col {h}x{w} k{k} s{s} p{p}");
+            // Batch of two (the same image twice then its negative): columns interleave per row.
+            let x2: Vec<f64> = x.iter().copied().chain(x.iter().map(|v| -v)).collect();
+            let mut col2 = vec![f64::NAN; 2 * col.len()];
+            im2col(&x2, 2, &g, &mut col2);
+            let hw = g.col_cols();
+            for r in 0..g.col_rows() {
+                for q in 0..hw {
+                    assert_eq!(col2[r * 2 * hw + q], col[r * hw + q]);
+                    assert_eq!(col2[r * 2 * hw + hw + q], -col[r * hw + q]);
+                }
+            }
             // <im2col x, y> == <x, col2im y>
             let y: Vec<f64> = (0..col.len()).map(|i| (i as f64 * 0.11).cos()).collect();
             let mut dx = vec![0.0; x.len()];
-            col2im(&y, &g, &mut dx);
+            col2im(&y, 1, &g, &mut dx);
             let lhs: f64 = col.iter().zip(&y).map(|(a, b)| a * b).sum();
             let rhs: f64 = x.iter().zip(&dx).map(|(a, b)| a * b).sum();
             assert!(

@@ -11,7 +11,7 @@ mod pool;
 mod upsample;
 pub(crate) mod util;
 
-pub use conv::{Conv2dParams, conv2d};
+pub use conv::{Conv2dParams, conv2d, conv2d_bias};
 pub use kernels::num_threads;
 pub use lstm::lstm_pointwise;
 pub use norm::{layer_norm, log_softmax, softmax};

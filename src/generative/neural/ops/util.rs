@@ -35,18 +35,3 @@ macro_rules! dispatch_float {
     };
 }
 pub(crate) use dispatch_float;
-
-/// Splits `0..n` into at most `parts` contiguous, near-equal ranges (fixed for a given
-/// `n` and `parts`, so reductions over them are deterministic).
-pub(crate) fn split_ranges(n: usize, parts: usize) -> Vec<std::ops::Range<usize>> {
-    let parts = parts.clamp(1, n.max(1));
-    let (q, r) = (n / parts, n % parts);
-    let mut out = Vec::with_capacity(parts);
-    let mut start = 0;
-    for p in 0..parts {
-        let len = q + usize::from(p < r);
-        out.push(start..start + len);
-        start += len;
-    }
-    out
-}

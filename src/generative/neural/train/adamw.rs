@@ -10,6 +10,7 @@
 use crate::generative::neural::ops::util::slice;
 use candle_core::backprop::GradStore;
 use candle_core::{CpuStorage, InplaceOp2, Layout, Tensor, Var, WithDType};
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::Mutex;
 
@@ -77,17 +78,26 @@ struct Update<'a> {
 
 impl Update<'_> {
     fn apply<T: WithDType>(&self, theta: &mut [T], g: &[T]) {
+        const CHUNK: usize = 1 << 14;
         let mut mom = self.mom.lock().expect("moments poisoned");
         let Moments { m, v } = &mut **mom;
-        for (((th, &gi), mi), vi) in theta.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-            let gi = gi.to_f64() * self.scale;
-            *mi = self.b1 * *mi + (1.0 - self.b1) * gi;
-            *vi = self.b2 * *vi + (1.0 - self.b2) * gi * gi;
-            let mh = *mi / self.bc1;
-            let vh = *vi / self.bc2;
-            let x = th.to_f64();
-            *th = T::from_f64(x - self.lr * (mh / (vh.sqrt() + self.eps) + self.wd * x));
-        }
+        theta
+            .par_chunks_mut(CHUNK)
+            .zip(g.par_chunks(CHUNK))
+            .zip(m.par_chunks_mut(CHUNK).zip(v.par_chunks_mut(CHUNK)))
+            .for_each(|((tc, gc), (mc, vc))| {
+                for (((th, &gi), mi), vi) in
+                    tc.iter_mut().zip(gc).zip(mc.iter_mut()).zip(vc.iter_mut())
+                {
+                    let gi = gi.to_f64() * self.scale;
+                    *mi = self.b1 * *mi + (1.0 - self.b1) * gi;
+                    *vi = self.b2 * *vi + (1.0 - self.b2) * gi * gi;
+                    let mh = *mi / self.bc1;
+                    let vh = *vi / self.bc2;
+                    let x = th.to_f64();
+                    *th = T::from_f64(x - self.lr * (mh / (vh.sqrt() + self.eps) + self.wd * x));
+                }
+            });
     }
 }
 
