@@ -2,7 +2,7 @@
 """PyTorch side of `actinf bench neural` (see src/generative/neural/bench.rs).
 
 Times the same workloads as the Rust side and prints one JSON object:
-{"torch": version, "threads": n, "times_ms": {name: median ms}} or {"skipped": reason}.
+{"torch": version, "threads": n, "times_ms": {name: {"wall_ms", "cpu_ms"}}} or {"skipped": reason}.
 """
 import argparse
 import json
@@ -26,15 +26,18 @@ def main():
     act = lambda: nn.LeakyReLU(0.01)
 
     def timeit(f):
+        """Best wall time and CPU time per repetition (ms), as the Rust side."""
         for _ in range(2):
             f()
-        ts = []
-        for _ in range(max(1, args.reps)):
+        reps = max(1, args.reps)
+        best = float("inf")
+        c0 = time.process_time()
+        for _ in range(reps):
             t = time.perf_counter()
             f()
-            ts.append((time.perf_counter() - t) * 1e3)
-        ts.sort()
-        return ts[len(ts) // 2]
+            best = min(best, (time.perf_counter() - t) * 1e3)
+        cpu = (time.process_time() - c0) * 1e3 / reps
+        return {"wall_ms": best, "cpu_ms": cpu}
 
     times = {}
     chans = [32, 32, 64, 64, 128, 128, 256, 256]

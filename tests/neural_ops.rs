@@ -198,3 +198,28 @@ fn conv2d_bias_matches_broadcast_add_and_gradients() {
     assert!(r.max_rel_error < 1e-7, "{r:?}");
     assert!(r.max_abs_grad.iter().all(|&m| m > 0.0));
 }
+
+#[test]
+fn no_grad_inference_path_matches_training_path() {
+    // A batch large enough for the chunked path (several chunks).
+    let x = var(&[9, 3, 15, 20], 31).to_dtype(DType::F32).unwrap();
+    let w = var(&[8, 3, 3, 3], 32).to_dtype(DType::F32).unwrap();
+    let b = var(&[8], 33).to_dtype(DType::F32).unwrap();
+    let wv = Var::from_tensor(&w).unwrap();
+    let train = ops::conv2d_bias(&x, &wv, &b, params(2, 1, 1)).unwrap();
+    let infer = {
+        let _g = ops::no_grad();
+        ops::conv2d_bias(&x, &wv, &b, params(2, 1, 1)).unwrap()
+    };
+    assert!(!infer.track_op());
+    assert!(train.track_op());
+    let d = (train - infer)
+        .unwrap()
+        .abs()
+        .unwrap()
+        .max_all()
+        .unwrap()
+        .to_scalar::<f32>()
+        .unwrap();
+    assert!(d < 1e-5, "{d}");
+}

@@ -4,13 +4,15 @@
 //! Workloads (f32; 3×3 convolutions, padding 1, bias, LeakyReLU(0.01)):
 //! * `encoder-train`: the paper-003 encoder (8 convs 32,32,64,64,128,128,256,256, strides
 //!   2/1), batch 8 of 3×64×80, loss `mean(y²)`, backward, AdamW step;
-//! * `encoder-infer`: the same encoder, forward only, batch 30;
+//! * `encoder-infer`: the same encoder, forward only under [`no_grad`](super::ops::no_grad), batch 30;
 //! * `decoder-train`: the paper-003 decoder from a 32-d latent through a 256×4×5 base to
 //!   3×64×80, batch 8, MSE loss, backward, AdamW;
 //! * `lstm-forward` / `lstm-train`: `LSTMCell(512, 512)`, 10 steps, batch 30 (training adds
 //!   loss `mean(h_10²)`, backward and AdamW).
 //!
-//! Each time is the median over repetitions after warm-up. The PyTorch side is
+//! Each workload reports the best wall-clock time over the repetitions (after two warm-up
+//! runs) and the process CPU time per repetition; the machine this runs on is often shared,
+//! and CPU time is the steadier comparison there. The PyTorch side is
 //! `scripts/bench_neural_torch.py`, run as a subprocess that prints JSON.
 
 use super::layers::{
@@ -50,32 +52,46 @@ impl Default for BenchOptions {
     }
 }
 
+/// Wall and CPU time of one workload.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Timing {
+    /// Best (minimum) wall-clock time over the repetitions, milliseconds.
+    pub wall_ms: f64,
+    /// Process CPU time per repetition (all threads), milliseconds. On a shared, loaded
+    /// machine this is the steadier figure.
+    pub cpu_ms: f64,
+}
+
 /// One workload's result.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BenchLine {
     /// Workload name.
     pub name: String,
-    /// Our median time, milliseconds.
-    pub ours_ms: f64,
-    /// PyTorch's median time, milliseconds, when measured.
-    pub torch_ms: Option<f64>,
+    /// Our timing.
+    pub ours: Timing,
+    /// PyTorch's timing, when measured.
+    pub torch: Option<Timing>,
 }
 
 impl std::fmt::Display for BenchLine {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self.torch_ms {
+        let o = self.ours;
+        match self.torch {
             Some(t) => write!(
                 f,
-                "{:<15} ours {:>9.2} ms   torch {:>9.2} ms   ratio {:>5.2}x",
+                "{:<14} ours {:>8.2} ms  torch {:>8.2} ms  ratio {:>5.2}x   (cpu: ours {:>8.2} ms  torch {:>8.2} ms  ratio {:>5.2}x)",
                 self.name,
-                self.ours_ms,
-                t,
-                self.ours_ms / t
+                o.wall_ms,
+                t.wall_ms,
+                o.wall_ms / t.wall_ms,
+                o.cpu_ms,
+                t.cpu_ms,
+                o.cpu_ms / t.cpu_ms
             ),
             None => write!(
                 f,
-                "{:<15} ours {:>9.2} ms   torch      n/a",
-                self.name, self.ours_ms
+                "{:<14} ours {:>8.2} ms  torch      n/a   (cpu: ours {:>8.2} ms)",
+                self.name, o.wall_ms, o.cpu_ms
             ),
         }
     }
@@ -90,23 +106,38 @@ pub struct BenchReport {
     pub torch_note: String,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(|a, b| a.total_cmp(b));
-    v[v.len() / 2]
+/// CPU time of the whole process (all threads), seconds.
+fn process_cpu_seconds() -> f64 {
+    let mut ts = libc::timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    };
+    // SAFETY: clock_gettime writes one timespec into the valid pointer we pass.
+    let rc = unsafe { libc::clock_gettime(libc::CLOCK_PROCESS_CPUTIME_ID, &mut ts) };
+    if rc != 0 {
+        return f64::NAN;
+    }
+    ts.tv_sec as f64 + ts.tv_nsec as f64 * 1e-9
 }
 
-fn time_ms<F: FnMut() -> candle_core::Result<()>>(reps: usize, mut f: F) -> Result<f64> {
+fn time_ms<F: FnMut() -> candle_core::Result<()>>(reps: usize, mut f: F) -> Result<Timing> {
     let err = |e: candle_core::Error| Error::Numerical(format!("bench: {e}"));
     for _ in 0..2 {
         f().map_err(err)?;
     }
-    let mut ts = Vec::with_capacity(reps);
-    for _ in 0..reps.max(1) {
+    let reps = reps.max(1);
+    let mut best = f64::INFINITY;
+    let c0 = process_cpu_seconds();
+    for _ in 0..reps {
         let t = Instant::now();
         f().map_err(err)?;
-        ts.push(t.elapsed().as_secs_f64() * 1e3);
+        best = best.min(t.elapsed().as_secs_f64() * 1e3);
     }
-    Ok(median(ts))
+    let cpu_ms = (process_cpu_seconds() - c0) * 1e3 / reps as f64;
+    Ok(Timing {
+        wall_ms: best,
+        cpu_ms,
+    })
 }
 
 /// Deterministic pseudo-data in `[-1, 1)`.
@@ -122,7 +153,7 @@ fn data(shape: &[usize], seed: u64) -> candle_core::Result<Tensor> {
 ///
 /// # Errors
 /// Backend errors.
-pub fn bench_ours(reps: usize) -> Result<Vec<(String, f64)>> {
+pub fn bench_ours(reps: usize) -> Result<Vec<(String, Timing)>> {
     let e = |e: candle_core::Error| Error::Numerical(format!("bench setup: {e}"));
     let mut out = Vec::new();
     let adam = AdamWConfig::default();
@@ -201,7 +232,9 @@ pub fn bench_ours(reps: usize) -> Result<Vec<(String, f64)>> {
 }
 
 /// Runs the PyTorch script; `Err(note)` explains why it was skipped.
-fn bench_torch(opts: &BenchOptions) -> std::result::Result<(Vec<(String, f64)>, String), String> {
+fn bench_torch(
+    opts: &BenchOptions,
+) -> std::result::Result<(Vec<(String, Timing)>, String), String> {
     let py = opts.python.as_ref().ok_or("PyTorch side disabled")?;
     if !opts.torch_script.exists() {
         return Err(format!(
@@ -236,7 +269,11 @@ fn bench_torch(opts: &BenchOptions) -> std::result::Result<(Vec<(String, f64)>, 
         .ok_or("PyTorch script printed no times")?;
     let lines = times
         .iter()
-        .filter_map(|(k, t)| t.as_f64().map(|t| (k.clone(), t)))
+        .filter_map(|(k, t)| {
+            let wall_ms = t["wall_ms"].as_f64()?;
+            let cpu_ms = t["cpu_ms"].as_f64()?;
+            Some((k.clone(), Timing { wall_ms, cpu_ms }))
+        })
         .collect();
     Ok((
         lines,
@@ -259,13 +296,9 @@ pub fn bench_neural(opts: &BenchOptions) -> Result<BenchReport> {
     };
     let lines = ours
         .into_iter()
-        .map(|(name, ms)| {
-            let torch_ms = torch.iter().find(|(n, _)| *n == name).map(|(_, t)| *t);
-            BenchLine {
-                name,
-                ours_ms: ms,
-                torch_ms,
-            }
+        .map(|(name, ours)| {
+            let torch = torch.iter().find(|(n, _)| *n == name).map(|(_, t)| *t);
+            BenchLine { name, ours, torch }
         })
         .collect();
     Ok(BenchReport { lines, torch_note })

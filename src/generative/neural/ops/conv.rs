@@ -49,6 +49,54 @@ enum Cols {
 struct Conv2dOp {
     p: Conv2dParams,
     cols: Mutex<Option<Cols>>,
+    /// Whether a backward pass may follow (keep the columns); `false` under
+    /// [`no_grad`](super::no_grad), which also switches to the cache-friendly chunked forward.
+    train: bool,
+}
+
+impl Conv2dOp {
+    fn new(p: Conv2dParams, train: bool) -> Self {
+        Self {
+            p,
+            cols: Mutex::new(None),
+            train,
+        }
+    }
+
+    fn run<T: ColsCache>(&self, d: &Dims, x: &[T], w: &[T], b: Option<&[T]>) -> Vec<T> {
+        if self.train {
+            let (y, cols) = forward(d, x, w, b);
+            *self.cols.lock().expect("conv cache poisoned") = Some(T::wrap_cols(cols));
+            y
+        } else {
+            forward_chunked(d, x, w, b)
+        }
+    }
+}
+
+/// Inference forward: the batch in chunks whose column matrix stays cache-sized
+/// (~256 Ki elements), chunks in parallel; nothing is kept for a backward pass.
+fn forward_chunked<T: WithDType>(d: &Dims, x: &[T], w: &[T], bias: Option<&[T]>) -> Vec<T> {
+    const TARGET: usize = 1 << 18;
+    let (in_len, out_len) = (d.g.c * d.g.h * d.g.w, d.o * d.hw());
+    let threads = super::kernels::num_threads();
+    let per = (TARGET / d.col_len().max(1))
+        .max(1)
+        .min(d.n.div_ceil(threads).max(1));
+    if per >= d.n || in_len == 0 || out_len == 0 {
+        return forward(d, x, w, bias).0;
+    }
+    let mut y = vec![T::from_f64(0.0); d.n * out_len];
+    y.par_chunks_mut(per * out_len)
+        .zip(x.par_chunks(per * in_len))
+        .for_each(|(yc, xc)| {
+            let dc = Dims {
+                n: xc.len() / in_len,
+                ..*d
+            };
+            yc.copy_from_slice(&forward(&dc, xc, w, bias).0);
+        });
+    y
 }
 
 /// Problem sizes derived from the two operand shapes.
@@ -230,8 +278,7 @@ impl CustomOp2 for Conv2dOp {
         dispatch_float!(s1, "conv2d", |T| {
             let x = slice::<T>(s1, l1, "conv2d")?;
             let w = slice::<T>(s2, l2, "conv2d")?;
-            let (y, cols) = forward(&d, x, w, None);
-            *self.cols.lock().expect("conv cache poisoned") = Some(T::wrap_cols(cols));
+            let y = self.run(&d, x, w, None);
             Ok((T::to_cpu_storage_owned(y), d.out_shape()))
         })
     }
@@ -295,8 +342,7 @@ impl CustomOp3 for Conv2dBiasOp {
             let x = slice::<T>(s1, l1, "conv2d")?;
             let w = slice::<T>(s2, l2, "conv2d")?;
             let b = slice::<T>(s3, l3, "conv2d")?;
-            let (y, cols) = forward(&d, x, w, Some(b));
-            *self.0.cols.lock().expect("conv cache poisoned") = Some(T::wrap_cols(cols));
+            let y = self.0.run(&d, x, w, Some(b));
             Ok((T::to_cpu_storage_owned(y), d.out_shape()))
         })
     }
@@ -474,13 +520,11 @@ impl CustomOp2 for WeightGrad<'_> {
 pub fn conv2d(x: &Tensor, w: &Tensor, p: Conv2dParams) -> candle_core::Result<Tensor> {
     let x = x.contiguous()?;
     let w = w.contiguous()?;
-    x.apply_op2(
-        &w,
-        Conv2dOp {
-            p,
-            cols: Mutex::new(None),
-        },
-    )
+    if super::grad_enabled() {
+        x.apply_op2(&w, Conv2dOp::new(p, true))
+    } else {
+        x.apply_op2_no_bwd(&w, &Conv2dOp::new(p, false))
+    }
 }
 
 /// [`conv2d`] plus a per-channel bias `b` `(O)`: `y[n, o] = (W ⋆ x)[n, o] + b[o]`, with the
@@ -497,12 +541,9 @@ pub fn conv2d_bias(
     let x = x.contiguous()?;
     let w = w.contiguous()?;
     let b = b.contiguous()?;
-    x.apply_op3(
-        &w,
-        &b,
-        Conv2dBiasOp(Conv2dOp {
-            p,
-            cols: Mutex::new(None),
-        }),
-    )
+    if super::grad_enabled() {
+        x.apply_op3(&w, &b, Conv2dBiasOp(Conv2dOp::new(p, true)))
+    } else {
+        x.apply_op3_no_bwd(&w, &b, &Conv2dBiasOp(Conv2dOp::new(p, false)))
+    }
 }

@@ -3,6 +3,7 @@
 //! primitives whose gradients are correct (softmax, layer norm).
 
 mod conv;
+mod grad_mode;
 pub(crate) mod kernels;
 mod lstm;
 mod norm;
@@ -12,6 +13,7 @@ mod upsample;
 pub(crate) mod util;
 
 pub use conv::{Conv2dParams, conv2d, conv2d_bias};
+pub use grad_mode::{NoGradGuard, grad_enabled, no_grad};
 pub use kernels::num_threads;
 pub use lstm::lstm_pointwise;
 pub use norm::{layer_norm, log_softmax, softmax};
