@@ -1,29 +1,59 @@
 //! Command-line front end of actinf.
 use clap::{Parser, Subcommand};
+use std::io::Write;
 use std::process::ExitCode;
+
+#[path = "cli/bench.rs"]
+mod bench;
 
 /// actinf: active inference, from tabular POMDPs to robot navigation.
 #[derive(Parser, Debug)]
 #[command(name = "actinf", version, about)]
 struct Cli {
     #[command(subcommand)]
-    command: Commands,
+    command: Command,
 }
 
 #[derive(Subcommand, Debug)]
-enum Commands {
+enum Command {
+    /// Discrete (categorical POMDP) models.
+    Pomdp {
+        #[command(subcommand)]
+        command: PomdpCommand,
+    },
     /// Simulated indoor worlds: record datasets, render views, export scenes.
     World(actinf::world::cli::WorldArgs),
+    /// Benchmarks, side by side with the reference implementations.
+    Bench {
+        #[command(subcommand)]
+        which: bench::BenchCommand,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+enum PomdpCommand {
+    /// Replay observations and actions through a pymdp-style model; prints JSON.
+    Replay {
+        /// Replay file: {"model", "params", "observations", "actions"}.
+        file: std::path::PathBuf,
+    },
+}
+
+fn run(cli: Cli) -> actinf::Result<String> {
+    match cli.command {
+        Command::Pomdp { command: PomdpCommand::Replay { file } } => {
+            actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string())
+        }
+        Command::World(args) => actinf::world::cli::run(&args).map(|r| r.to_string()),
+        Command::Bench { which } => bench::run(which),
+    }
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    let result = match &cli.command {
-        Commands::World(args) => actinf::world::cli::run(args),
-    };
-    match result {
+    match run(Cli::parse()) {
         Ok(report) => {
-            println!("{report}");
+            // A closed pipe (e.g. `| head`) is not worth a panic.
+            let _ = writeln!(std::io::stdout().lock(), "{}", report.trim_end());
             ExitCode::SUCCESS
         }
         Err(e) => {

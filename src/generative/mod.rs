@@ -55,6 +55,8 @@ pub mod gaussian;
 pub use capabilities::{LogLikelihood, ObservationVector, StateVector};
 pub mod location;
 pub mod pose;
+#[cfg(feature = "neural")]
+pub mod neural;
 
 /// A generative model: prior, dynamics and likelihood, expressed as operations
 /// on beliefs.

@@ -1,0 +1,85 @@
+//! `actinf bench <what>`: ours against the reference implementation, side by side.
+use clap::Subcommand;
+use std::path::PathBuf;
+
+/// What to benchmark.
+#[derive(Subcommand, Debug)]
+pub enum BenchCommand {
+    /// infer_states / infer_policies on the T-maze, a 5x5 grid (64 policies) and a
+    /// 2x20-state model (729 policies), against jitted pymdp 1.0.4 where importable.
+    Pomdp {
+        /// Timed calls per model and call.
+        #[arg(long, default_value_t = 200)]
+        runs: usize,
+        /// Directory of the bench models.
+        #[arg(long, default_value = "tests/fixtures/bench")]
+        dir: PathBuf,
+        /// pymdp bench script.
+        #[arg(long, default_value = "scripts/bench_pymdp.py")]
+        script: PathBuf,
+        /// Comma-separated subset of tmaze,grid5x5,random_2x20.
+        #[arg(long, value_delimiter = ',')]
+        models: Option<Vec<String>>,
+        /// Do not run pymdp.
+        #[arg(long)]
+        no_pymdp: bool,
+    },
+    /// Neural substrate (conv encoder/decoder, LSTM) against PyTorch where importable.
+    Neural {
+        /// Timed repetitions per workload.
+        #[arg(long, default_value_t = 10)]
+        reps: usize,
+        /// Threads for both sides.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Skip the PyTorch side.
+        #[arg(long)]
+        no_torch: bool,
+        /// Python interpreter for the PyTorch side.
+        #[arg(long, default_value = "python3")]
+        python: String,
+    },
+}
+
+/// Runs the benchmark and returns its report (one line per workload).
+pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
+    match cmd {
+        BenchCommand::Pomdp { runs, dir, script, models, no_pymdp } => {
+            use actinf::planning::discrete::bench::{BenchOptions, run_bench};
+            let mut opts = BenchOptions {
+                dir,
+                runs,
+                with_pymdp: !no_pymdp,
+                script,
+                ..BenchOptions::default()
+            };
+            if let Some(m) = models {
+                opts.models = m;
+            }
+            run_bench(&opts)
+        }
+        BenchCommand::Neural { reps, threads, no_torch, python } => neural(reps, threads, no_torch, python),
+    }
+}
+
+#[cfg(feature = "neural")]
+fn neural(reps: usize, threads: usize, no_torch: bool, python: String) -> actinf::Result<String> {
+    use actinf::generative::neural::bench::{BenchOptions, bench_neural};
+    let opts = BenchOptions {
+        reps,
+        threads,
+        python: (!no_torch).then_some(python),
+        ..BenchOptions::default()
+    };
+    let r = bench_neural(&opts)?;
+    let mut out = format!("# actinf bench neural ({threads} threads; {})\n", r.torch_note);
+    for l in &r.lines {
+        out.push_str(&format!("{l}\n"));
+    }
+    Ok(out)
+}
+
+#[cfg(not(feature = "neural"))]
+fn neural(_: usize, _: usize, _: bool, _: String) -> actinf::Result<String> {
+    Err(actinf::Error::Config("built without the `neural` feature".into()))
+}
