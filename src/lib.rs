@@ -28,3 +28,8 @@ pub mod planning;
 
 pub use error::{Error, Result};
 pub mod world;
+
+/// The README's code blocks, compiled as doctests so the front page stays true.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctests;

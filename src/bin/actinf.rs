@@ -41,9 +41,9 @@ enum PomdpCommand {
 
 fn run(cli: Cli) -> actinf::Result<String> {
     match cli.command {
-        Command::Pomdp { command: PomdpCommand::Replay { file } } => {
-            actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string())
-        }
+        Command::Pomdp {
+            command: PomdpCommand::Replay { file },
+        } => actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string()),
         Command::World(args) => actinf::world::cli::run(&args).map(|r| r.to_string()),
         Command::Bench { which } => bench::run(which),
     }
