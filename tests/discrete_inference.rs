@@ -1,4 +1,5 @@
 //! Discrete state inference against closed forms and brute force.
+#![allow(clippy::needless_range_loop)] // brute-force reference loops index explicitly
 
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
 use actinf::inference::discrete::{FpiOptions, fpi, hmm_filter, hmm_smoother, mmp, one_hot};

@@ -1,5 +1,6 @@
 //! Discrete planning against brute force: every EFE ledger term, both decompositions,
 //! policy enumeration order, the policy posterior and action selection.
+#![allow(clippy::needless_range_loop)] // brute-force reference loops index explicitly
 
 use actinf::Error;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};

@@ -18,7 +18,7 @@ fn compare(path: &str, expected: &Value, actual: &Value, bad: &mut Vec<String>, 
             let (e, a) = (e.as_f64().unwrap(), a.as_f64().unwrap());
             let d = (e - a).abs();
             *worst = worst.max(d);
-            if !(d <= TOL) {
+            if d.is_nan() || d > TOL {
                 bad.push(format!("{path}: expected {e:e}, got {a:e} (diff {d:e})"));
             }
         }

@@ -3,6 +3,7 @@
 //! - [`Tensor`]: a dense row-major N-d array (numpy layout);
 //! - [`DiscreteModel`]: `A`, `B`, `C`, `D`, `E`, Dirichlet parameters and sparse
 //!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]).
+//!
 //! The `actinf pomdp replay` protocol lives in
 //! [`planning::discrete::replay`](crate::planning::discrete::replay).
 //!

@@ -59,11 +59,11 @@ pub fn kl_weights(a: &[f64], n0: usize) -> Vec<f64> {
     }
     let mut w = vec![0.0; a.len()];
     for o in 0..n0 {
-        for j in 0..inner {
+        for (j, &sum) in sums.iter().enumerate() {
             let k = o * inner + j;
             if a[k] > 0.0 {
                 let sa = a[k].max(EPS);
-                let s0 = sums[j].max(EPS);
+                let s0 = sum.max(EPS);
                 w[k] = s0.ln() - sa.ln() + digamma(sa + 1.0) - digamma(s0 + 1.0);
             }
         }
