@@ -5,8 +5,8 @@
 
 use actinf::generative::discrete::DiscreteModel;
 use actinf::inference::discrete::{FpiOptions, fpi, one_hot};
-use actinf::planning::discrete::infer_policies;
 use actinf::planning::discrete::replay::ReplayParams;
+use actinf::planning::discrete::{EfeEvaluator, infer_policies};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -55,6 +55,15 @@ fn bench(c: &mut Criterion) {
                 })
             },
         );
+        // the agent-loop case: the evaluator (H(A), Dirichlet weights, ln softmax C) is built
+        // once per model and reused until the model is learned
+        let ev = EfeEvaluator::new(&model, params.efe).unwrap();
+        c.bench_function(&format!("{name}/infer_policies, reused evaluator"), |b| {
+            b.iter(|| {
+                ev.infer(black_box(&qs), &params.policies, params.gamma)
+                    .unwrap()
+            })
+        });
     }
 }
 

@@ -298,6 +298,85 @@ unsafe fn matvec_avx2(m: &[f64], x: &[f64], out: &mut [f64]) {
     }
 }
 
+/// Contraction over a leading axis: `out[r] = Σ_j x[j] · t[j · R + r]` with
+/// `R = out.len()` and `j < x.len()` (a sequence of vectorisable `axpy`s; sums run over
+/// `j` in order). `out` is overwritten.
+pub fn contract_leading(t: &[f64], x: &[f64], out: &mut [f64]) {
+    debug_assert!(t.len() >= x.len() * out.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        if out.len() >= 4
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the required CPU features were detected at run time.
+            unsafe { contract_leading_avx2(t, x, out) };
+            return;
+        }
+    }
+    contract_leading_generic(t, x, out);
+}
+
+#[inline(always)]
+fn contract_leading_generic(t: &[f64], x: &[f64], out: &mut [f64]) {
+    let r = out.len();
+    out.iter_mut().for_each(|o| *o = 0.0);
+    for (row, &w) in t.chunks_exact(r).zip(x) {
+        for (o, &v) in out.iter_mut().zip(row) {
+            *o += w * v;
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn contract_leading_avx2(t: &[f64], x: &[f64], out: &mut [f64]) {
+    use std::arch::x86_64::*;
+    let r = out.len();
+    let nj = x.len().min(t.len() / r.max(1));
+    let pt = t.as_ptr();
+    let po = out.as_mut_ptr();
+    let mut k = 0;
+    // blocks of 8 outputs kept in two registers across the whole j loop
+    while k + 8 <= r {
+        let mut a0 = _mm256_setzero_pd();
+        let mut a1 = _mm256_setzero_pd();
+        for (j, &xj) in x[..nj].iter().enumerate() {
+            let w = _mm256_set1_pd(xj);
+            // SAFETY: j < nj ≤ t.len() / r and k + 8 ≤ r, so j·r + k + 8 ≤ t.len().
+            unsafe {
+                a0 = _mm256_fmadd_pd(w, _mm256_loadu_pd(pt.add(j * r + k)), a0);
+                a1 = _mm256_fmadd_pd(w, _mm256_loadu_pd(pt.add(j * r + k + 4)), a1);
+            }
+        }
+        // SAFETY: k + 8 ≤ r = out.len().
+        unsafe {
+            _mm256_storeu_pd(po.add(k), a0);
+            _mm256_storeu_pd(po.add(k + 4), a1);
+        }
+        k += 8;
+    }
+    while k + 4 <= r {
+        let mut a0 = _mm256_setzero_pd();
+        for (j, &xj) in x[..nj].iter().enumerate() {
+            // SAFETY: as above with k + 4 ≤ r.
+            unsafe {
+                a0 = _mm256_fmadd_pd(_mm256_set1_pd(xj), _mm256_loadu_pd(pt.add(j * r + k)), a0);
+            }
+        }
+        // SAFETY: k + 4 ≤ r = out.len().
+        unsafe { _mm256_storeu_pd(po.add(k), a0) };
+        k += 4;
+    }
+    for kk in k..r {
+        let mut acc = 0.0;
+        for (j, &xj) in x[..nj].iter().enumerate() {
+            acc += xj * t[j * r + kk];
+        }
+        out[kk] = acc;
+    }
+}
+
 fn dot_scalar(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len();
     let mut acc = [0.0f64; 4];
@@ -389,6 +468,20 @@ mod tests {
             let naive: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
             assert!((dot(&a, &b) - naive).abs() < 1e-14, "n={n}");
             assert!((dot_scalar(&a, &b) - naive).abs() < 1e-14, "n={n}");
+        }
+    }
+
+    #[test]
+    fn contract_leading_matches_naive() {
+        for r in [1usize, 3, 4, 5, 8, 11, 13, 220] {
+            let x: Vec<f64> = (0..7).map(|j| 0.1 + j as f64 * 0.05).collect();
+            let t: Vec<f64> = (0..7 * r).map(|i| ((i * 37 % 101) as f64) * 0.01).collect();
+            let mut out = vec![0.0; r];
+            contract_leading(&t, &x, &mut out);
+            for k in 0..r {
+                let naive: f64 = (0..7).map(|j| x[j] * t[j * r + k]).sum();
+                assert!((out[k] - naive).abs() < 1e-13, "r={r} k={k}");
+            }
         }
     }
 

@@ -44,8 +44,8 @@ use super::dirichlet::kl_weights;
 use super::policies::Policies;
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
-use crate::generative::discrete::tensor::{contract_trailing, dot, matvec};
-use crate::inference::discrete::{entropy, ln_stable};
+use crate::generative::discrete::tensor::{contract_leading, contract_trailing, dot};
+use crate::inference::discrete::{EPS, ln_stable};
 use std::collections::HashMap;
 
 /// How expected utility is computed from `C`.
@@ -149,7 +149,9 @@ const NONE: u32 = u32::MAX;
 pub struct EfeEvaluator<'m> {
     model: &'m DiscreteModel,
     opts: EfeOptions,
-    /// per modality: rows `[A (o); H(A) (1); W (o); Σ_o A⊙W (1)]` over the state axes
+    /// per modality: rows `[A (o); H(A) (1); W (o); Σ_o A⊙W (1)]` over the state axes,
+    /// stored with axes permuted to `[last dep, other deps…, row]` so that every
+    /// contraction is over the leading axis (vectorised axpys)
     aug_a: Vec<Vec<f64>>,
     rows_a: Vec<usize>,
     has_pa: bool,
@@ -187,7 +189,8 @@ impl<'m> EfeEvaluator<'m> {
         for (m, a) in model.a.iter().enumerate() {
             let no = a.shape()[0];
             let inner = a.len() / no;
-            let rows = if has_pa { 2 * no + 2 } else { no + 1 };
+            // rows padded to a multiple of 4 (zero rows) so contractions run on whole vectors
+            let rows = (if has_pa { 2 * no + 2 } else { no + 1 }).div_ceil(4) * 4;
             let mut t = vec![0.0; rows * inner];
             t[..no * inner].copy_from_slice(a.data());
             for j in 0..inner {
@@ -207,7 +210,19 @@ impl<'m> EfeEvaluator<'m> {
                         .sum();
                 }
             }
-            aug_a.push(t);
+            // permute [row, d_0, …, d_{k−1}] → [d_{k−1}, d_0, …, d_{k−2}, row]
+            let deps = &model.a_dependencies[m];
+            let n_last = model.num_states[*deps.last().expect("non-empty deps")];
+            let n_other = inner / n_last;
+            let mut perm = vec![0.0; t.len()];
+            for r in 0..rows {
+                for o in 0..n_other {
+                    for l in 0..n_last {
+                        perm[(l * n_other + o) * rows + r] = t[r * inner + o * n_last + l];
+                    }
+                }
+            }
+            aug_a.push(perm);
             rows_a.push(rows);
         }
         let mut c_raw = Vec::new();
@@ -426,7 +441,7 @@ impl<'m> EfeEvaluator<'m> {
                         let off = partial_data[m].len();
                         partial_data[m].resize(off + plen, 0.0);
                         let dst = &mut partial_data[m][off..off + plen];
-                        matvec(&self.aug_a[m], q, dst);
+                        contract_leading(&self.aug_a[m], q, dst);
                         partial_idx[m][lid] = (off / plen) as u32;
                     }
                     let off = partial_idx[m][lid] as usize * plen;
@@ -436,32 +451,46 @@ impl<'m> EfeEvaluator<'m> {
                     if deps.len() == 1 {
                         vals.copy_from_slice(part);
                     } else if deps.len() == 2 {
-                        // the common case: one remaining factor, a plain matrix-vector product
-                        let d0 = deps[0];
-                        let n0 = model.num_states[d0];
-                        let i0 = ids[t + 1][d0] as usize;
-                        let q0 = &beliefs[d0][i0 * n0..(i0 + 1) * n0];
-                        matvec(part, q0, &mut vals);
+                        let d = deps[0];
+                        let nd = model.num_states[d];
+                        let i = ids[t + 1][d] as usize;
+                        contract_leading(part, &beliefs[d][i * nd..(i + 1) * nd], &mut vals);
                     } else {
+                        // `part` is [d_0, …, d_{k−2}, row]: contract the leading axes in turn
                         let others = &deps[..deps.len() - 1];
-                        let xs: Vec<&[f64]> = others
-                            .iter()
-                            .map(|&d| {
-                                let nd = model.num_states[d];
-                                let i = ids[t + 1][d] as usize;
-                                &beliefs[d][i * nd..(i + 1) * nd]
-                            })
-                            .collect();
-                        let mut shape = vec![self.rows_a[m]];
-                        shape.extend(others.iter().map(|&d| model.num_states[d]));
-                        contract_trailing(part, &shape, &xs, &mut vals, &mut scratch);
+                        let mut len = plen;
+                        scratch.clear();
+                        scratch.extend_from_slice(part);
+                        let mut next = Vec::new();
+                        for &d in others {
+                            let nd = model.num_states[d];
+                            let i = ids[t + 1][d] as usize;
+                            let q = &beliefs[d][i * nd..(i + 1) * nd];
+                            len /= nd;
+                            if len == self.rows_a[m] {
+                                contract_leading(&scratch, q, &mut vals);
+                            } else {
+                                next.clear();
+                                next.resize(len, 0.0);
+                                contract_leading(&scratch, q, &mut next);
+                                std::mem::swap(&mut scratch, &mut next);
+                            }
+                        }
                     }
                     let qo = &vals[..no];
                     let amb = vals[no];
-                    let h = entropy(qo);
                     let crow = t.min(self.c_raw[m].len() - 1);
-                    let u_raw = dot(qo, &self.c_raw[m][crow]);
-                    let u_ls = dot(qo, &self.c_ls[m][crow]);
+                    // one pass: entropy −Σ q ln max(q, ε) (0 ln 0 = 0) and both utilities
+                    let (mut h, mut u_raw, mut u_ls) = (0.0, 0.0, 0.0);
+                    for ((&q, &c), &cl) in
+                        qo.iter().zip(&self.c_raw[m][crow]).zip(&self.c_ls[m][crow])
+                    {
+                        if q != 0.0 {
+                            h -= q * q.max(EPS).ln();
+                        }
+                        u_raw += q * c;
+                        u_ls += q * cl;
+                    }
                     let ig = h - amb;
                     info_gain += ig;
                     let u_m = match self.opts.utility {
