@@ -4,7 +4,7 @@
 
 use actinf::Error;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
-use actinf::planning::discrete::dirichlet::digamma;
+use actinf::math::digamma;
 use actinf::planning::discrete::replay::replay_value;
 use actinf::planning::discrete::{
     ActionSelection, EfeEvaluator, EfeOptions, ParamInfoGainForm, Policies, SamplingMode,

@@ -62,7 +62,7 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
             if let Some(m) = models {
                 opts.models = m;
             }
-            run_bench(&opts)
+            run_bench(&opts).map(|r| r.to_string())
         }
         BenchCommand::Neural {
             reps,
