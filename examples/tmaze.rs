@@ -67,15 +67,37 @@ fn tmaze_model(p_reward: f64, c_reward: f64) -> actinf::Result<DiscreteModel> {
     })
 }
 
+/// One step of a trial.
+struct Row {
+    t: usize,
+    /// True location.
+    at: usize,
+    /// Observation (location, reward, cue).
+    obs: Vec<usize>,
+    /// q(context = left rewarded).
+    q_left: f64,
+    /// Posterior over location.
+    q_loc: Vec<f64>,
+    /// Chosen move (target location).
+    action: usize,
+    /// Variational free energy of the belief update.
+    f: f64,
+    /// Largest policy probability.
+    best_q: f64,
+}
+
 struct Trial {
-    /// (t, true location, observation, q(context = left), posterior over location, action, F)
-    rows: Vec<(usize, usize, Vec<usize>, f64, Vec<f64>, usize, f64, f64)>,
+    rows: Vec<Row>,
     context: usize,
 }
 
 fn run_trial(model: &DiscreteModel, seed: u64, steps: usize) -> actinf::Result<Trial> {
     let mut world_rng = ChaCha8Rng::seed_from_u64(seed);
-    let context = if rand::Rng::random::<f64>(&mut world_rng) < 0.5 { 0 } else { 1 };
+    let context = if rand::Rng::random::<f64>(&mut world_rng) < 0.5 {
+        0
+    } else {
+        1
+    };
     let mut state = vec![0, context];
     let planner = Planner::new(ExactEfe::default()).with_gamma(16.0);
     let policies = DiscretePolicy::enumerate(model, 2)?;
@@ -87,16 +109,16 @@ fn run_trial(model: &DiscreteModel, seed: u64, steps: usize) -> actinf::Result<T
         let step = agent.step(&obs, &mut [&mut rec])?;
         let q = step.belief.factors();
         let best_q = step.q_pi.iter().copied().fold(0.0, f64::max);
-        rows.push((
+        rows.push(Row {
             t,
-            state[0],
+            at: state[0],
             obs,
-            q[1].probs()[0],
-            q[0].probs().to_vec(),
-            step.action[0],
-            step.free_energy.total(),
+            q_left: q[1].probs()[0],
+            q_loc: q[0].probs().to_vec(),
+            action: step.action[0],
+            f: step.free_energy.total(),
             best_q,
-        ));
+        });
         state = model.sample_transition(&state, &step.action, &mut world_rng);
     }
     Ok(Trial { rows, context })
@@ -128,7 +150,7 @@ fn write_svg(path: &std::path::Path, trial: &Trial) -> std::io::Result<()> {
     let pts: Vec<String> = trial
         .rows
         .iter()
-        .map(|r| format!("{:.1},{:.1}", xs(r.0), ys(r.3)))
+        .map(|r| format!("{:.1},{:.1}", xs(r.t), ys(r.q_left)))
         .collect();
     s += &format!(
         "<polyline points=\"{}\" fill=\"none\" stroke=\"#1f77b4\" stroke-width=\"2.5\"/>\n",
@@ -137,17 +159,20 @@ fn write_svg(path: &std::path::Path, trial: &Trial) -> std::io::Result<()> {
     for r in &trial.rows {
         s += &format!(
             "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"#1f77b4\"/>\n<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">t={} go {}</text>\n",
-            xs(r.0),
-            ys(r.3),
-            xs(r.0),
+            xs(r.t),
+            ys(r.q_left),
+            xs(r.t),
             y1 + 18.0,
-            r.0,
-            LOC[r.5]
+            r.t,
+            LOC[r.action]
         );
     }
     // heat map of q(location) after each observation
     let (hy, cell) = (245.0, 22.0);
-    s += &format!("<text x=\"{x0}\" y=\"{}\">posterior over location</text>\n", hy - 8.0);
+    s += &format!(
+        "<text x=\"{x0}\" y=\"{}\">posterior over location</text>\n",
+        hy - 8.0
+    );
     for (l, name) in LOC.iter().enumerate() {
         s += &format!(
             "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{name}</text>\n",
@@ -155,11 +180,11 @@ fn write_svg(path: &std::path::Path, trial: &Trial) -> std::io::Result<()> {
             hy + cell * l as f64 + 15.0
         );
         for r in &trial.rows {
-            let v = r.4[l];
+            let v = r.q_loc[l];
             let shade = (255.0 * (1.0 - v)).round() as u8;
             s += &format!(
                 "<rect x=\"{:.1}\" y=\"{:.1}\" width=\"40\" height=\"{}\" fill=\"rgb({shade},{shade},255)\" stroke=\"#ccc\"/>\n",
-                xs(r.0) - 20.0,
+                xs(r.t) - 20.0,
                 hy + cell * l as f64,
                 cell - 2.0
             );
@@ -178,7 +203,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(7), |s| s.parse())?;
     let model = tmaze_model(0.98, 3.0)?;
     let trial = run_trial(&model, seed, 4)?;
-    println!("Epistemic T-maze (seed {seed}); the rewarded arm is {}.", LOC[1 + trial.context]);
+    println!(
+        "Epistemic T-maze (seed {seed}); the rewarded arm is {}.",
+        LOC[1 + trial.context]
+    );
     println!("Policies: every pair of moves (16), gamma = 16, deterministic action selection.\n");
     println!(
         "{:>2}  {:<7} {:<28} {:>14} {:>8} {:>9} {:>7}",
@@ -186,11 +214,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     for r in &trial.rows {
         // the cue modality is a coin flip away from the cue location: show it only there
-        let cue = if r.2[0] == 3 { CUE[r.2[2]] } else { "(noise)" };
-        let o = format!("{}, {}, {}", LOC[r.2[0]], REW[r.2[1]], cue);
+        let cue = if r.obs[0] == 3 {
+            CUE[r.obs[2]]
+        } else {
+            "(noise)"
+        };
+        let o = format!("{}, {}, {}", LOC[r.obs[0]], REW[r.obs[1]], cue);
         println!(
             "{:>2}  {:<7} {:<28} {:>14.4} {:>8.3} {:>9.4} {:>7}",
-            r.0, LOC[r.1], o, r.3, r.7, r.6, LOC[r.5]
+            r.t, LOC[r.at], o, r.q_left, r.best_q, r.f, LOC[r.action]
         );
     }
     let path = std::path::Path::new("out/tmaze.svg");
@@ -202,8 +234,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let (mut cue_first, mut rewarded) = (0, 0);
     for k in 0..n {
         let tr = run_trial(&model, 1000 + k, 3)?;
-        cue_first += usize::from(tr.rows[0].5 == 3);
-        rewarded += usize::from(tr.rows[2].2[1] == 1);
+        cue_first += usize::from(tr.rows[0].action == 3);
+        rewarded += usize::from(tr.rows[2].obs[1] == 1);
     }
     println!(
         "\nover {n} seeded trials: cue visited first in {cue_first}, reward at t=2 in {rewarded}"

@@ -28,12 +28,12 @@ enum BenchCommand {
         /// Timed calls per model and call.
         #[arg(long, default_value_t = 200)]
         runs: usize,
-        /// Directory of the bench models.
-        #[arg(long, default_value = "tests/fixtures/bench")]
-        dir: std::path::PathBuf,
-        /// pymdp bench script.
-        #[arg(long, default_value = "scripts/bench_pymdp.py")]
-        script: std::path::PathBuf,
+        /// Directory of the bench models (default: the crate's tests/fixtures/bench).
+        #[arg(long)]
+        dir: Option<std::path::PathBuf>,
+        /// pymdp bench script (default: the crate's scripts/bench_pymdp.py).
+        #[arg(long)]
+        script: Option<std::path::PathBuf>,
         /// Comma-separated subset of tmaze,grid5x5,random_2x20.
         #[arg(long, value_delimiter = ',')]
         models: Option<Vec<String>>,
@@ -55,12 +55,16 @@ fn run(cli: Cli) -> actinf::Result<()> {
             } => {
                 use actinf::planning::discrete::bench::{BenchOptions, run_bench};
                 let mut opts = BenchOptions {
-                    dir,
                     runs,
                     with_pymdp: !no_pymdp,
-                    script,
                     ..BenchOptions::default()
                 };
+                if let Some(d) = dir {
+                    opts.dir = d;
+                }
+                if let Some(s) = script {
+                    opts.script = s;
+                }
                 if let Some(m) = models {
                     opts.models = m;
                 }

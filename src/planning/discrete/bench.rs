@@ -268,7 +268,7 @@ pub fn time_calls<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, f64) {
 /// Options of [`run_bench`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchOptions {
-    /// Directory with the bench JSON files (default `tests/fixtures/bench`).
+    /// Directory with the bench JSON files (default: the crate's `tests/fixtures/bench`).
     pub dir: PathBuf,
     /// Timed calls per model and call (ours and pymdp's).
     pub runs: usize,
@@ -281,12 +281,14 @@ pub struct BenchOptions {
 }
 
 impl Default for BenchOptions {
+    /// The crate's own `tests/fixtures/bench` and `scripts/bench_pymdp.py`, 200 runs, pymdp on.
     fn default() -> Self {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         Self {
-            dir: PathBuf::from("tests/fixtures/bench"),
+            dir: root.join("tests/fixtures/bench"),
             runs: 200,
             with_pymdp: true,
-            script: PathBuf::from("scripts/bench_pymdp.py"),
+            script: root.join("scripts/bench_pymdp.py"),
             models: BENCH_MODELS.iter().map(|s| s.to_string()).collect(),
         }
     }
@@ -323,9 +325,11 @@ fn pymdp_timings(opts: &BenchOptions) -> std::result::Result<Vec<(String, String
         let Ok(v) = serde_json::from_str::<Value>(line) else {
             continue;
         };
-        if let (Some(m), Some(c), Some(s)) =
-            (v["model"].as_str(), v["call"].as_str(), v["seconds"].as_f64())
-        {
+        if let (Some(m), Some(c), Some(s)) = (
+            v["model"].as_str(),
+            v["call"].as_str(),
+            v["seconds"].as_f64(),
+        ) {
             rows.push((m.to_string(), c.to_string(), s));
         }
     }

@@ -91,7 +91,9 @@ pub struct SophisticatedOptions {
     pub max_nodes: usize,
     /// Occam's window for outcomes: prune joint outcomes with probability below this.
     pub outcome_threshold: f64,
-    /// Occam's window for actions below the root (probability from one-step EFE).
+    /// Occam's window for actions below the root: an action is not expanded when its
+    /// one-step probability `σ(−γ G₁)` (γ of the aggregation; γ = 1 under
+    /// [`Aggregation::Min`]) is below this.
     pub action_threshold: f64,
     /// Nats added to the `G` of pruned actions when aggregating (pymdp: 512).
     pub prune_penalty: f64,
@@ -399,7 +401,14 @@ impl Search<'_> {
         }
         let g: Vec<f64> = branches
             .iter()
-            .map(|b| b.efe.total() + if b.pruned { self.opts.prune_penalty } else { 0.0 })
+            .map(|b| {
+                b.efe.total()
+                    + if b.pruned {
+                        self.opts.prune_penalty
+                    } else {
+                        0.0
+                    }
+            })
             .collect();
         let q_u = self.action_probs(&g);
         let mut expected = Efe::default();
