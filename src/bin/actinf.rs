@@ -5,7 +5,11 @@ use std::process::ExitCode;
 
 /// actinf: active inference from tabular POMDPs to robot navigation.
 #[derive(Parser)]
-#[command(name = "actinf", version, about)]
+#[command(
+    name = "actinf",
+    version,
+    about = "Active inference: generative models, free energy, planning"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -13,10 +17,24 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Discrete (categorical POMDP) models.
+    Pomdp {
+        #[command(subcommand)]
+        command: PomdpCommand,
+    },
     /// Benchmarks (ours against the reference implementation, side by side).
     Bench {
         #[command(subcommand)]
         which: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum PomdpCommand {
+    /// Replay observations and actions through a pymdp-style model; prints JSON.
+    Replay {
+        /// Replay file: {"model", "params", "observations", "actions"}.
+        file: std::path::PathBuf,
     },
 }
 
@@ -45,6 +63,15 @@ enum BenchCommand {
 
 fn run(cli: Cli) -> actinf::Result<()> {
     match cli.command {
+        Command::Pomdp {
+            command: PomdpCommand::Replay { file },
+        } => {
+            let v = actinf::planning::discrete::replay::run_replay(&file)?;
+            use std::io::Write;
+            // a closed pipe (e.g. `| head`) is not an error worth a panic
+            let _ = writeln!(std::io::stdout().lock(), "{v}");
+            Ok(())
+        }
         Command::Bench { which } => match which {
             BenchCommand::Pomdp {
                 runs,

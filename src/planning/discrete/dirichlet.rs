@@ -59,11 +59,11 @@ pub fn kl_weights(a: &[f64], n0: usize) -> Vec<f64> {
     }
     let mut w = vec![0.0; a.len()];
     for o in 0..n0 {
-        for j in 0..inner {
+        for (j, &sum) in sums.iter().enumerate() {
             let k = o * inner + j;
             if a[k] > 0.0 {
                 let sa = a[k].max(EPS);
-                let s0 = sums[j].max(EPS);
+                let s0 = sum.max(EPS);
                 w[k] = s0.ln() - sa.ln() + digamma(sa + 1.0) - digamma(s0 + 1.0);
             }
         }
@@ -83,7 +83,7 @@ mod tests {
         assert!((digamma(0.5) + g + 2.0 * 2f64.ln()).abs() < 1e-14);
         let h10: f64 = (1..=10).map(|k| 1.0 / k as f64).sum();
         assert!((digamma(11.0) - (h10 - g)).abs() < 1e-14);
-        assert!((digamma(1e6) - (1e6f64.ln() - 0.5e-6)).abs() < 1e-15);
+        assert!((digamma(1e6) - (1e6f64.ln() - 0.5e-6 - 1.0 / 12e12)).abs() < 1e-14);
     }
 
     #[test]
