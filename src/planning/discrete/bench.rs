@@ -10,7 +10,7 @@
 //!
 //! `infer_states` is [`fpi`](crate::inference::discrete::fpi()) from the one-hot
 //! observation and `D`; `infer_policies` is
-//! [`infer_policies`](super::infer_policies) (EFE of every policy, including the per-call
+//! [`infer_policies`] (EFE of every policy, including the per-call
 //! precomputation, and `q_π`), i.e. what pymdp's `Agent.infer_states` /
 //! `Agent.infer_policies` compute. Before timing, both results are checked against the
 //! pymdp values stored in the file; the largest deviation is reported.
@@ -150,7 +150,7 @@ impl BenchCase {
     /// pymdp's `infer_policies` at `qs`: `(neg_efe, q_pi)`.
     ///
     /// # Errors
-    /// As [`infer_policies`](super::infer_policies).
+    /// As [`infer_policies`].
     pub fn infer_policies(&self, qs: &[Vec<f64>]) -> Result<(Vec<f64>, Vec<f64>)> {
         let p = infer_policies(&self.model, qs, &self.policies, self.efe, self.gamma)?;
         Ok((p.neg_efe, p.q_pi))

@@ -16,7 +16,7 @@
 //! minimum ([`Aggregation::Min`], an expectimin tree).
 //!
 //! Every term of the ledger is averaged with the same weights, so each node's
-//! [`Efe`](crate::planning::Efe) ledger keeps both decompositions consistent.
+//! [`Efe`] ledger keeps both decompositions consistent.
 //!
 //! **Pruning.** The tree is cut three ways:
 //! * *Occam's window over outcomes*: joint outcomes with predictive probability below
