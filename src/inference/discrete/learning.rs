@@ -592,12 +592,12 @@ mod tests {
         let q0 = [0.5, 0.5];
         let q1 = [0.25, 0.75];
         let orig = m.pb.as_ref().unwrap()[0].clone();
-        for s1 in 0..2 {
-            for s0 in 0..2 {
+        for (s1, &x1) in q1.iter().enumerate() {
+            for (s0, &x0) in q0.iter().enumerate() {
                 for u in 0..2 {
                     let p = orig.get(&[s1, s0, u]);
                     let inc = if u == 1 && p > 0.0 {
-                        2.0 * q1[s1] * q0[s0]
+                        2.0 * x1 * x0
                     } else {
                         0.0
                     };

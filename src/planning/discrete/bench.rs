@@ -10,7 +10,7 @@
 //!
 //! `infer_states` is [`fpi`](crate::inference::discrete::fpi()) from the one-hot
 //! observation and `D`; `infer_policies` is
-//! [`infer_policies`](super::infer_policies) (EFE of every policy, including the per-call
+//! [`infer_policies`] (EFE of every policy, including the per-call
 //! precomputation, and `q_π`), i.e. what pymdp's `Agent.infer_states` /
 //! `Agent.infer_policies` compute. Before timing, both results are checked against the
 //! pymdp values stored in the file; the largest deviation is reported.
@@ -150,7 +150,7 @@ impl BenchCase {
     /// pymdp's `infer_policies` at `qs`: `(neg_efe, q_pi)`.
     ///
     /// # Errors
-    /// As [`infer_policies`](super::infer_policies).
+    /// As [`infer_policies`].
     pub fn infer_policies(&self, qs: &[Vec<f64>]) -> Result<(Vec<f64>, Vec<f64>)> {
         let p = infer_policies(&self.model, qs, &self.policies, self.efe, self.gamma)?;
         Ok((p.neg_efe, p.q_pi))
@@ -268,7 +268,7 @@ pub fn time_calls<T>(runs: usize, mut f: impl FnMut() -> T) -> (f64, f64) {
 /// Options of [`run_bench`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct BenchOptions {
-    /// Directory with the bench JSON files (default `tests/fixtures/bench`).
+    /// Directory with the bench JSON files (default: the crate's `tests/fixtures/bench`).
     pub dir: PathBuf,
     /// Timed calls per model and call (ours and pymdp's).
     pub runs: usize,
@@ -281,12 +281,14 @@ pub struct BenchOptions {
 }
 
 impl Default for BenchOptions {
+    /// The crate's own `tests/fixtures/bench` and `scripts/bench_pymdp.py`, 200 runs, pymdp on.
     fn default() -> Self {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
         Self {
-            dir: PathBuf::from("tests/fixtures/bench"),
+            dir: root.join("tests/fixtures/bench"),
             runs: 200,
             with_pymdp: true,
-            script: PathBuf::from("scripts/bench_pymdp.py"),
+            script: root.join("scripts/bench_pymdp.py"),
             models: BENCH_MODELS.iter().map(|s| s.to_string()).collect(),
         }
     }

@@ -16,7 +16,7 @@
 //! minimum ([`Aggregation::Min`], an expectimin tree).
 //!
 //! Every term of the ledger is averaged with the same weights, so each node's
-//! [`Efe`](crate::planning::Efe) ledger keeps both decompositions consistent.
+//! [`Efe`] ledger keeps both decompositions consistent.
 //!
 //! **Pruning.** The tree is cut three ways:
 //! * *Occam's window over outcomes*: joint outcomes with predictive probability below
@@ -91,7 +91,9 @@ pub struct SophisticatedOptions {
     pub max_nodes: usize,
     /// Occam's window for outcomes: prune joint outcomes with probability below this.
     pub outcome_threshold: f64,
-    /// Occam's window for actions below the root (probability from one-step EFE).
+    /// Occam's window for actions below the root: an action is not expanded when its
+    /// one-step probability `σ(−γ G₁)` (γ of the aggregation; γ = 1 under
+    /// [`Aggregation::Min`]) is below this.
     pub action_threshold: f64,
     /// Nats added to the `G` of pruned actions when aggregating (pymdp: 512).
     pub prune_penalty: f64,
