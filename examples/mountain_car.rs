@@ -210,15 +210,11 @@ fn main() -> Result<()> {
     .map_err(|e| Error::io(&out, e))?;
     println!("traces written to {out}");
     println!();
-    println!(
-        "What to notice: the pushing-right plans look best for the first few steps (they move"
-    );
-    println!(
-        "toward the goal), but summed over the horizon the plans that first back up the left hill"
-    );
-    println!(
-        "reach the goal state and stay there, so their expected free energy is lower. Planning"
-    );
-    println!("through sampled futures — no linearisation of the physics — finds the swing.");
+    println!("What to notice: pushing right looks best over the first few steps (it moves toward");
+    println!("the goal), but summed over the horizon the plans that first back up the left hill");
+    println!("have a lower expected free energy, so the agent swings. It parks on the crest near");
+    println!("0.42, where full throttle just balances gravity: holding 0.5 needs arriving with");
+    println!("spare momentum, which these two-phase plans rarely predict. The planner never");
+    println!("linearised the physics: it only sampled futures from the model.");
     Ok(())
 }

@@ -7,7 +7,7 @@
 //!
 //! | module | what it holds |
 //! |---|---|
-//! | [`belief`] | `Categorical`, `Dirichlet`, `MeanField`; entropy, KL, log density |
+//! | [`belief`] | `Categorical`, `Dirichlet`, `MeanField`, `Gaussian`, `DiagGaussian`; entropy, KL, log density |
 //! | [`generative`] | `GenerativeModel`, `SampleModel` and their implementors |
 //! | [`inference`] | the free-energy ledger, `Inference` and belief-update schemes |
 //! | [`planning`] | the EFE ledger, `PolicyEvaluator`, `Planner`, action selection |

@@ -82,8 +82,8 @@ pub fn write_panels(path: &str, panels: &[Panel]) -> std::io::Result<()> {
                 s,
                 r##"<line x1="{ml}" x2="{}" y1="{y}" y2="{y}" stroke="#aaa" stroke-dasharray="4 3"/><text x="{}" y="{}" fill="#666">{lab}</text>"##,
                 w - mr,
-                w - mr + 6.0,
-                py(*v) + 4.0,
+                ml + 4.0,
+                py(*v) - 3.0,
                 y = py(*v)
             );
         }

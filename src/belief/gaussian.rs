@@ -7,6 +7,19 @@
 //! * `KL[q ‖ p] = ½ (tr(Σ_p⁻¹ Σ_q) + (μ_p − μ_q)ᵀ Σ_p⁻¹ (μ_p − μ_q) − n + ln det Σ_p − ln det Σ_q)`,
 //! * `ln N(x; μ, Σ) = −½ (n ln 2π + ln det Σ + (x − μ)ᵀ Σ⁻¹ (x − μ))`,
 //! * sampling `x = μ + L z`, `z ~ N(0, I)`, `Σ = L Lᵀ`.
+//!
+//! ```
+//! use actinf::belief::{Entropy, Gaussian, KlDivergence};
+//! use nalgebra::{dmatrix, dvector};
+//! let q = Gaussian::new(dvector![0.0, 1.0], dmatrix![2.0, 0.5; 0.5, 1.0])?;
+//! let p = Gaussian::isotropic(dvector![0.0, 0.0], 1.0)?;
+//! assert!(q.kl_divergence(&p)? > 0.0);
+//! // H[N(0, I₂)] = ln 2πe
+//! assert!((p.entropy() - (2.0 * std::f64::consts::PI * std::f64::consts::E).ln()).abs() < 1e-14);
+//! // A non-positive-definite covariance is a typed error.
+//! assert!(Gaussian::new(dvector![0.0, 0.0], dmatrix![1.0, 2.0; 2.0, 1.0]).is_err());
+//! # Ok::<(), actinf::Error>(())
+//! ```
 
 use super::{Entropy, KlDivergence, LogDensity};
 use crate::{Error, Result};
@@ -83,6 +96,19 @@ pub(crate) fn cholesky_lower(m: &DMatrix<f64>, what: &str) -> Result<DMatrix<f64
 /// `ln det Σ = 2 Σ_i ln L_ii` from a lower Cholesky factor.
 pub(crate) fn ln_det_from_cholesky(l: &DMatrix<f64>) -> f64 {
     2.0 * l.diagonal().iter().map(|d| d.ln()).sum::<f64>()
+}
+
+/// `KL[N(μ, L Lᵀ) ‖ p]` from a mean and a lower Cholesky factor (hot paths that
+/// already hold the factor; dimensions must agree).
+pub(crate) fn kl_from_cholesky(mean: &DVector<f64>, chol: &DMatrix<f64>, p: &Gaussian) -> f64 {
+    let n = mean.len() as f64;
+    let m = p
+        .chol
+        .solve_lower_triangular(chol)
+        .expect("Cholesky factor has a positive diagonal");
+    let kl = 0.5
+        * (m.norm_squared() + p.mahalanobis_sq(mean) - n + p.ln_det - ln_det_from_cholesky(chol));
+    kl.max(0.0)
 }
 
 /// A full-covariance Gaussian `N(μ, Σ)` with its lower Cholesky factor `L`

@@ -1,6 +1,17 @@
 //! Policy families for open-loop planning: action sequences, repeated-action
 //! policies ("turn left for K steps", as in the seed papers) and continuous
 //! action grids (each candidate held for the horizon, as cpomdp's selector).
+//!
+//! ```
+//! use actinf::planning::Policy;
+//! use actinf::planning::policies::{ActionPlan, action_grid, all_sequences, repeated};
+//! assert_eq!(all_sequences(&["left", "right"], 3)?.len(), 8);
+//! let turn = repeated(&["left", "right"], 4)?; // "turn left for 4 steps", "turn right …"
+//! assert_eq!(turn[0].actions(), &["left"; 4]);
+//! let grid = action_grid(&[-1.0], &[1.0], 5, 3)?; // u ∈ {−1, −½, 0, ½, 1}, held 3 steps
+//! assert_eq!(grid[1].first_action()[0], -0.5);
+//! # Ok::<(), actinf::Error>(())
+//! ```
 
 use super::Policy;
 use crate::{Error, Result};

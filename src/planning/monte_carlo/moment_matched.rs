@@ -1,8 +1,7 @@
 //! Estimator (a): moment-matched Gaussians of sampled states and observations.
 
 use super::{MonteCarloConfig, check_samples, sample_trajectories};
-use crate::belief::gaussian::{cholesky_lower, ln_det_from_cholesky};
-use crate::belief::{Gaussian, KlDivergence};
+use crate::belief::gaussian::{cholesky_lower, kl_from_cholesky, ln_det_from_cholesky};
 use crate::generative::{ObservationVector, SampleModel, StateVector};
 use crate::planning::gaussian_efe::GaussianPreference;
 use crate::planning::policies::ActionPlan;
@@ -128,11 +127,9 @@ fn step_terms(
     let info_gain = 0.5 * (ld_oo - ld_c);
     let risk = match pref {
         GaussianPreference::Outcomes(p) => {
-            Gaussian::new(mean.rows(n, m).clone_owned(), soo)?.kl_divergence(p)?
+            kl_from_cholesky(&mean.rows(n, m).clone_owned(), &loo, p)
         }
-        GaussianPreference::States(p) => {
-            Gaussian::new(mean.rows(0, n).clone_owned(), sxx)?.kl_divergence(p)?
-        }
+        GaussianPreference::States(p) => kl_from_cholesky(&mean.rows(0, n).clone_owned(), &lxx, p),
     };
     Ok([-risk - h_o, info_gain, ambiguity, risk])
 }
