@@ -202,7 +202,7 @@ impl Kalman {
         self.infer(model, &prior, observation)
     }
 
-    /// Filters a sequence: `priors[0]` is the predictive prior for `o_0`;
+    /// Filters a sequence: `prior0` is the predictive prior for `o_0`;
     /// `actions[t]` is applied between `o_t` and `o_{t+1}` (`len = T − 1`).
     /// Returns the filtered posteriors.
     pub fn filter(

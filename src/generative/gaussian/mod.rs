@@ -144,37 +144,22 @@ impl LinearGaussian {
         let q = check_symmetric(&q, n, "dynamics noise Q")?;
         let q_chol = cholesky_lower(&q, "dynamics noise Q")?;
         let m = c.nrows();
-        match &noise {
-            ObservationNoise::Constant { r, .. } => shape("observation noise R", r, m, m)?,
+        // Rebuild through the validating constructors, so that a hand-built
+        // variant (public fields) cannot carry an inconsistent factor.
+        let noise = match noise {
+            ObservationNoise::Constant { r, .. } => ObservationNoise::constant(r, m)?,
             ObservationNoise::BeaconQuadraticDiag {
                 base,
                 scale,
                 beacon,
-            } => {
-                ObservationNoise::beacon_quadratic_diag(
-                    base.clone(),
-                    scale.clone(),
-                    beacon.clone(),
-                    m,
-                    n,
-                )?;
-            }
+            } => ObservationNoise::beacon_quadratic_diag(base, scale, beacon, m, n)?,
             ObservationNoise::BeaconSaturatingDiag {
                 base,
                 scale,
                 beacon,
                 width,
-            } => {
-                ObservationNoise::beacon_saturating_diag(
-                    base.clone(),
-                    scale.clone(),
-                    beacon.clone(),
-                    *width,
-                    m,
-                    n,
-                )?;
-            }
-        }
+            } => ObservationNoise::beacon_saturating_diag(base, scale, beacon, width, m, n)?,
+        };
         if prior.dim() != n {
             return Err(Error::Shape {
                 what: "prior".into(),
