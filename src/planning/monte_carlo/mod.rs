@@ -57,7 +57,7 @@
 mod moment_matched;
 mod sample_based;
 
-pub use moment_matched::MomentMatched;
+pub use moment_matched::{JACKKNIFE_GROUPS, MomentMatched};
 pub use sample_based::SampleBased;
 
 use crate::generative::SampleModel;
