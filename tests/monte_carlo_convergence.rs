@@ -328,3 +328,33 @@ fn results_do_not_depend_on_thread_count() {
     );
     assert_eq!(a1[0], mm.evaluate(&m, &m.prior(), &plans[0], 0).unwrap());
 }
+
+#[test]
+fn final_step_only_preference_scores_risk_at_the_horizon() {
+    let m = lg();
+    let q = m.prior();
+    let pref = GaussianPreference::States(
+        Gaussian::new(dvector![0.5, 0.5], dmatrix![0.4, 0.1; 0.1, 0.4]).unwrap(),
+    );
+    let trace = GaussianEfe::new(pref.clone())
+        .with_horizon_belief(HorizonBelief::OpenLoop)
+        .trace(&m, &q, &plan())
+        .unwrap();
+    let last_risk = trace.last().unwrap().efe.risk;
+    let ambiguity: f64 = trace.iter().map(|s| s.efe.ambiguity).sum();
+    let info_gain: f64 = trace.iter().map(|s| s.efe.state_info_gain).sum();
+    let est = MomentMatched::new(MonteCarloConfig::new(4000, 4), pref)
+        .with_final_step_only(true)
+        .evaluate(&m, &q, &plan(), 0)
+        .unwrap();
+    est.check_consistency(1e-9).unwrap();
+    let se = est.std_error.unwrap();
+    assert!(
+        (est.risk - last_risk).abs() < 3.0 * se.risk,
+        "{} vs {last_risk}",
+        est.risk
+    );
+    assert!((est.ambiguity - ambiguity).abs() < 3.0 * se.ambiguity);
+    assert!((est.state_info_gain - info_gain).abs() < 3.0 * se.state_info_gain);
+    assert!((est.total() - (last_risk + ambiguity)).abs() < 3.0 * se.total);
+}

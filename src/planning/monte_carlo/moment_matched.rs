@@ -36,6 +36,10 @@ pub struct MomentMatched {
     pub preference: GaussianPreference,
     /// Jackknife groups `G ≥ 2` for the standard errors.
     pub groups: usize,
+    /// Score the preference at the last step of the horizon only (RxInfer's
+    /// mountain-car goal prior); other steps then contribute ambiguity and
+    /// information gain but no risk.
+    pub final_step_only: bool,
 }
 
 impl MomentMatched {
@@ -45,7 +49,14 @@ impl MomentMatched {
             config,
             preference,
             groups: JACKKNIFE_GROUPS,
+            final_step_only: false,
         }
+    }
+
+    /// Applies the preference at the final step only (see the field docs).
+    pub fn with_final_step_only(mut self, on: bool) -> Self {
+        self.final_step_only = on;
+        self
     }
 
     /// Sets the number of jackknife groups (fewer groups: cheaper, noisier SEs).
@@ -96,7 +107,7 @@ fn step_terms(
     st: &Stats,
     shift: &DVector<f64>,
     n: usize,
-    pref: &GaussianPreference,
+    pref: Option<&GaussianPreference>,
     step: usize,
 ) -> Result<[f64; 4]> {
     let (mean, cov) = st.moments();
@@ -126,10 +137,13 @@ fn step_terms(
     let ambiguity = 0.5 * (k + ld_c);
     let info_gain = 0.5 * (ld_oo - ld_c);
     let risk = match pref {
-        GaussianPreference::Outcomes(p) => {
+        Some(GaussianPreference::Outcomes(p)) => {
             kl_from_cholesky(&mean.rows(n, m).clone_owned(), &loo, p)
         }
-        GaussianPreference::States(p) => kl_from_cholesky(&mean.rows(0, n).clone_owned(), &lxx, p),
+        Some(GaussianPreference::States(p)) => {
+            kl_from_cholesky(&mean.rows(0, n).clone_owned(), &lxx, p)
+        }
+        None => 0.0,
     };
     Ok([-risk - h_o, info_gain, ambiguity, risk])
 }
@@ -139,10 +153,13 @@ fn horizon_terms(
     shifts: &[DVector<f64>],
     n: usize,
     pref: &GaussianPreference,
+    final_step_only: bool,
 ) -> Result<Efe> {
     let mut total = Efe::default();
+    let last = stats.len().saturating_sub(1);
     for (t, (st, sh)) in stats.iter().zip(shifts).enumerate() {
-        let [u, ig, amb, _] = step_terms(st, sh, n, pref, t)?;
+        let p = (!final_step_only || t == last).then_some(pref);
+        let [u, ig, amb, _] = step_terms(st, sh, n, p, t)?;
         total.accumulate(&Efe::from_terms(u, ig, 0.0, amb));
     }
     Ok(total)
@@ -232,12 +249,18 @@ where
             totals.push(tot);
             shifts.push(shift);
         }
-        let mut est = horizon_terms(&totals, &shifts, n, &self.preference)?;
+        let mut est = horizon_terms(&totals, &shifts, n, &self.preference, self.final_step_only)?;
         // Delete-a-group jackknife.
         let mut reps = Vec::with_capacity(g);
         for grp in &groups {
             let st: Vec<Stats> = totals.iter().zip(grp).map(|(a, b)| a.minus(b)).collect();
-            reps.push(horizon_terms(&st, &shifts, n, &self.preference)?);
+            reps.push(horizon_terms(
+                &st,
+                &shifts,
+                n,
+                &self.preference,
+                self.final_step_only,
+            )?);
         }
         let se = |f: &dyn Fn(&Efe) -> f64| -> f64 {
             let vals: Vec<f64> = reps.iter().map(f).collect();
