@@ -302,4 +302,44 @@ mod tests {
             assert!((s.predicted_observation.cov() - qo.cov()).amax() < 1e-14);
         }
     }
+
+    fn spd(v: &[f64], jitter: f64) -> DMatrix<f64> {
+        let m = DMatrix::from_row_slice(2, 2, v);
+        &m * m.transpose() + DMatrix::identity(2, 2) * jitter
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn identities_hold_on_random_models(
+            a in proptest::collection::vec(-1.2f64..1.2, 4),
+            c in proptest::collection::vec(-2.0f64..2.0, 4),
+            q in proptest::collection::vec(-1.0f64..1.0, 4),
+            r in proptest::collection::vec(-1.0f64..1.0, 4),
+            mu in proptest::collection::vec(-2.0f64..2.0, 4),
+            u in -1.0f64..1.0,
+        ) {
+            let m = LinearGaussian::new(
+                DMatrix::from_row_slice(2, 2, &a),
+                DMatrix::from_row_slice(2, 1, &[0.5, 1.0]),
+                DMatrix::from_row_slice(2, 2, &c),
+                spd(&q, 0.05),
+                spd(&r, 0.1),
+                Gaussian::new(DVector::from_row_slice(&mu[..2]), DMatrix::identity(2, 2)).unwrap(),
+            ).unwrap();
+            let pref = Gaussian::new(DVector::from_row_slice(&mu[2..]), spd(&r, 0.3)).unwrap();
+            let plan = ActionPlan::sequence(vec![dvector![u], dvector![-u], dvector![0.5 * u]]).unwrap();
+            for hb in [HorizonBelief::OpenLoop, HorizonBelief::Anticipated] {
+                let ev = GaussianEfe::new(GaussianPreference::Outcomes(pref.clone())).with_horizon_belief(hb);
+                for s in ev.trace(&m, &m.prior(), &plan).unwrap() {
+                    s.efe.check_consistency(1e-9).unwrap();
+                    let kl = s.predicted_observation.kl_divergence(&pref).unwrap();
+                    proptest::prop_assert!((s.efe.risk - kl).abs() < 1e-9 * kl.max(1.0));
+                    proptest::prop_assert!(s.efe.state_info_gain >= -1e-12);
+                    // Anticipating an observation never increases uncertainty.
+                    let d = s.predicted_state.cov() - &s.carried_cov;
+                    proptest::prop_assert!(d.symmetric_eigenvalues().min() >= -1e-10);
+                }
+            }
+        }
+    }
 }
