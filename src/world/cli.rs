@@ -46,7 +46,8 @@ pub enum WorldCommand {
 pub enum Policy {
     /// Shortest-path expert to a chain of random goals.
     Expert,
-    /// Shortest-path expert around a fixed loop of waypoints near the scene's corners.
+    /// Shortest-path expert around a closed loop of waypoints (`--waypoints`; default:
+    /// all four aisles in the warehouse, the four corners elsewhere).
     Loop,
     /// Random walk: forward 70 %, turns otherwise, turn after collisions.
     Random,
@@ -145,6 +146,9 @@ pub struct RecordArgs {
     /// Also write a top-down map with the trajectory (.svg or .png).
     #[arg(long)]
     pub map: Option<PathBuf>,
+    /// Loop waypoints "x,y;x,y;..." (m) for `--policy loop`.
+    #[arg(long, allow_hyphen_values = true)]
+    pub waypoints: Option<String>,
     /// Camera.
     #[command(flatten)]
     pub camera: CameraArgs,
@@ -280,18 +284,49 @@ fn render(a: &RenderArgs) -> Result<String> {
     ))
 }
 
-/// Waypoints of the scripted loop: the free cells nearest to points 1.2 m inside the
+fn parse_waypoints(s: &str) -> Result<Vec<Vec2>> {
+    s.split(';')
+        .filter(|p| !p.trim().is_empty())
+        .map(|p| {
+            let v: Vec<f64> = p
+                .split(',')
+                .map(|x| x.trim().parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| Error::Parse {
+                    source_name: "--waypoints".into(),
+                    message: format!("expected x,y, found '{p}'"),
+                })?;
+            match v.as_slice() {
+                [x, y] => Ok(Vec2::new(*x, *y)),
+                _ => Err(Error::Parse {
+                    source_name: "--waypoints".into(),
+                    message: format!("expected 2 numbers x,y, found '{p}'"),
+                }),
+            }
+        })
+        .collect()
+}
+
+/// Waypoints of the scripted loop, each snapped to the nearest free cell: the given
+/// ones, else the warehouse's [`scenes::AISLE_LOOP`], else points 1.2 m inside the
 /// four corners of the bounds, counter-clockwise.
-fn loop_waypoints(scene: &Scene, grid: &OccupancyGrid) -> Vec<Vec2> {
+fn loop_waypoints(scene: &Scene, grid: &OccupancyGrid, given: Option<&str>) -> Result<Vec<Vec2>> {
     let [x0, y0, x1, y1] = scene.bounds;
     let m = 1.2;
-    let corners = [
-        Vec2::new(x0 + m, y0 + m),
-        Vec2::new(x1 - m, y0 + m),
-        Vec2::new(x1 - m, y1 - m),
-        Vec2::new(x0 + m, y1 - m),
-    ];
-    corners
+    let targets: Vec<Vec2> = match given {
+        Some(s) => parse_waypoints(s)?,
+        None if scene.name == "warehouse" => scenes::AISLE_LOOP
+            .iter()
+            .map(|&(x, y)| Vec2::new(x, y))
+            .collect(),
+        None => vec![
+            Vec2::new(x0 + m, y0 + m),
+            Vec2::new(x1 - m, y0 + m),
+            Vec2::new(x1 - m, y1 - m),
+            Vec2::new(x0 + m, y1 - m),
+        ],
+    };
+    Ok(targets
         .iter()
         .filter_map(|&c| {
             (0..grid.occupied.len())
@@ -299,7 +334,7 @@ fn loop_waypoints(scene: &Scene, grid: &OccupancyGrid) -> Vec<Vec2> {
                 .map(|i| grid.center(i / grid.cols, i % grid.cols))
                 .min_by(|a, b| a.dist(c).total_cmp(&b.dist(c)))
         })
-        .collect()
+        .collect())
 }
 
 fn record(a: &RecordArgs) -> Result<String> {
@@ -341,7 +376,7 @@ fn record(a: &RecordArgs) -> Result<String> {
     let mut pose = sample_free_pose(&scene, &grid, robot_cfg.radius, &mut rng)?;
     let start = pose;
     let mut odo = pose;
-    let waypoints = loop_waypoints(&scene, &grid);
+    let waypoints = loop_waypoints(&scene, &grid, a.waypoints.as_deref())?;
     let mut wp_index = 0usize;
     let mut goals_reached = 0usize;
     let mut expert: Option<ShortestPathExpert> = None;
@@ -535,6 +570,42 @@ mod tests {
         run(&w).unwrap();
         let img = crate::world::image::read_png(&png).unwrap();
         assert_eq!((img.width, img.height), (80, 64));
+        // Custom loop waypoints; malformed ones are a typed error, nothing written.
+        let out3 = tmp.path().join("seq3");
+        let w = parse(&[
+            "x",
+            "world",
+            "record",
+            "--scene",
+            "room",
+            "--frames",
+            "10",
+            "--out",
+            out3.to_str().unwrap(),
+            "--policy",
+            "loop",
+            "--waypoints",
+            "1,1;6,6",
+        ]);
+        assert!(run(&w).unwrap().contains("10 frames"));
+        let out4 = tmp.path().join("seq4");
+        let w = parse(&[
+            "x",
+            "world",
+            "record",
+            "--scene",
+            "room",
+            "--frames",
+            "10",
+            "--out",
+            out4.to_str().unwrap(),
+            "--policy",
+            "loop",
+            "--waypoints",
+            "1,1;6",
+        ]);
+        assert!(matches!(run(&w), Err(Error::Parse { .. })));
+        assert!(!out4.exists());
         // A pose inside an obstacle is refused.
         let w = parse(&[
             "x",

@@ -7,7 +7,7 @@ mod warehouse;
 
 pub use apartment::{APARTMENT_TEST, APARTMENT_TRAIN, Split, apartment};
 pub use room::room;
-pub use warehouse::warehouse;
+pub use warehouse::{AISLE_LOOP, warehouse};
 
 use super::material::{Material, SemanticClass};
 use super::scene::{Object, Scene};

@@ -15,6 +15,19 @@ pub const RACK_HEIGHT: f64 = 2.2;
 /// y centres of the three rack rows (m).
 pub const RACK_ROWS: [f64; 3] = [3.6, 6.6, 9.6];
 
+/// A closed route through all four aisles (serpentine, back along the west cross
+/// aisle), as in paper 003's recordings around the racks.
+pub const AISLE_LOOP: [(f64, f64); 8] = [
+    (1.5, 1.6),
+    (16.7, 1.6),
+    (16.7, 5.1),
+    (1.5, 5.1),
+    (1.5, 8.1),
+    (16.7, 8.1),
+    (16.7, 11.6),
+    (1.5, 11.6),
+];
+
 /// The warehouse: an 18.2 × 13.2 m hall, three rack rows of 2 × 2 identical units
 /// (x ∈ [3, 8] and [10, 15]), giving four long aisles and three cross aisles.
 pub fn warehouse() -> Scene {
