@@ -129,20 +129,21 @@ impl Material {
         }
     }
     /// Linear RGB in `[0, 255]` at surface coordinates `(u, v)`.
+    #[inline]
     pub fn shade(&self, u: f64, v: f64) -> [f32; 3] {
         let base = self.color.map(|c| c as f32);
         let acc = self.accent.map(|c| c as f32);
         match self.pattern {
             Pattern::Solid => base,
             Pattern::HBands { period, width } => {
-                if v.rem_euclid(period) < width {
+                if fmod_pos(v, period) < width {
                     acc
                 } else {
                     base
                 }
             }
             Pattern::VBands { period, width } => {
-                if u.rem_euclid(period) < width {
+                if fmod_pos(u, period) < width {
                     acc
                 } else {
                     base
@@ -193,6 +194,12 @@ impl Material {
         }
         Ok(())
     }
+}
+
+/// `v mod p` in `[0, p)` via `floor` (much cheaper than `f64::rem_euclid`'s `fmod`).
+#[inline]
+fn fmod_pos(v: f64, p: f64) -> f64 {
+    v - p * (v / p).floor()
 }
 
 /// Hash of two integers and a seed to `[0, 1)` (SplitMix64 finaliser).
