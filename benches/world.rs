@@ -2,8 +2,10 @@
 //! 64 × 80 (H × W), 90° HFOV, on one core, over a fixed set of poses in each scene.
 //!
 //! `cargo bench --bench world`; frames/s = 1 / (reported time per frame).
-//! For comparison (quoted from MiniWorld's documentation, not measured here):
-//! MiniWorld renders ~950 frames/s at 80 × 60 in its simplest room.
+//! For comparison: MiniWorld is quoted at ~950 frames/s at 80 × 60 in its simplest
+//! room (hardware GL); `scripts/bench_miniworld.py` measures it side by side here
+//! (headless Mesa llvmpipe, one thread). `examples/render_timing.rs` also reports
+//! frames per CPU-second, which does not depend on other load on the machine.
 
 use actinf::world::geometry::Pose2;
 use actinf::world::{CameraConfig, Frame, OccupancyGrid, Renderer, scenes};
