@@ -223,3 +223,68 @@ fn no_grad_inference_path_matches_training_path() {
         .unwrap();
     assert!(d < 1e-5, "{d}");
 }
+
+/// Reference LSTM step from candle matmuls and the separately written point-wise op.
+fn lstm_reference(xs: &Tensor, s0: &Tensor, w: &Tensor, i: usize, h: usize) -> Tensor {
+    let t = xs.dim(0).unwrap();
+    let w_ih = w.narrow(1, 0, i).unwrap().contiguous().unwrap();
+    let w_hh = w.narrow(1, i, h).unwrap().contiguous().unwrap();
+    let b = w
+        .narrow(1, i + h, 1)
+        .unwrap()
+        .squeeze(1)
+        .unwrap()
+        .unsqueeze(0)
+        .unwrap();
+    let (mut hh, mut cc) = (
+        s0.narrow(1, 0, h).unwrap().contiguous().unwrap(),
+        s0.narrow(1, h, h).unwrap().contiguous().unwrap(),
+    );
+    let mut outs = vec![];
+    for k in 0..t {
+        let x = xs.get(k).unwrap();
+        let a = (x.matmul(&w_ih.t().unwrap()).unwrap() + hh.matmul(&w_hh.t().unwrap()).unwrap())
+            .unwrap()
+            .broadcast_add(&b)
+            .unwrap();
+        let hc = ops::lstm_pointwise(&a, &cc).unwrap();
+        hh = hc.narrow(1, 0, h).unwrap().contiguous().unwrap();
+        cc = hc.narrow(1, h, h).unwrap().contiguous().unwrap();
+        outs.push(hc);
+    }
+    Tensor::stack(&outs, 0).unwrap()
+}
+
+#[test]
+fn lstm_sequence_matches_reference_and_gradients() {
+    let (t, b, i, h) = (3, 2, 3, 4);
+    let xs = var(&[t, b, i], 41);
+    let s0 = var(&[b, 2 * h], 42);
+    let w = var(&[4 * h, i + h + 1], 43);
+    let fused = ops::lstm_sequence(&xs, &s0, &w).unwrap();
+    let reference = lstm_reference(&xs, &s0, &w, i, h);
+    let d = (fused - reference)
+        .unwrap()
+        .abs()
+        .unwrap()
+        .max_all()
+        .unwrap()
+        .to_scalar::<f64>()
+        .unwrap();
+    assert!(d < 1e-12, "{d}");
+    let r = check_gradients(
+        &[xs.clone(), s0.clone(), w.clone()],
+        |v| probe_loss(&ops::lstm_sequence(&v[0], &v[1], &v[2])?),
+        1e-5,
+    )
+    .unwrap();
+    assert!(r.max_rel_error < 1e-7, "fused {r:?}");
+    assert!(r.max_abs_grad.iter().all(|&m| m > 0.0));
+    let r = check_gradients(
+        &[xs, s0, w],
+        |v| probe_loss(&lstm_reference(&v[0], &v[1], &v[2], i, h)),
+        1e-5,
+    )
+    .unwrap();
+    assert!(r.max_rel_error < 1e-7, "pointwise {r:?}");
+}

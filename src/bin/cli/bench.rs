@@ -17,6 +17,9 @@ pub struct BenchArgs {
     /// Timed repetitions per workload.
     #[arg(long, default_value_t = 10)]
     reps: usize,
+    /// Rounds (ours then PyTorch's, alternating; best of the rounds is reported).
+    #[arg(long, default_value_t = 3)]
+    rounds: usize,
     /// Threads for both sides.
     #[arg(long, default_value_t = 2)]
     threads: usize,
@@ -40,6 +43,7 @@ fn neural(a: BenchArgs) -> ExitCode {
     use actinf::generative::neural::bench::{BenchOptions, bench_neural};
     let opts = BenchOptions {
         reps: a.reps,
+        rounds: a.rounds,
         threads: a.threads,
         python: (!a.no_torch).then_some(a.python),
         ..BenchOptions::default()

@@ -7,8 +7,10 @@
 //! * `encoder-infer`: the same encoder, forward only under [`no_grad`](super::ops::no_grad), batch 30;
 //! * `decoder-train`: the paper-003 decoder from a 32-d latent through a 256×4×5 base to
 //!   3×64×80, batch 8, MSE loss, backward, AdamW;
-//! * `lstm-forward` / `lstm-train`: `LSTMCell(512, 512)`, 10 steps, batch 30 (training adds
-//!   loss `mean(h_10²)`, backward and AdamW).
+//! * `lstm-forward` / `lstm-train`: `LSTMCell(512, 512)`, 10 steps, batch 30. Forward runs
+//!   step by step under `no_grad`; training runs the 10 steps as one
+//!   [`sequence`](super::layers::LstmCell::sequence) (BPTT inside one op), loss `mean(h_10²)`,
+//!   backward and AdamW. PyTorch runs `LSTMCell` step by step in both.
 //!
 //! Each workload reports the best wall-clock time over the repetitions (after two warm-up
 //! runs) and the process CPU time per repetition; the machine this runs on is often shared,
@@ -30,6 +32,9 @@ use std::time::Instant;
 pub struct BenchOptions {
     /// Timed repetitions per workload (after 2 warm-up runs).
     pub reps: usize,
+    /// Rounds; each round runs our side then PyTorch's, and the best of the rounds is kept,
+    /// so that load changes on a shared machine hit both sides alike.
+    pub rounds: usize,
     /// Threads for both sides (0 = leave as configured).
     pub threads: usize,
     /// Python interpreter used for the PyTorch side (`None` skips it).
@@ -42,6 +47,7 @@ impl Default for BenchOptions {
     fn default() -> Self {
         Self {
             reps: 10,
+            rounds: 3,
             threads: 2,
             python: Some("python3".into()),
             torch_script: PathBuf::from(concat!(
@@ -209,21 +215,24 @@ pub fn bench_ours(reps: usize) -> Result<Vec<(String, Timing)>> {
         .map(|t| data(&[30, 512], 10 + t))
         .collect::<candle_core::Result<_>>()
         .map_err(e)?;
-    let run = |cell: &LstmCell| -> candle_core::Result<Tensor> {
-        let mut s = cell.zero_state(30, DType::F32)?;
-        for x in &xs {
-            s = cell.step(x, &s)?;
-        }
-        Ok(s.h)
-    };
+    let xseq = Tensor::stack(&xs, 0).map_err(e)?;
     out.push((
         "lstm-forward".into(),
-        time_ms(reps, || run(&cell).map(|_| ()))?,
+        time_ms(reps, || {
+            let _g = super::ops::no_grad();
+            let mut s = cell.zero_state(30, DType::F32)?;
+            for x in &xs {
+                s = cell.step(x, &s)?;
+            }
+            Ok(())
+        })?,
     ));
     out.push((
         "lstm-train".into(),
         time_ms(reps, || {
-            let loss = run(&cell)?.sqr()?.mean_all()?;
+            let s = cell.zero_state(30, DType::F32)?;
+            let (_, last) = cell.sequence(&xseq, &s)?;
+            let loss = last.h.sqr()?.mean_all()?;
             let g = loss.backward()?;
             opt.step(&g, 1e-4, None).map(|_| ())
         })?,
@@ -289,11 +298,41 @@ pub fn bench_neural(opts: &BenchOptions) -> Result<BenchReport> {
     if opts.threads > 0 {
         super::set_num_threads(opts.threads)?;
     }
-    let ours = bench_ours(opts.reps)?;
-    let (torch, torch_note) = match bench_torch(opts) {
-        Ok((t, note)) => (t, note),
-        Err(note) => (Vec::new(), note),
-    };
+    fn keep_best(acc: &mut Vec<(String, Timing)>, new: Vec<(String, Timing)>) {
+        for (name, t) in new {
+            match acc.iter_mut().find(|(n, _)| *n == name) {
+                Some((_, b)) => {
+                    b.wall_ms = b.wall_ms.min(t.wall_ms);
+                    b.cpu_ms = b.cpu_ms.min(t.cpu_ms);
+                }
+                None => acc.push((name, t)),
+            }
+        }
+    }
+    let mut ours = Vec::new();
+    let mut torch = Vec::new();
+    let mut torch_note = String::new();
+    let mut torch_ok = true;
+    for _ in 0..opts.rounds.max(1) {
+        keep_best(&mut ours, bench_ours(opts.reps)?);
+        if torch_ok {
+            match bench_torch(opts) {
+                Ok((t, note)) => {
+                    keep_best(&mut torch, t);
+                    torch_note = note;
+                }
+                Err(note) => {
+                    torch_ok = false;
+                    torch_note = note;
+                }
+            }
+        }
+    }
+    let torch_note = format!(
+        "{torch_note}; best of {} rounds x {} reps",
+        opts.rounds.max(1),
+        opts.reps.max(1)
+    );
     let lines = ours
         .into_iter()
         .map(|(name, ours)| {

@@ -1,6 +1,6 @@
-//! LSTM cell (paper 003, Table 1, dynamics `p_θ`), PyTorch `LSTMCell` layout.
+//! LSTM cell (paper 003, Table 1, dynamics `p_θ`), PyTorch `LSTMCell` equations.
 
-use crate::generative::neural::ops::lstm_pointwise;
+use crate::generative::neural::ops::lstm_sequence;
 use candle_core::{DType, Tensor};
 use candle_nn::{Init, VarBuilder};
 use serde::{Deserialize, Serialize};
@@ -23,22 +23,22 @@ pub struct LstmState {
     pub c: Tensor,
 }
 
-/// `a = x·W_ihᵀ + b_ih + h·W_hhᵀ + b_hh`, then the fused update of [`lstm_pointwise`].
+/// `a = x·W_ihᵀ + h·W_hhᵀ + b`, then `c' = σ(a_f)⊙c + σ(a_i)⊙tanh(a_g)`,
+/// `h' = σ(a_o)⊙tanh(c')` (gate order `i, f, g, o` as PyTorch's `LSTMCell`).
 ///
-/// Variables `weight_ih` `(4H, I)`, `weight_hh` `(4H, H)`, `bias_ih`, `bias_hh` `(4H)`, gate
-/// order `i, f, g, o`, initialised uniform ±1/√H (PyTorch's convention, so weights can be
-/// exchanged).
+/// One variable `weight` `(4H, I + H + 1)` holds `[W_ih | W_hh | b]` (PyTorch's
+/// `b_ih + b_hh` is the last column), initialised uniform ±1/√H. Both [`step`](Self::step)
+/// and [`sequence`](Self::sequence) run the fused [`lstm_sequence`] op; training over a
+/// sequence should use `sequence` (back-propagation through time inside one op).
 #[derive(Clone, Debug)]
 pub struct LstmCell {
-    w_ih: Tensor,
-    w_hh: Tensor,
-    b_ih: Tensor,
-    b_hh: Tensor,
+    weight: Tensor,
+    input: usize,
     hidden: usize,
 }
 
 impl LstmCell {
-    /// Creates the variables under `vb`.
+    /// Creates the variable `weight` under `vb`.
     ///
     /// # Errors
     /// Zero sizes.
@@ -47,17 +47,14 @@ impl LstmCell {
             candle_core::bail!("LstmCell: zero size in {cfg:?}");
         }
         let k = 1.0 / (cfg.hidden as f64).sqrt();
-        let init = Init::Uniform { lo: -k, up: k };
-        let h4 = 4 * cfg.hidden;
-        let w_ih = vb.get_with_hints((h4, cfg.input), "weight_ih", init)?;
-        let w_hh = vb.get_with_hints((h4, cfg.hidden), "weight_hh", init)?;
-        let b_ih = vb.get_with_hints(h4, "bias_ih", init)?;
-        let b_hh = vb.get_with_hints(h4, "bias_hh", init)?;
+        let weight = vb.get_with_hints(
+            (4 * cfg.hidden, cfg.input + cfg.hidden + 1),
+            "weight",
+            Init::Uniform { lo: -k, up: k },
+        )?;
         Ok(Self {
-            w_ih,
-            w_hh,
-            b_ih,
-            b_hh,
+            weight,
+            input: cfg.input,
             hidden: cfg.hidden,
         })
     }
@@ -67,8 +64,40 @@ impl LstmCell {
     /// # Errors
     /// Only candle allocation errors.
     pub fn zero_state(&self, b: usize, dtype: DType) -> candle_core::Result<LstmState> {
-        let z = Tensor::zeros((b, self.hidden), dtype, self.w_ih.device())?;
+        let z = Tensor::zeros((b, self.hidden), dtype, self.weight.device())?;
         Ok(LstmState { h: z.clone(), c: z })
+    }
+
+    /// Runs the cell over `xs` `(T, B, I)` from `state`; returns every hidden state
+    /// `(T, B, H)` and the final state.
+    ///
+    /// # Errors
+    /// Shape mismatches.
+    pub fn sequence(
+        &self,
+        xs: &Tensor,
+        state: &LstmState,
+    ) -> candle_core::Result<(Tensor, LstmState)> {
+        let (t, _, i) = xs.dims3()?;
+        if i != self.input || t == 0 {
+            candle_core::bail!(
+                "LstmCell: input (T, B, {}) with T > 0 expected, got {:?}",
+                self.input,
+                xs.dims()
+            );
+        }
+        let s0 = Tensor::cat(&[&state.h, &state.c], 1)?;
+        let out = lstm_sequence(xs, &s0, &self.weight)?;
+        let h = self.hidden;
+        let hs = out.narrow(2, 0, h)?;
+        let last = out.get(t - 1)?;
+        Ok((
+            hs,
+            LstmState {
+                h: last.narrow(1, 0, h)?.contiguous()?,
+                c: last.narrow(1, h, h)?.contiguous()?,
+            },
+        ))
     }
 
     /// One step: `(x (B, I), state) ↦ state'`.
@@ -76,15 +105,6 @@ impl LstmCell {
     /// # Errors
     /// Shape mismatches.
     pub fn step(&self, x: &Tensor, s: &LstmState) -> candle_core::Result<LstmState> {
-        let a = x
-            .matmul(&self.w_ih.t()?)?
-            .add(&s.h.matmul(&self.w_hh.t()?)?)?
-            .broadcast_add(&(&self.b_ih + &self.b_hh)?)?;
-        let hc = lstm_pointwise(&a, &s.c)?;
-        let h = self.hidden;
-        Ok(LstmState {
-            h: hc.narrow(1, 0, h)?.contiguous()?,
-            c: hc.narrow(1, h, h)?.contiguous()?,
-        })
+        Ok(self.sequence(&x.unsqueeze(0)?, s)?.1)
     }
 }
