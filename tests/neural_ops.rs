@@ -120,7 +120,7 @@ fn upsample_gradients_match_finite_differences() {
 fn max_pool_gradients_match_finite_differences() {
     let x = var(&[2, 2, 6, 7], 9);
     let r = check_gradients(
-        &[x.clone()],
+        std::slice::from_ref(&x),
         |v| probe_loss(&ops::max_pool2d(&v[0], (2, 2), (2, 2))?),
         1e-6,
     )
@@ -139,16 +139,21 @@ fn max_pool_gradients_match_finite_differences() {
 fn leaky_relu_softmax_layer_norm_gradients() {
     let x = var(&[3, 5], 11);
     let r = check_gradients(
-        &[x.clone()],
+        std::slice::from_ref(&x),
         |v| probe_loss(&ops::leaky_relu(&v[0], 0.1)?),
         1e-6,
     )
     .unwrap();
     assert!(r.max_rel_error < 1e-8, "leaky {r:?}");
-    let r = check_gradients(&[x.clone()], |v| probe_loss(&ops::softmax(&v[0], 1)?), 1e-5).unwrap();
+    let r = check_gradients(
+        std::slice::from_ref(&x),
+        |v| probe_loss(&ops::softmax(&v[0], 1)?),
+        1e-5,
+    )
+    .unwrap();
     assert!(r.max_rel_error < 1e-8, "softmax {r:?}");
     let r = check_gradients(
-        &[x.clone()],
+        std::slice::from_ref(&x),
         |v| probe_loss(&ops::log_softmax(&v[0], 1)?),
         1e-5,
     )
