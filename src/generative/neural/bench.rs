@@ -12,6 +12,10 @@
 //!   [`sequence`](super::layers::LstmCell::sequence) (BPTT inside one op), loss `mean(h_10²)`,
 //!   backward and AdamW. PyTorch runs `LSTMCell` step by step in both.
 //!
+//! Run it from a release build (`cargo run --release -- bench neural`): in the dev profile
+//! (opt-level 2 but overflow checks and debug assertions on) the `gemm` kernels run about 5×
+//! slower.
+//!
 //! Each workload reports the best wall-clock time over the repetitions (after two warm-up
 //! runs) and the process CPU time per repetition; the machine this runs on is often shared,
 //! and CPU time is the steadier comparison there. The PyTorch side is
