@@ -29,6 +29,9 @@ pub enum BenchCommand {
         /// Timed repetitions per workload.
         #[arg(long, default_value_t = 10)]
         reps: usize,
+        /// Rounds (ours then PyTorch's, alternating; best of the rounds is reported).
+        #[arg(long, default_value_t = 3)]
+        rounds: usize,
         /// Threads for both sides.
         #[arg(long, default_value_t = 2)]
         threads: usize,
@@ -74,10 +77,17 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
 }
 
 #[cfg(feature = "neural")]
-fn neural(reps: usize, threads: usize, no_torch: bool, python: String) -> actinf::Result<String> {
+fn neural(
+    reps: usize,
+    rounds: usize,
+    threads: usize,
+    no_torch: bool,
+    python: String,
+) -> actinf::Result<String> {
     use actinf::generative::neural::bench::{BenchOptions, bench_neural};
     let opts = BenchOptions {
         reps,
+        rounds,
         threads,
         python: (!no_torch).then_some(python),
         ..BenchOptions::default()
@@ -94,7 +104,7 @@ fn neural(reps: usize, threads: usize, no_torch: bool, python: String) -> actinf
 }
 
 #[cfg(not(feature = "neural"))]
-fn neural(_: usize, _: usize, _: bool, _: String) -> actinf::Result<String> {
+fn neural(_: usize, _: usize, _: usize, _: bool, _: String) -> actinf::Result<String> {
     Err(actinf::Error::Config(
         "built without the `neural` feature".into(),
     ))
