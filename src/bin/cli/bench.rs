@@ -69,10 +69,11 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
         }
         BenchCommand::Neural {
             reps,
+            rounds,
             threads,
             no_torch,
             python,
-        } => neural(reps, threads, no_torch, python),
+        } => neural(reps, rounds, threads, no_torch, python),
     }
 }
 
