@@ -48,15 +48,14 @@ pub mod discrete;
 
 use crate::Result;
 use rand::Rng;
-pub mod discrete;
 
 mod capabilities;
 pub mod gaussian;
 pub use capabilities::{LogLikelihood, ObservationVector, StateVector};
 pub mod location;
-pub mod pose;
 #[cfg(feature = "neural")]
 pub mod neural;
+pub mod pose;
 
 /// A generative model: prior, dynamics and likelihood, expressed as operations
 /// on beliefs.

@@ -17,7 +17,6 @@ pub mod discrete;
 use crate::Result;
 use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
-pub mod discrete;
 
 pub mod kalman;
 

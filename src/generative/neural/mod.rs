@@ -26,6 +26,7 @@ pub mod layers;
 pub mod ops;
 pub mod params;
 pub mod threads;
+pub mod ssm;
 pub mod train;
 
 pub use threads::set_num_threads;

@@ -1,0 +1,504 @@
+//! The deep state-space model as a framework generative model, perception by filtering, and
+//! lower-level planning by eq. (12) of paper 003.
+//!
+//! Belief = Gaussian over the latent `s_t` (mean, log-variance) plus the prior LSTM's memory
+//! `(h, c)` after predicting `s_t`; a sampled state carries its own memory, so
+//! `sample_transition` is exact ancestral sampling through `p_θ`.
+//!
+//! [`GLow`] evaluates `G_low(π) = Σ_τ KL[q(s_τ | π) ‖ p̃(s)] + E_{q(s_τ)} H[p_ξ(o_τ | s_τ)]`
+//! (eq. 12 without the pose term) for repeated-action policies: `N` trajectories are drawn
+//! through the prior as in the generic Monte-Carlo evaluator (batched: all `N` in one LSTM
+//! call per step), `q(s_τ | π)` is the moment-matched diagonal Gaussian of the samples, and
+//! the ambiguity is the likelihood's closed-form entropy (constant, since σ is fixed).
+
+use super::{DeepSsm, SsmImage, model::terr};
+use crate::generative::neural::layers::{GaussianParams, LstmState, standard_normal};
+use crate::generative::{GenerativeModel, LikelihoodEntropy, LogLikelihood, SampleModel};
+use crate::inference::FreeEnergy;
+use crate::planning::policies::ActionPlan;
+use crate::planning::{Efe, EfeStdError, PolicyEvaluator};
+use crate::{Error, Result};
+use candle_core::{DType, Device, Tensor};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// A belief `q(s_t) = N(mean, diag(exp(log_var)))` with the prior's LSTM memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SsmBelief {
+    /// Mean of `s_t`.
+    pub mean: Vec<f32>,
+    /// Log-variance of `s_t`.
+    pub log_var: Vec<f32>,
+    /// LSTM hidden state after predicting `s_t`.
+    pub h: Vec<f32>,
+    /// LSTM cell state after predicting `s_t`.
+    pub c: Vec<f32>,
+}
+
+/// A sampled latent state with the LSTM memory that produced it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SsmState {
+    /// `s_t`.
+    pub s: Vec<f32>,
+    /// LSTM hidden state.
+    pub h: Vec<f32>,
+    /// LSTM cell state.
+    pub c: Vec<f32>,
+}
+
+/// Predicted observations `N(mean, σ² I)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PredictedImage {
+    /// Mean image.
+    pub mean: SsmImage,
+    /// Pixel standard deviation.
+    pub sigma: f64,
+}
+
+fn row(t: &Tensor) -> Vec<f32> {
+    t.flatten_all()
+        .and_then(|t| t.to_vec1::<f32>())
+        .expect("internal: f32 tensor")
+}
+
+fn vec_tensor(v: &[f32], n: usize) -> candle_core::Result<Tensor> {
+    Tensor::from_slice(v, (n, v.len() / n), &Device::Cpu)
+}
+
+fn check_twist(a: &[f64; 2]) -> Result<()> {
+    if let Some(i) = a.iter().position(|v| !v.is_finite()) {
+        return Err(Error::InvalidValue {
+            what: "SSM action (v, ω)".into(),
+            index: format!("[{i}]"),
+            value: a[i].to_string(),
+            reason: "twists must be finite".into(),
+        });
+    }
+    Ok(())
+}
+
+impl DeepSsm {
+    fn action_tensor(&self, a: &[f64; 2], n: usize) -> candle_core::Result<Tensor> {
+        let v: Vec<f32> = (0..n).flat_map(|_| [a[0] as f32, a[1] as f32]).collect();
+        Tensor::from_vec(v, (n, 2), &Device::Cpu)
+    }
+
+    fn mem_of(h: &[f32], c: &[f32], n: usize) -> candle_core::Result<LstmState> {
+        Ok(LstmState {
+            h: vec_tensor(h, n)?,
+            c: vec_tensor(c, n)?,
+        })
+    }
+
+    /// One filtering step, `q(s_t | μ_{t−1}, a_{t−1}, o_t)` with its ledger: the prior
+    /// `p_θ(s_t | μ_{t−1}, a_{t−1})` is evaluated at the previous mean (plug-in), complexity
+    /// is the closed-form `KL[q ‖ p]`, accuracy `ln p_ξ(o_t | μ_t)` at the posterior mean.
+    /// `prev = None` starts a sequence (`s_{−1} = 0`, `a_{−1} = 0`, zero memory).
+    ///
+    /// # Errors
+    /// Wrong image size ([`Error::Shape`]), non-finite action ([`Error::InvalidValue`]).
+    pub fn filter(
+        &self,
+        prev: Option<&SsmBelief>,
+        action: &[f64; 2],
+        obs: &SsmImage,
+    ) -> Result<(SsmBelief, FreeEnergy)> {
+        check_twist(action)?;
+        let o = self.images_tensor(&[obs])?;
+        let _g = crate::generative::neural::ops::no_grad();
+        let e = terr("SSM filter step");
+        let d = self.config().state_dim;
+        let (s, mem) = match prev {
+            Some(b) => (
+                vec_tensor(&b.mean, 1).map_err(&e)?,
+                Self::mem_of(&b.h, &b.c, 1).map_err(&e)?,
+            ),
+            None => (
+                Tensor::zeros((1, d), DType::F32, &Device::Cpu).map_err(&e)?,
+                self.zero_memory(1).map_err(&e)?,
+            ),
+        };
+        let a = self
+            .action_tensor(if prev.is_some() { action } else { &[0.0, 0.0] }, 1)
+            .map_err(&e)?;
+        let (p, m) = self.prior(&s, &a, &mem).map_err(&e)?;
+        let q = self
+            .posterior(&self.encode(&o).map_err(&e)?, &s, &a)
+            .map_err(&e)?;
+        let kl = q.kl(&p).and_then(|k| k.sum_all()?.to_scalar::<f32>()).map_err(&e)? as f64;
+        let rec = self.decode(&q.mean).map_err(&e)?;
+        let nll = self
+            .nll(&o, &rec)
+            .and_then(|k| k.sum_all()?.to_scalar::<f32>())
+            .map_err(&e)? as f64;
+        Ok((
+            SsmBelief {
+                mean: row(&q.mean),
+                log_var: row(&q.log_var),
+                h: row(&m.h),
+                c: row(&m.c),
+            },
+            FreeEnergy {
+                complexity: kl,
+                accuracy: -nll,
+            },
+        ))
+    }
+
+    /// Decodes a batch of latent vectors (each of length `d`) to mean images.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] for a vector of the wrong length.
+    pub fn decode_states(&self, states: &[Vec<f32>]) -> Result<Vec<SsmImage>> {
+        let c = self.config();
+        if let Some(s) = states.iter().find(|s| s.len() != c.state_dim) {
+            return Err(Error::Shape {
+                what: "latent state".into(),
+                expected: c.state_dim.to_string(),
+                found: s.len().to_string(),
+            });
+        }
+        if states.is_empty() {
+            return Ok(Vec::new());
+        }
+        let _g = crate::generative::neural::ops::no_grad();
+        let flat: Vec<f32> = states.iter().flatten().copied().collect();
+        let e = terr("SSM decode");
+        let t = vec_tensor(&flat, states.len()).map_err(&e)?;
+        let img = self.decode(&t).map_err(&e)?;
+        (0..states.len())
+            .map(|i| {
+                let v = row(&img.get(i).map_err(&e)?);
+                SsmImage::new(c.channels, c.height, c.width, v)
+            })
+            .collect()
+    }
+
+    /// Prior rollout ("imagination") from a belief's mean under a twist sequence, using the
+    /// prior means (no sampling): the mean latent of every step.
+    ///
+    /// # Errors
+    /// Non-finite actions.
+    pub fn imagine(&self, belief: &SsmBelief, actions: &[[f64; 2]]) -> Result<Vec<Vec<f32>>> {
+        let mut b = belief.clone();
+        let mut out = Vec::with_capacity(actions.len());
+        for a in actions {
+            b = self.predict(&b, a)?;
+            out.push(b.mean.clone());
+        }
+        Ok(out)
+    }
+
+    fn prior_step(
+        &self,
+        s: &Tensor,
+        a: &[f64; 2],
+        mem: &LstmState,
+    ) -> candle_core::Result<(GaussianParams, LstmState)> {
+        let n = s.dim(0)?;
+        self.prior(s, &self.action_tensor(a, n)?, mem)
+    }
+}
+
+impl GenerativeModel for DeepSsm {
+    type State = SsmState;
+    type Observation = SsmImage;
+    type Action = [f64; 2];
+    type Belief = SsmBelief;
+    type ObservationBelief = PredictedImage;
+
+    /// `p(s_0) = p_θ(s_0 | s_{−1} = 0, a_{−1} = 0)` from zero LSTM memory.
+    fn prior(&self) -> SsmBelief {
+        let _g = crate::generative::neural::ops::no_grad();
+        let d = self.config().state_dim;
+        let z = Tensor::zeros((1, d), DType::F32, &Device::Cpu).expect("internal: zeros");
+        let mem = self.zero_memory(1).expect("internal: zero memory");
+        let (p, m) = self
+            .prior_step(&z, &[0.0, 0.0], &mem)
+            .expect("internal: prior of a validated model");
+        SsmBelief {
+            mean: row(&p.mean),
+            log_var: row(&p.log_var),
+            h: row(&m.h),
+            c: row(&m.c),
+        }
+    }
+
+    /// `p_θ(s_{t+1} | μ_t, u)` with the belief's memory (plug-in at the mean).
+    fn predict(&self, belief: &SsmBelief, action: &[f64; 2]) -> Result<SsmBelief> {
+        check_twist(action)?;
+        let _g = crate::generative::neural::ops::no_grad();
+        let e = terr("SSM predict");
+        let s = vec_tensor(&belief.mean, 1).map_err(&e)?;
+        let mem = Self::mem_of(&belief.h, &belief.c, 1).map_err(&e)?;
+        let (p, m) = self.prior_step(&s, action, &mem).map_err(&e)?;
+        Ok(SsmBelief {
+            mean: row(&p.mean),
+            log_var: row(&p.log_var),
+            h: row(&m.h),
+            c: row(&m.c),
+        })
+    }
+
+    /// `N(dec(μ), σ² I)` (plug-in at the mean).
+    fn predict_observation(&self, belief: &SsmBelief) -> Result<PredictedImage> {
+        let mean = self
+            .decode_states(std::slice::from_ref(&belief.mean))?
+            .remove(0);
+        Ok(PredictedImage {
+            mean,
+            sigma: self.config().obs_sigma,
+        })
+    }
+}
+
+impl SampleModel for DeepSsm {
+    fn sample_state<R: Rng + ?Sized>(&self, b: &SsmBelief, rng: &mut R) -> SsmState {
+        let s = b
+            .mean
+            .iter()
+            .zip(&b.log_var)
+            .map(|(m, lv)| {
+                let eps: f64 = StandardNormal.sample(&mut *rng);
+                m + (0.5 * lv).exp() * eps as f32
+            })
+            .collect();
+        SsmState {
+            s,
+            h: b.h.clone(),
+            c: b.c.clone(),
+        }
+    }
+
+    fn sample_transition<R: Rng + ?Sized>(
+        &self,
+        x: &SsmState,
+        a: &[f64; 2],
+        rng: &mut R,
+    ) -> SsmState {
+        let b = SsmBelief {
+            mean: x.s.clone(),
+            log_var: vec![f32::NEG_INFINITY; x.s.len()],
+            h: x.h.clone(),
+            c: x.c.clone(),
+        };
+        let p = self.predict(&b, a).expect("internal: action checked by check_action");
+        self.sample_state(&p, rng)
+    }
+
+    fn sample_observation<R: Rng + ?Sized>(&self, x: &SsmState, rng: &mut R) -> SsmImage {
+        let mean = self
+            .decode_states(std::slice::from_ref(&x.s))
+            .expect("internal: state of the model's dimension")
+            .remove(0);
+        let sigma = self.config().obs_sigma as f32;
+        let data = mean
+            .data()
+            .iter()
+            .map(|m| {
+                let eps: f64 = StandardNormal.sample(&mut *rng);
+                m + sigma * eps as f32
+            })
+            .collect();
+        SsmImage::new(mean.channels(), mean.height(), mean.width(), data)
+            .expect("internal: finite sample")
+    }
+
+    fn check_action(&self, a: &[f64; 2]) -> Result<()> {
+        check_twist(a)
+    }
+}
+
+impl LikelihoodEntropy for DeepSsm {
+    fn likelihood_entropy(&self, _state: &SsmState) -> f64 {
+        DeepSsm::likelihood_entropy(self)
+    }
+}
+
+impl LogLikelihood for DeepSsm {
+    fn ln_likelihood(&self, o: &SsmImage, x: &SsmState) -> f64 {
+        let mean = self
+            .decode_states(std::slice::from_ref(&x.s))
+            .expect("internal: state of the model's dimension")
+            .remove(0);
+        let s = self.config().obs_sigma;
+        let sq: f64 = o
+            .data()
+            .iter()
+            .zip(mean.data())
+            .map(|(a, b)| ((a - b) as f64).powi(2))
+            .sum();
+        -0.5 * sq / (s * s)
+            - self.config().pixels() as f64 * (s.ln() + 0.5 * (2.0 * std::f64::consts::PI).ln())
+    }
+}
+
+/// A preferred latent state `p̃(s) = N(mean, diag(var))` (eq. 12's short-term goal).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StatePreference {
+    /// Mean.
+    pub mean: Vec<f64>,
+    /// Variances (> 0).
+    pub var: Vec<f64>,
+}
+
+impl StatePreference {
+    /// The posterior of a goal image seen from a fresh start (`s_{−1} = 0`, `a = 0`).
+    ///
+    /// # Errors
+    /// As [`DeepSsm::filter`].
+    pub fn from_goal(model: &DeepSsm, goal: &SsmImage) -> Result<Self> {
+        let (b, _) = model.filter(None, &[0.0, 0.0], goal)?;
+        Ok(Self {
+            mean: b.mean.iter().map(|&v| v as f64).collect(),
+            var: b.log_var.iter().map(|&v| (v as f64).exp()).collect(),
+        })
+    }
+}
+
+/// Eq. (12) by batched Monte-Carlo rollouts of the prior (module docs). `samples ≥ 2`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GLow {
+    /// Trajectories per policy `N` (paper: 10).
+    pub samples: usize,
+    /// Seed; policy `i` uses ChaCha stream `i`.
+    pub seed: u64,
+    /// Preferred state.
+    pub preference: StatePreference,
+}
+
+/// KL between diagonal Gaussians `N(m, v) ‖ N(pm, pv)`.
+fn kl_diag(m: &[f64], v: &[f64], pm: &[f64], pv: &[f64]) -> f64 {
+    m.iter()
+        .zip(v)
+        .zip(pm.iter().zip(pv))
+        .map(|((m, v), (pm, pv))| 0.5 * ((pv / v).ln() + (v + (m - pm).powi(2)) / pv - 1.0))
+        .sum()
+}
+
+/// Mean and unbiased variance per dimension of `rows` (skipping row `skip`).
+fn moments(rows: &[Vec<f64>], skip: Option<usize>) -> (Vec<f64>, Vec<f64>) {
+    let d = rows[0].len();
+    let keep: Vec<&Vec<f64>> = rows
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| Some(*i) != skip)
+        .map(|(_, r)| r)
+        .collect();
+    let n = keep.len() as f64;
+    let mut m = vec![0.0; d];
+    for r in &keep {
+        for k in 0..d {
+            m[k] += r[k] / n;
+        }
+    }
+    let mut v = vec![0.0; d];
+    for r in &keep {
+        for k in 0..d {
+            v[k] += (r[k] - m[k]).powi(2) / (n - 1.0);
+        }
+    }
+    // A floor keeps the KL finite when samples coincide (deterministic prior components).
+    for x in &mut v {
+        *x = x.max(1e-12);
+    }
+    (m, v)
+}
+
+impl PolicyEvaluator<DeepSsm> for GLow {
+    type Policy = ActionPlan<[f64; 2]>;
+
+    /// Risk = Σ_τ KL of the moment-matched `q(s_τ|π)` to the preference, ambiguity =
+    /// `H · horizon`; the ledger's epistemic split is not estimated here (`state_info_gain =
+    /// 0`, `utility = −(risk + ambiguity)`), so `G` is exactly eq. (12)'s estimate. The
+    /// standard error of `G` (and of the risk) is the leave-one-out jackknife over the `N`
+    /// trajectories.
+    fn evaluate(
+        &self,
+        model: &DeepSsm,
+        belief: &SsmBelief,
+        policy: &Self::Policy,
+        stream: u64,
+    ) -> Result<Efe> {
+        let d = model.config().state_dim;
+        let n = self.samples;
+        if n < 2 {
+            return Err(Error::Config(format!(
+                "G_low needs at least 2 samples, got {n}"
+            )));
+        }
+        if self.preference.mean.len() != d || self.preference.var.len() != d {
+            return Err(Error::Shape {
+                what: "state preference".into(),
+                expected: format!("dimension {d}"),
+                found: format!("{} / {}", self.preference.mean.len(), self.preference.var.len()),
+            });
+        }
+        if let Some(i) = self.preference.var.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(Error::InvalidValue {
+                what: "state preference variance".into(),
+                index: format!("[{i}]"),
+                value: self.preference.var[i].to_string(),
+                reason: "must be finite and > 0".into(),
+            });
+        }
+        for a in policy.actions() {
+            check_twist(a)?;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
+        rng.set_stream(stream);
+        let _g = crate::generative::neural::ops::no_grad();
+        let e = terr("G_low rollout");
+        let mean = vec_tensor(&belief.mean, 1).map_err(&e)?;
+        let std = vec_tensor(&belief.log_var, 1)
+            .and_then(|t| (t * 0.5)?.exp())
+            .map_err(&e)?;
+        let eps = standard_normal(&[n, d], DType::F32, &mut rng).map_err(&e)?;
+        let mut s = eps
+            .broadcast_mul(&std)
+            .and_then(|t| t.broadcast_add(&mean))
+            .map_err(&e)?;
+        let h: Vec<f32> = (0..n).flat_map(|_| belief.h.iter().copied()).collect();
+        let c: Vec<f32> = (0..n).flat_map(|_| belief.c.iter().copied()).collect();
+        let mut mem = DeepSsm::mem_of(&h, &c, n).map_err(&e)?;
+        let mut per_step: Vec<Vec<Vec<f64>>> = Vec::with_capacity(policy.len());
+        for a in policy.actions() {
+            let (p, m) = model.prior_step(&s, a, &mem).map_err(&e)?;
+            s = p.rsample(&mut rng).map_err(&e)?;
+            mem = m;
+            let v = s.to_dtype(DType::F64).and_then(|t| t.to_vec2::<f64>()).map_err(&e)?;
+            if v.iter().flatten().any(|x| !x.is_finite()) {
+                return Err(Error::Numerical(
+                    "non-finite sampled state in G_low rollout".into(),
+                ));
+            }
+            per_step.push(v);
+        }
+        let pref = &self.preference;
+        let risk_of = |skip: Option<usize>| -> f64 {
+            per_step
+                .iter()
+                .map(|rows| {
+                    let (m, v) = moments(rows, skip);
+                    kl_diag(&m, &v, &pref.mean, &pref.var)
+                })
+                .sum()
+        };
+        let risk = risk_of(None);
+        let reps: Vec<f64> = (0..n).map(|i| risk_of(Some(i))).collect();
+        let rm = reps.iter().sum::<f64>() / n as f64;
+        let se = ((n as f64 - 1.0) / n as f64 * reps.iter().map(|r| (r - rm).powi(2)).sum::<f64>())
+            .sqrt();
+        let ambiguity = DeepSsm::likelihood_entropy(model) * policy.len() as f64;
+        let mut efe = Efe::from_terms(-(risk + ambiguity), 0.0, 0.0, ambiguity);
+        efe.std_error = Some(EfeStdError {
+            total: se,
+            utility: se,
+            state_info_gain: 0.0,
+            risk: se,
+            ambiguity: 0.0,
+        });
+        Ok(efe)
+    }
+}
