@@ -23,11 +23,24 @@ enum Command {
     },
     /// Simulated indoor worlds: record datasets, render views, export scenes.
     World(actinf::world::cli::WorldArgs),
+    /// Train learned models.
+    #[cfg(feature = "neural")]
+    Train {
+        #[command(subcommand)]
+        which: TrainCommand,
+    },
     /// Benchmarks, side by side with the reference implementations.
     Bench {
         #[command(subcommand)]
         which: bench::BenchCommand,
     },
+}
+
+#[cfg(feature = "neural")]
+#[derive(Subcommand, Debug)]
+enum TrainCommand {
+    /// The deep state-space model (paper 003, eq. 13) on TUM-layout sequences.
+    Ssm(actinf::generative::neural::ssm::cli::TrainSsmArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -41,10 +54,14 @@ enum PomdpCommand {
 
 fn run(cli: Cli) -> actinf::Result<String> {
     match cli.command {
-        Command::Pomdp { command: PomdpCommand::Replay { file } } => {
-            actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string())
-        }
+        Command::Pomdp {
+            command: PomdpCommand::Replay { file },
+        } => actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string()),
         Command::World(args) => actinf::world::cli::run(&args).map(|r| r.to_string()),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Ssm(a),
+        } => actinf::generative::neural::ssm::cli::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

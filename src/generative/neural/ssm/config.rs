@@ -114,7 +114,10 @@ impl SsmConfig {
             }
         }
         if !(self.obs_sigma.is_finite() && self.obs_sigma > 0.0) {
-            return bad(format!("obs_sigma = {} must be finite and > 0", self.obs_sigma));
+            return bad(format!(
+                "obs_sigma = {} must be finite and > 0",
+                self.obs_sigma
+            ));
         }
         if !(self.log_var_bound.is_finite() && self.log_var_bound > 0.0) {
             return bad(format!(

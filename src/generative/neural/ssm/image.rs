@@ -75,7 +75,11 @@ impl SsmImage {
         let mut out = Vec::with_capacity(3 * n);
         for p in 0..n {
             for c in 0..3 {
-                let ch = if self.channels == 1 { 0 } else { c.min(self.channels - 1) };
+                let ch = if self.channels == 1 {
+                    0
+                } else {
+                    c.min(self.channels - 1)
+                };
                 out.push((self.data[ch * n + p].clamp(0.0, 1.0) * 255.0).round() as u8);
             }
         }

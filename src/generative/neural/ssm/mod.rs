@@ -21,10 +21,13 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+pub mod cli;
 mod config;
 mod image;
 mod model;
 pub mod planning;
+#[cfg(test)]
+mod tests;
 pub mod training;
 
 pub use config::SsmConfig;

@@ -197,7 +197,8 @@ impl DeepSsm {
     /// since σ is fixed).
     pub fn likelihood_entropy(&self) -> f64 {
         let s = self.cfg.obs_sigma;
-        0.5 * self.cfg.pixels() as f64 * (2.0 * std::f64::consts::PI * std::f64::consts::E * s * s).ln()
+        0.5 * self.cfg.pixels() as f64
+            * (2.0 * std::f64::consts::PI * std::f64::consts::E * s * s).ln()
     }
 
     /// Eq. (13) on a minibatch. `obs` is `(B, T, C, H, W)`; `actions` is `(B, T, A)` with

@@ -126,7 +126,10 @@ impl DeepSsm {
         let q = self
             .posterior(&self.encode(&o).map_err(&e)?, &s, &a)
             .map_err(&e)?;
-        let kl = q.kl(&p).and_then(|k| k.sum_all()?.to_scalar::<f32>()).map_err(&e)? as f64;
+        let kl = q
+            .kl(&p)
+            .and_then(|k| k.sum_all()?.to_scalar::<f32>())
+            .map_err(&e)? as f64;
         let rec = self.decode(&q.mean).map_err(&e)?;
         let nll = self
             .nll(&o, &rec)
@@ -283,7 +286,9 @@ impl SampleModel for DeepSsm {
             h: x.h.clone(),
             c: x.c.clone(),
         };
-        let p = self.predict(&b, a).expect("internal: action checked by check_action");
+        let p = self
+            .predict(&b, a)
+            .expect("internal: action checked by check_action");
         self.sample_state(&p, rng)
     }
 
@@ -432,10 +437,19 @@ impl PolicyEvaluator<DeepSsm> for GLow {
             return Err(Error::Shape {
                 what: "state preference".into(),
                 expected: format!("dimension {d}"),
-                found: format!("{} / {}", self.preference.mean.len(), self.preference.var.len()),
+                found: format!(
+                    "{} / {}",
+                    self.preference.mean.len(),
+                    self.preference.var.len()
+                ),
             });
         }
-        if let Some(i) = self.preference.var.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
+        if let Some(i) = self
+            .preference
+            .var
+            .iter()
+            .position(|v| !(v.is_finite() && *v > 0.0))
+        {
             return Err(Error::InvalidValue {
                 what: "state preference variance".into(),
                 index: format!("[{i}]"),
@@ -467,7 +481,10 @@ impl PolicyEvaluator<DeepSsm> for GLow {
             let (p, m) = model.prior_step(&s, a, &mem).map_err(&e)?;
             s = p.rsample(&mut rng).map_err(&e)?;
             mem = m;
-            let v = s.to_dtype(DType::F64).and_then(|t| t.to_vec2::<f64>()).map_err(&e)?;
+            let v = s
+                .to_dtype(DType::F64)
+                .and_then(|t| t.to_vec2::<f64>())
+                .map_err(&e)?;
             if v.iter().flatten().any(|x| !x.is_finite()) {
                 return Err(Error::Numerical(
                     "non-finite sampled state in G_low rollout".into(),
@@ -500,5 +517,33 @@ impl PolicyEvaluator<DeepSsm> for GLow {
             ambiguity: 0.0,
         });
         Ok(efe)
+    }
+}
+
+/// A preferred observation `p̃(o) = N(goal, σ_p² I)` over images, for the generic
+/// sample-based Monte-Carlo evaluator (preferences over outcomes instead of states).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ImagePreference {
+    /// The goal image.
+    pub goal: SsmImage,
+    /// Pixel standard deviation `σ_p > 0`.
+    pub sigma: f64,
+}
+
+impl crate::belief::LogDensity<SsmImage> for ImagePreference {
+    /// `ln N(o; goal, σ_p² I)`; `−∞` for an image of another size.
+    fn ln_density(&self, o: &SsmImage) -> f64 {
+        if o.data().len() != self.goal.data().len() {
+            return f64::NEG_INFINITY;
+        }
+        let s = self.sigma;
+        let sq: f64 = o
+            .data()
+            .iter()
+            .zip(self.goal.data())
+            .map(|(a, b)| ((a - b) as f64).powi(2))
+            .sum();
+        -0.5 * sq / (s * s)
+            - o.data().len() as f64 * (s.ln() + 0.5 * (2.0 * std::f64::consts::PI).ln())
     }
 }

@@ -245,9 +245,13 @@ pub fn train(model: &DeepSsm, seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Res
         },
         clip_norm: None,
         checkpoint_every: cfg.checkpoint_every,
-        checkpoint: None,
+        checkpoint: cfg.checkpoint.clone(),
         progress: cfg.progress,
     };
+    if let Some(p) = &cfg.checkpoint {
+        // Writes the configuration sidecar; the trainer then overwrites the parameters.
+        model.save_params(p)?;
+    }
     let mut trainer = Trainer::new(model.store(), tc);
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let mut batch_err: Option<Error> = None;
@@ -320,7 +324,9 @@ pub fn evaluate(
     let _guard = crate::generative::neural::ops::no_grad();
     for chunk in starts.chunks(cfg.batch) {
         let (o, a) = batch_tensors(model, seqs, chunk, cfg)?;
-        let l = model.sequence_loss(&o, &a, &mut rng).map_err(terr("evaluation"))?;
+        let l = model
+            .sequence_loss(&o, &a, &mut rng)
+            .map_err(terr("evaluation"))?;
         let f = (chunk.len() * cfg.seq_len) as f64;
         kl += l.kl * f;
         nll += l.nll * f;

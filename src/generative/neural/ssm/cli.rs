@@ -1,0 +1,157 @@
+//! `actinf train ssm`: train the deep state-space model on TUM-layout sequences and report
+//! held-out reconstruction error, KL and free energy per frame.
+
+use super::training::{SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train};
+use super::{DeepSsm, SsmConfig};
+use crate::{Error, Result};
+use clap::Args;
+use std::path::PathBuf;
+
+/// Arguments of `actinf train ssm`.
+#[derive(Args, Debug, Clone)]
+pub struct TrainSsmArgs {
+    /// A TUM sequence directory, or a directory of sequences (the last one, by name, is held
+    /// out for testing when there are several; with one, its last 20 % of frames are).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// Output checkpoint (safetensors; the configuration goes to `<out>.config.json`).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Optimiser steps.
+    #[arg(long, default_value_t = 1000)]
+    pub steps: usize,
+    /// Subsequence length.
+    #[arg(long, default_value_t = 8)]
+    pub seq_len: usize,
+    /// Minibatch size.
+    #[arg(long, default_value_t = 8)]
+    pub batch: usize,
+    /// Frame skip.
+    #[arg(long, default_value_t = 2)]
+    pub skip: usize,
+    /// Adam learning rate.
+    #[arg(long, default_value_t = 1e-4)]
+    pub lr: f64,
+    /// State dimension d.
+    #[arg(long, default_value_t = 32)]
+    pub state_dim: usize,
+    /// Use the tiny test networks (4 conv layers of 4/8 filters, 32 hidden units).
+    #[arg(long)]
+    pub tiny: bool,
+    /// Image width the model expects (default: that of the data).
+    #[arg(long)]
+    pub width: Option<usize>,
+    /// Image height the model expects (default: that of the data).
+    #[arg(long)]
+    pub height: Option<usize>,
+    /// Resize frames of another size (nearest neighbour) instead of failing.
+    #[arg(long)]
+    pub resize: bool,
+    /// Resume from this checkpoint's parameters (same configuration required).
+    #[arg(long)]
+    pub init: Option<PathBuf>,
+    /// Seed (initialisation, minibatches, noise).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Show a progress bar.
+    #[arg(long)]
+    pub progress: bool,
+}
+
+/// Runs `actinf train ssm`; returns the report.
+///
+/// # Errors
+/// Data, configuration, training and I/O errors.
+pub fn run(a: &TrainSsmArgs) -> Result<String> {
+    let dirs = sequence_dirs(&a.data)?;
+    let first = crate::world::tum::TumSequence::open(&dirs[0], 0.02)?;
+    let f0 = first.frame(0)?;
+    let base = if a.tiny {
+        SsmConfig::tiny()
+    } else {
+        SsmConfig::default()
+    };
+    let cfg = SsmConfig {
+        width: a.width.unwrap_or(f0.width),
+        height: a.height.unwrap_or(f0.height),
+        state_dim: a.state_dim,
+        ..base
+    };
+    cfg.validate()?;
+    let mut seqs = dirs
+        .iter()
+        .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
+        .collect::<Result<Vec<_>>>()?;
+    let (train_set, test_set, split) = if seqs.len() > 1 {
+        let test = seqs.pop().expect("len > 1");
+        let s = format!("held out sequence {}", test.source);
+        (seqs, vec![test], s)
+    } else {
+        let s = seqs.pop().expect("one sequence");
+        let cut = s.frames.len() * 4 / 5;
+        let test = super::training::SsmSequence {
+            source: format!("{} [{cut}..]", s.source),
+            frames: s.frames[cut..].to_vec(),
+            actions: s.actions[cut..].to_vec(),
+        };
+        let tr = super::training::SsmSequence {
+            source: format!("{} [..{cut}]", s.source),
+            frames: s.frames[..cut].to_vec(),
+            actions: s.actions[..cut].to_vec(),
+        };
+        (
+            vec![tr],
+            vec![test],
+            format!("held out frames {cut}.. of the only sequence"),
+        )
+    };
+    let model = match &a.init {
+        Some(p) => DeepSsm::load_with_config(cfg.clone(), p)?,
+        None => DeepSsm::new(cfg.clone(), a.seed)?,
+    };
+    let tc = SsmTrainConfig {
+        seq_len: a.seq_len,
+        batch: a.batch,
+        skip: a.skip,
+        lr: a.lr,
+        steps: a.steps,
+        seed: a.seed,
+        progress: a.progress,
+        checkpoint: Some(a.out.clone()),
+        checkpoint_every: 100,
+    };
+    let before = evaluate(&model, &test_set, &tc, a.seed ^ 0x5eed)?;
+    let rep = train(&model, &train_set, &tc)?;
+    let after = evaluate(&model, &test_set, &tc, a.seed ^ 0x5eed)?;
+    if !after.free_energy.total().is_finite() {
+        return Err(Error::Numerical(
+            "held-out free energy is not finite".into(),
+        ));
+    }
+    let fe = |e: &super::training::SsmEvaluation| {
+        format!(
+            "KL {:.3}  NLL {:.3}  F {:.3} nats/frame, pixel MSE {:.5} ({} frames)",
+            e.free_energy.complexity,
+            -e.free_energy.accuracy,
+            e.free_energy.total(),
+            e.mse,
+            e.frames
+        )
+    };
+    Ok(format!(
+        "trained SSM ({} parameters, {}x{} images, d = {}) for {} steps on {} sequence(s) at \
+         {:.1} frames/s; final training loss {:.3}\n{split}\nheld-out before: {}\nheld-out after:  {}\n\
+         checkpoint: {}",
+        model.store().num_params(),
+        cfg.width,
+        cfg.height,
+        cfg.state_dim,
+        rep.steps,
+        train_set.len(),
+        rep.samples_per_sec,
+        rep.final_loss,
+        fe(&before),
+        fe(&after),
+        a.out.display()
+    ))
+}

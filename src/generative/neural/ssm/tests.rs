@@ -1,0 +1,216 @@
+//! Tests of the deep state-space model on a tiny configuration and a short warehouse
+//! sequence recorded with the world's recorder.
+
+use super::planning::{GLow, ImagePreference, StatePreference};
+use super::training::{SsmTrainConfig, evaluate, load_sequence, train};
+use super::{DeepSsm, SsmConfig, SsmImage};
+use crate::Error;
+use crate::generative::{GenerativeModel, SampleModel};
+use crate::planning::PolicyEvaluator;
+use crate::planning::monte_carlo::{MonteCarloConfig, SampleBased};
+use crate::planning::policies::repeated;
+use crate::world::cli::{
+    ActionKind, CameraArgs, DifficultyArg, NoiseLevel, Policy, RecordArgs, WorldArgs, WorldCommand,
+};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::path::Path;
+
+/// Records `frames` warehouse frames at 20×16 with a random-walk policy.
+pub(crate) fn record(dir: &Path, frames: usize, seed: u64) {
+    let args = WorldArgs {
+        command: WorldCommand::Record(RecordArgs {
+            scene: "warehouse".into(),
+            frames,
+            out: dir.to_path_buf(),
+            policy: Policy::Random,
+            actions: ActionKind::Discrete,
+            difficulty: DifficultyArg::Easy,
+            noise: NoiseLevel::Moderate,
+            turn_deg: 30.0,
+            dt: 0.1,
+            seed,
+            map: None,
+            camera: CameraArgs {
+                width: 20,
+                height: 16,
+                hfov: 90.0,
+                camera_height: 0.88,
+            },
+        }),
+    };
+    crate::world::cli::run(&args).unwrap();
+}
+
+fn short_cfg(steps: usize) -> SsmTrainConfig {
+    SsmTrainConfig {
+        seq_len: 4,
+        batch: 4,
+        skip: 2,
+        lr: 3e-3,
+        steps,
+        seed: 1,
+        ..SsmTrainConfig::default()
+    }
+}
+
+#[test]
+fn training_decreases_eq13_and_the_ledger_is_consistent() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("seq");
+    record(&dir, 30, 3);
+    let seq = load_sequence(&dir, 20, 16, false).unwrap();
+    assert_eq!(seq.frames.len(), 30);
+    let m = DeepSsm::new(SsmConfig::tiny(), 0).unwrap();
+    let cfg = short_cfg(40);
+    let before = evaluate(&m, std::slice::from_ref(&seq), &cfg, 9).unwrap();
+    let rep = train(&m, std::slice::from_ref(&seq), &cfg).unwrap();
+    let after = evaluate(&m, std::slice::from_ref(&seq), &cfg, 9).unwrap();
+    let head: f64 = rep.losses[..5].iter().sum::<f64>() / 5.0;
+    let tail: f64 = rep.losses[35..].iter().sum::<f64>() / 5.0;
+    assert!(tail < 0.8 * head, "loss {head} -> {tail}");
+    assert!(after.free_energy.total() < before.free_energy.total());
+    // Ledger: F = complexity − accuracy = KL + NLL; KL ≥ 0.
+    assert!(after.free_energy.complexity >= 0.0);
+    assert!(after.frames > 0 && after.mse > 0.0);
+    // The differentiable loss equals KL + NLL of the same evaluation.
+    let (o, a) = {
+        let obs: Vec<&SsmImage> = (0..4).map(|j| &seq.frames[j * 2]).collect();
+        let t = m.images_tensor(&obs).unwrap().unsqueeze(0).unwrap();
+        let a = candle_core::Tensor::zeros(
+            (1, 4, 2),
+            candle_core::DType::F32,
+            &candle_core::Device::Cpu,
+        )
+        .unwrap();
+        (t, a)
+    };
+    let l = m
+        .sequence_loss(&o, &a, &mut ChaCha8Rng::seed_from_u64(0))
+        .unwrap();
+    let lv = l.loss.to_scalar::<f32>().unwrap() as f64;
+    assert!((lv - (l.kl + l.nll)).abs() < 1e-3 * lv.abs().max(1.0));
+    // Filtering gives a per-step ledger with KL ≥ 0 and accuracy = −NLL ≤ 0 here
+    // (pixel NLL with σ = 0.1 is positive for any reconstruction error above ~0.12/px... )
+    let (b, fe) = m.filter(None, &[0.0, 0.0], &seq.frames[0]).unwrap();
+    assert!(fe.complexity >= 0.0 && fe.total().is_finite());
+    let (_, fe2) = m.filter(Some(&b), &[0.5, 0.0], &seq.frames[1]).unwrap();
+    assert!(fe2.complexity >= 0.0);
+}
+
+#[test]
+fn bad_inputs_are_typed_errors() {
+    let m = DeepSsm::new(SsmConfig::tiny(), 0).unwrap();
+    let wrong = SsmImage::new(1, 16, 20, vec![0.5; 320]).unwrap();
+    assert!(matches!(
+        m.filter(None, &[0.0, 0.0], &wrong),
+        Err(Error::Shape { .. })
+    ));
+    assert!(matches!(
+        SsmImage::new(3, 16, 20, vec![f32::NAN; 960]),
+        Err(Error::InvalidValue { .. })
+    ));
+    let ok = SsmImage::new(3, 16, 20, vec![0.5; 960]).unwrap();
+    assert!(matches!(
+        m.filter(None, &[f64::NAN, 0.0], &ok),
+        Err(Error::InvalidValue { .. })
+    ));
+    assert!(m.check_action(&[0.0, f64::INFINITY]).is_err());
+    // Checkpoints: round trip, another configuration, NaN weights.
+    let tmp = tempfile::tempdir().unwrap();
+    let p = tmp.path().join("ssm.safetensors");
+    m.save_params(&p).unwrap();
+    let back = DeepSsm::load(&p).unwrap();
+    let (b1, _) = m.filter(None, &[0.0, 0.0], &ok).unwrap();
+    let (b2, _) = back.filter(None, &[0.0, 0.0], &ok).unwrap();
+    assert_eq!(b1, b2);
+    let mut other = SsmConfig::tiny();
+    other.state_dim = 5;
+    assert!(matches!(
+        DeepSsm::load_with_config(other.clone(), &p),
+        Err(Error::Config(_))
+    ));
+    std::fs::remove_file(tmp.path().join("ssm.safetensors.config.json")).unwrap();
+    assert!(matches!(
+        DeepSsm::load_with_config(other, &p),
+        Err(Error::Parse { .. })
+    ));
+    let (name, var) = m.store().named_vars().remove(0);
+    let bad = (var.as_tensor() * f64::NAN).unwrap();
+    var.set(&bad).unwrap();
+    let err = m.check_weights().unwrap_err().to_string();
+    assert!(err.contains(&name), "{err}");
+    let seqdir = tmp.path().join("seq");
+    record(&seqdir, 5, 0);
+    assert!(matches!(
+        load_sequence(&seqdir, 40, 32, false),
+        Err(Error::Shape { .. })
+    ));
+}
+
+#[test]
+fn g_low_scores_three_policies_with_standard_errors() {
+    let m = DeepSsm::new(SsmConfig::tiny(), 2).unwrap();
+    let goal = SsmImage::new(3, 16, 20, (0..960).map(|i| (i % 7) as f32 / 7.0).collect()).unwrap();
+    let start = SsmImage::new(3, 16, 20, vec![0.3; 960]).unwrap();
+    let (b, _) = m.filter(None, &[0.0, 0.0], &start).unwrap();
+    let pref = StatePreference::from_goal(&m, &goal).unwrap();
+    let policies = repeated(&[[0.0, 1.0], [0.5, 0.0], [0.0, -1.0]], 10).unwrap();
+    let ev = GLow {
+        samples: 10,
+        seed: 4,
+        preference: pref.clone(),
+    };
+    let g = ev.evaluate_all(&m, &b, &policies).unwrap();
+    assert_eq!(g, ev.evaluate_all(&m, &b, &policies).unwrap());
+    for e in &g {
+        e.check_consistency(1e-9).unwrap();
+        assert!(e.risk > 0.0 && e.std_error.unwrap().total > 0.0);
+        assert!((e.ambiguity - 10.0 * m.likelihood_entropy()).abs() < 1e-9);
+    }
+    // Risk at the preference itself vanishes as N grows: a preference equal to the
+    // one-step predictive is scored lower than a shifted one.
+    let p1 = m.predict(&b, &[0.5, 0.0]).unwrap();
+    let at = StatePreference {
+        mean: p1.mean.iter().map(|&v| v as f64).collect(),
+        var: p1.log_var.iter().map(|&v| (v as f64).exp()).collect(),
+    };
+    let mut far = at.clone();
+    far.mean.iter_mut().for_each(|v| *v += 3.0);
+    let one = repeated(&[[0.5, 0.0]], 1).unwrap();
+    let big = |p: StatePreference| {
+        GLow {
+            samples: 400,
+            seed: 1,
+            preference: p,
+        }
+        .evaluate(&m, &b, &one[0], 0)
+        .unwrap()
+    };
+    let (near, away) = (big(at), big(far));
+    assert!(
+        near.risk < 0.1 * m.config().state_dim as f64,
+        "{}",
+        near.risk
+    );
+    assert!(away.risk > near.risk + 1.0);
+    assert!(
+        GLow {
+            samples: 1,
+            seed: 0,
+            preference: pref.clone()
+        }
+        .evaluate(&m, &b, &policies[0], 0)
+        .is_err()
+    );
+    // The generic sample-based evaluator runs on the SSM unchanged.
+    let sb = SampleBased::new(
+        MonteCarloConfig::new(5, 3),
+        ImagePreference { goal, sigma: 0.2 },
+    );
+    let short = repeated(&[[0.0, 1.0], [0.0, -1.0]], 2).unwrap();
+    for e in sb.evaluate_all(&m, &b, &short).unwrap() {
+        e.check_consistency(1e-6).unwrap();
+        assert!(e.std_error.is_some());
+    }
+}
