@@ -19,7 +19,11 @@ fn poses(scene: &actinf::world::Scene, n: usize) -> Vec<Pose2> {
         let i = rng.random_range(0..g.occupied.len());
         if !g.occupied[i] {
             let p = g.center(i / g.cols, i % g.cols);
-            out.push(Pose2::new(p.x, p.y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)));
+            out.push(Pose2::new(
+                p.x,
+                p.y,
+                rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+            ));
         }
     }
     out

@@ -4,7 +4,10 @@ use actinf::world::scenes::{APARTMENT_TEST, APARTMENT_TRAIN, Split, apartment};
 use actinf::world::{OccupancyGrid, SemanticClass};
 
 fn main() -> actinf::Result<()> {
-    for (split, n) in [(Split::Train, APARTMENT_TRAIN), (Split::Test, APARTMENT_TEST)] {
+    for (split, n) in [
+        (Split::Train, APARTMENT_TRAIN),
+        (Split::Test, APARTMENT_TEST),
+    ] {
         let (mut min_free, mut max_free, mut rugs) = (f64::MAX, 0.0f64, 0usize);
         for i in 0..n {
             let s = apartment(split, i)?;
@@ -12,9 +15,16 @@ fn main() -> actinf::Result<()> {
             let free = g.occupied.iter().filter(|o| !**o).count() as f64 * g.cell_area();
             min_free = min_free.min(free);
             max_free = max_free.max(free);
-            rugs += s.objects.iter().filter(|o| o.class == SemanticClass::Floor).count();
+            rugs += s
+                .objects
+                .iter()
+                .filter(|o| o.class == SemanticClass::Floor)
+                .count();
         }
-        println!("{split:?}: {n} layouts, robot free area {min_free:.1}-{max_free:.1} m^2, {:.1} rooms (rugs) per layout", rugs as f64 / n as f64);
+        println!(
+            "{split:?}: {n} layouts, robot free area {min_free:.1}-{max_free:.1} m^2, {:.1} rooms (rugs) per layout",
+            rugs as f64 / n as f64
+        );
     }
     Ok(())
 }

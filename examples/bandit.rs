@@ -82,7 +82,11 @@ struct Tally {
     trials: usize,
 }
 
-fn run<V>(model: &DiscreteModel, make: &dyn Fn() -> (V, Vec<DiscretePolicy>), trials: usize) -> actinf::Result<Tally>
+fn run<V>(
+    model: &DiscreteModel,
+    make: &dyn Fn() -> (V, Vec<DiscretePolicy>),
+    trials: usize,
+) -> actinf::Result<Tally>
 where
     V: PolicyEvaluator<DiscreteModel, Policy = DiscretePolicy> + Sync,
 {
@@ -116,7 +120,9 @@ where
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let trials: usize = std::env::args().nth(1).map_or(Ok(200), |s| s.parse())?;
     println!("Two-armed bandit with a hint: P(win | better arm) = 0.8, loss = -1, win = rs.");
-    println!("{trials} seeded trials per row; gamma = 4, stochastic action selection (alpha = 1).\n");
+    println!(
+        "{trials} seeded trials per row; gamma = 4, stochastic action selection (alpha = 1).\n"
+    );
     println!(
         "{:>5} | {:>22} {:>12} | {:>22} {:>12}",
         "rs", "2-step policies: hint", "wins/trial", "sophisticated: hint", "wins/trial"
@@ -126,7 +132,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let m = model.clone();
         let std = run(
             &model,
-            &|| (ExactEfe::default(), DiscretePolicy::enumerate(&m, 2).unwrap()),
+            &|| {
+                (
+                    ExactEfe::default(),
+                    DiscretePolicy::enumerate(&m, 2).unwrap(),
+                )
+            },
             trials,
         )?;
         let si_opts = SophisticatedOptions {

@@ -109,7 +109,11 @@ fn learn_step(model: &mut DiscreteModel, s_prev: usize, s: usize, a: usize) -> a
 }
 
 /// Explores for `steps` moves; returns the model with its learned `B` and a progress log.
-fn explore(curious: bool, steps: usize, seed: u64) -> actinf::Result<(DiscreteModel, Vec<(usize, usize)>)> {
+fn explore(
+    curious: bool,
+    steps: usize,
+    seed: u64,
+) -> actinf::Result<(DiscreteModel, Vec<(usize, usize)>)> {
     let opts = EfeOptions {
         use_utility: false,
         use_param_info_gain: true,
@@ -170,23 +174,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     let (curious, log_c) = explore(true, steps, 3)?;
     let (random, log_r) = explore(false, steps, 3)?;
-    println!("{:>6} | {:>22} | {:>22}", "moves", "curious: columns right", "random: columns right");
+    println!(
+        "{:>6} | {:>22} | {:>22}",
+        "moves", "curious: columns right", "random: columns right"
+    );
     for ((t, c), (_, r)) in log_c.iter().zip(&log_r) {
         println!("{t:>6} | {c:>22} | {r:>22}");
     }
     let (qc, tvc) = b_quality(&curious.b[0]);
     let (qr, tvr) = b_quality(&random.b[0]);
-    println!("\nafter {steps} moves: curious {qc}/{cols} columns right (mean TV distance {tvc:.3}),");
+    println!(
+        "\nafter {steps} moves: curious {qc}/{cols} columns right (mean TV distance {tvc:.3}),"
+    );
     println!("                   random  {qr}/{cols} columns right (mean TV distance {tvr:.3})");
 
-    println!("\nGoal seeking (far corner, C = -distance), 2-step policies, learning on the way, at most 60 moves:");
+    println!(
+        "\nGoal seeking (far corner, C = -distance), 2-step policies, learning on the way, at most 60 moves:"
+    );
     let naive = naive_model(false)?;
-    for (name, m) in [("naive B", &naive), ("random explorer's B", &random), ("curious explorer's B", &curious)] {
+    for (name, m) in [
+        ("naive B", &naive),
+        ("random explorer's B", &random),
+        ("curious explorer's B", &curious),
+    ] {
         let pb = &m.pb.as_ref().expect("pB")[0];
         let r = seek_goal(&m.b[0], pb, 60)?;
         println!(
             "  {name:<22} {}",
-            r.map_or("did not reach the goal".to_string(), |t| format!("reached the goal in {t} moves"))
+            r.map_or("did not reach the goal".to_string(), |t| format!(
+                "reached the goal in {t} moves"
+            ))
         );
     }
     println!("  (the shortest path takes {} moves)", 2 * (N - 1));

@@ -23,7 +23,11 @@ fn main() {
             let i = rng.random_range(0..g.occupied.len());
             if !g.occupied[i] {
                 let p = g.center(i / g.cols, i % g.cols);
-                poses.push(Pose2::new(p.x, p.y, rng.random_range(-std::f64::consts::PI..std::f64::consts::PI)));
+                poses.push(Pose2::new(
+                    p.x,
+                    p.y,
+                    rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
+                ));
             }
         }
         let r = Renderer::new(&scene, CameraConfig::default()).unwrap();

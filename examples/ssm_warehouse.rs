@@ -6,7 +6,7 @@
 //! (defaults 200, 300, target/ssm_warehouse). The default model is Table 1's networks at
 //! 80×64 with d = 32.
 
-use actinf::generative::GenerativeModel;
+
 use actinf::generative::neural::ssm::planning::{GLow, StatePreference};
 use actinf::generative::neural::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
@@ -146,6 +146,7 @@ fn main() -> actinf::Result<()> {
         write_png(&p, imgs.len() * w, h, &ImageData::Rgb8(strip))?;
         println!("wrote {}", p.display());
     }
-    let _ = model.prior();
+    let p0 = actinf::generative::GenerativeModel::prior(&model);
+    println!("prior p(s_0): mean norm {:.3}", p0.mean.iter().map(|v| v * v).sum::<f32>().sqrt());
     Ok(())
 }

@@ -75,7 +75,11 @@ struct Trial {
 
 fn run_trial(model: &DiscreteModel, seed: u64, steps: usize) -> actinf::Result<Trial> {
     let mut world_rng = ChaCha8Rng::seed_from_u64(seed);
-    let context = if rand::Rng::random::<f64>(&mut world_rng) < 0.5 { 0 } else { 1 };
+    let context = if rand::Rng::random::<f64>(&mut world_rng) < 0.5 {
+        0
+    } else {
+        1
+    };
     let mut state = vec![0, context];
     let planner = Planner::new(ExactEfe::default()).with_gamma(16.0);
     let policies = DiscretePolicy::enumerate(model, 2)?;
@@ -147,7 +151,10 @@ fn write_svg(path: &std::path::Path, trial: &Trial) -> std::io::Result<()> {
     }
     // heat map of q(location) after each observation
     let (hy, cell) = (245.0, 22.0);
-    s += &format!("<text x=\"{x0}\" y=\"{}\">posterior over location</text>\n", hy - 8.0);
+    s += &format!(
+        "<text x=\"{x0}\" y=\"{}\">posterior over location</text>\n",
+        hy - 8.0
+    );
     for (l, name) in LOC.iter().enumerate() {
         s += &format!(
             "<text x=\"{}\" y=\"{}\" text-anchor=\"end\">{name}</text>\n",
@@ -178,7 +185,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let seed: u64 = std::env::args().nth(1).map_or(Ok(7), |s| s.parse())?;
     let model = tmaze_model(0.98, 3.0)?;
     let trial = run_trial(&model, seed, 4)?;
-    println!("Epistemic T-maze (seed {seed}); the rewarded arm is {}.", LOC[1 + trial.context]);
+    println!(
+        "Epistemic T-maze (seed {seed}); the rewarded arm is {}.",
+        LOC[1 + trial.context]
+    );
     println!("Policies: every pair of moves (16), gamma = 16, deterministic action selection.\n");
     println!(
         "{:>2}  {:<7} {:<28} {:>14} {:>8} {:>9} {:>7}",

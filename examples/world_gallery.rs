@@ -10,7 +10,10 @@ fn main() -> actinf::Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| actinf::Error::io(dir, e))?;
     let views = [
         ("warehouse", Pose2::new(1.5, 2.3, 0.0)),
-        ("warehouse", Pose2::new(4.25, 2.3, std::f64::consts::FRAC_PI_2)),
+        (
+            "warehouse",
+            Pose2::new(4.25, 2.3, std::f64::consts::FRAC_PI_2),
+        ),
         ("warehouse", Pose2::new(9.0, 5.1, 0.0)),
         ("room", Pose2::new(5.0, 4.0, 3.6)),
         ("apartment-train-0", Pose2::new(1.0, 1.0, 0.8)),

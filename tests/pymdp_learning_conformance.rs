@@ -10,8 +10,8 @@
 
 use actinf::generative::discrete::{DiscreteModel, Tensor};
 use actinf::inference::discrete::learning::{
-    DirichletOptions, Experience, LearningOptions, dirichlet_expected, learn, update_pa,
-    update_pb, update_pd,
+    DirichletOptions, Experience, LearningOptions, dirichlet_expected, learn, update_pa, update_pb,
+    update_pd,
 };
 use actinf::inference::discrete::{FpiOptions, fpi, one_hot};
 use serde_json::Value;
@@ -47,7 +47,13 @@ fn vecs(v: &Value) -> Vec<Vec<f64>> {
     v.as_array()
         .unwrap()
         .iter()
-        .map(|x| x.as_array().unwrap().iter().map(|y| y.as_f64().unwrap()).collect())
+        .map(|x| {
+            x.as_array()
+                .unwrap()
+                .iter()
+                .map(|y| y.as_f64().unwrap())
+                .collect()
+        })
         .collect()
 }
 
@@ -55,7 +61,13 @@ fn usizes(v: &Value) -> Vec<Vec<usize>> {
     v.as_array()
         .unwrap()
         .iter()
-        .map(|x| x.as_array().unwrap().iter().map(|y| y.as_u64().unwrap() as usize).collect())
+        .map(|x| {
+            x.as_array()
+                .unwrap()
+                .iter()
+                .map(|y| y.as_u64().unwrap() as usize)
+                .collect()
+        })
         .collect()
 }
 
@@ -74,17 +86,30 @@ fn check(fx: &Value, model: &DiscreteModel, qs_all: &[Vec<Vec<f64>>]) {
             let pa = update_pa(model, qs, &obs[t0..=t1], &DirichletOptions::with_rate(lr)).unwrap();
             for (m, p) in pa.iter().enumerate() {
                 assert_tensor(&format!("pA[{m}] {w:?}"), p, &rec["pA"][m]);
-                assert_tensor(&format!("A[{m}] {w:?}"), &dirichlet_expected(p), &rec["A"][m]);
+                assert_tensor(
+                    &format!("A[{m}] {w:?}"),
+                    &dirichlet_expected(p),
+                    &rec["A"][m],
+                );
                 checked += 1;
             }
         }
         if rec.get("pB").is_some() {
             let lr = rec["lr_pB"].as_f64().unwrap();
-            let pb =
-                update_pb(model, qs, &actions[t0..t1], &DirichletOptions::with_rate(lr)).unwrap();
+            let pb = update_pb(
+                model,
+                qs,
+                &actions[t0..t1],
+                &DirichletOptions::with_rate(lr),
+            )
+            .unwrap();
             for (f, p) in pb.iter().enumerate() {
                 assert_tensor(&format!("pB[{f}] {w:?}"), p, &rec["pB"][f]);
-                assert_tensor(&format!("B[{f}] {w:?}"), &dirichlet_expected(p), &rec["B"][f]);
+                assert_tensor(
+                    &format!("B[{f}] {w:?}"),
+                    &dirichlet_expected(p),
+                    &rec["B"][f],
+                );
                 checked += 1;
             }
         }

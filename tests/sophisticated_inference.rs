@@ -10,7 +10,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 fn tmaze() -> DiscreteModel {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/bench/tmaze.json");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/bench/tmaze.json"
+    );
     let v: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     DiscreteModel::from_json_value(&v["model"]).unwrap()
@@ -33,7 +36,10 @@ fn rand_cat(rng: &mut ChaCha8Rng, shape: Vec<usize>) -> Tensor {
 /// One factor of 3 states, 2 actions, two modalities (3 and 2 outcomes).
 fn small_model(seed: u64) -> DiscreteModel {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let a = vec![rand_cat(&mut rng, vec![3, 3]), rand_cat(&mut rng, vec![2, 3])];
+    let a = vec![
+        rand_cat(&mut rng, vec![3, 3]),
+        rand_cat(&mut rng, vec![2, 3]),
+    ];
     let b = vec![rand_cat(&mut rng, vec![3, 3, 2])];
     let c = vec![
         Tensor::new(vec![3], vec![1.0, -0.5, 0.2]).unwrap(),
@@ -49,7 +55,10 @@ fn small_model(seed: u64) -> DiscreteModel {
 }
 
 fn entropy(p: &[f64]) -> f64 {
-    -p.iter().filter(|&&x| x > 0.0).map(|x| x * x.ln()).sum::<f64>()
+    -p.iter()
+        .filter(|&&x| x > 0.0)
+        .map(|x| x * x.ln())
+        .sum::<f64>()
 }
 
 /// Closed-form one-step G (raw utility, state info gain) for the single-factor model.
@@ -139,7 +148,10 @@ fn matches_brute_force_expectimin() {
             let want = brute(&m, &q0, depth, &min);
             let got = tree.efe();
             for (a, b) in got.iter().zip(&want) {
-                assert!((a - b).abs() < 1e-10, "seed {seed} depth {depth}: {a} vs {b}");
+                assert!(
+                    (a - b).abs() < 1e-10,
+                    "seed {seed} depth {depth}: {a} vs {b}"
+                );
             }
             // 1 + (2 actions × 6 outcomes) + (2 × 6)² nodes
             let full: usize = (0..depth).map(|k| 12usize.pow(k as u32)).sum();
@@ -153,7 +165,10 @@ fn matches_brute_force_expectimin() {
 fn matches_brute_force_softmax_recursion() {
     let gamma = 2.5;
     let soft = move |g: &[f64]| {
-        let mx = g.iter().map(|v| -gamma * v).fold(f64::NEG_INFINITY, f64::max);
+        let mx = g
+            .iter()
+            .map(|v| -gamma * v)
+            .fold(f64::NEG_INFINITY, f64::max);
         let w: Vec<f64> = g.iter().map(|v| (-gamma * v - mx).exp()).collect();
         let z: f64 = w.iter().sum();
         w.iter().zip(g).map(|(w, v)| w / z * v).sum()
@@ -205,7 +220,12 @@ fn tmaze_goes_to_the_cue_first_and_pruning_keeps_the_choice() {
     assert_eq!(full.best_action(), &[3, 0]);
     let pruned = sophisticated_search(&m, &qs, &SophisticatedOptions::with_depth(3)).unwrap();
     assert_eq!(pruned.best_action(), &[3, 0]);
-    assert!(pruned.nodes < full.nodes, "{} vs {}", pruned.nodes, full.nodes);
+    assert!(
+        pruned.nodes < full.nodes,
+        "{} vs {}",
+        pruned.nodes,
+        full.nodes
+    );
     // Closed form at depth 3: the cue reveals the context (ln 2 nats), then the rewarded
     // arm is visited twice with utility 0.98·3 − 0.02·3 each and no ambiguity left.
     let g = full.efe();

@@ -44,7 +44,13 @@ pub enum BenchCommand {
 /// Runs the benchmark and returns its report (one line per workload).
 pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
     match cmd {
-        BenchCommand::Pomdp { runs, dir, script, models, no_pymdp } => {
+        BenchCommand::Pomdp {
+            runs,
+            dir,
+            script,
+            models,
+            no_pymdp,
+        } => {
             use actinf::planning::discrete::bench::{BenchOptions, run_bench};
             let mut opts = BenchOptions {
                 dir,
@@ -56,9 +62,14 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
             if let Some(m) = models {
                 opts.models = m;
             }
-            run_bench(&opts)
+            run_bench(&opts).map(|r| r.to_string())
         }
-        BenchCommand::Neural { reps, threads, no_torch, python } => neural(reps, threads, no_torch, python),
+        BenchCommand::Neural {
+            reps,
+            threads,
+            no_torch,
+            python,
+        } => neural(reps, threads, no_torch, python),
     }
 }
 
@@ -72,7 +83,10 @@ fn neural(reps: usize, threads: usize, no_torch: bool, python: String) -> actinf
         ..BenchOptions::default()
     };
     let r = bench_neural(&opts)?;
-    let mut out = format!("# actinf bench neural ({threads} threads; {})\n", r.torch_note);
+    let mut out = format!(
+        "# actinf bench neural ({threads} threads; {})\n",
+        r.torch_note
+    );
     for l in &r.lines {
         out.push_str(&format!("{l}\n"));
     }
@@ -81,5 +95,7 @@ fn neural(reps: usize, threads: usize, no_torch: bool, python: String) -> actinf
 
 #[cfg(not(feature = "neural"))]
 fn neural(_: usize, _: usize, _: bool, _: String) -> actinf::Result<String> {
-    Err(actinf::Error::Config("built without the `neural` feature".into()))
+    Err(actinf::Error::Config(
+        "built without the `neural` feature".into(),
+    ))
 }

@@ -25,8 +25,8 @@ pub mod gradcheck;
 pub mod layers;
 pub mod ops;
 pub mod params;
-pub mod threads;
 pub mod ssm;
+pub mod threads;
 pub mod train;
 
 pub use threads::set_num_threads;

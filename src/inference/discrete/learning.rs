@@ -444,7 +444,14 @@ pub struct PrecisionPosterior {
 }
 
 /// One step of SPM's precision update, `β − κ (β − β₀ − (π − π₀)·G)` (see module docs).
-pub fn beta_step(beta: f64, beta0: f64, q_pi: &[f64], q_pi_prior: &[f64], efe: &[f64], step: f64) -> f64 {
+pub fn beta_step(
+    beta: f64,
+    beta0: f64,
+    q_pi: &[f64],
+    q_pi_prior: &[f64],
+    efe: &[f64],
+    step: f64,
+) -> f64 {
     let eg: f64 = q_pi
         .iter()
         .zip(q_pi_prior)
@@ -517,9 +524,7 @@ pub fn infer_precision(
     };
     let posteriors = |gamma: f64| {
         let mut p0: Vec<f64> = (0..n).map(|i| ln_e[i] - gamma * efe[i]).collect();
-        let mut p: Vec<f64> = (0..n)
-            .map(|i| p0[i] - vfe.map_or(0.0, |f| f[i]))
-            .collect();
+        let mut p: Vec<f64> = (0..n).map(|i| p0[i] - vfe.map_or(0.0, |f| f[i])).collect();
         crate::math::softmax_in_place(&mut p0);
         crate::math::softmax_in_place(&mut p);
         (p, p0)
@@ -570,7 +575,12 @@ mod tests {
         };
         let pa = update_pa(&m, &qs, &obs, &masked).unwrap();
         // pA[0] = [[4, 0], [1, 2]]; counts o⊗q: t0 → row 0 += [.5, .5]; t1 → row 1 += [.25, .75]
-        let want = [0.5 * 4.0 + 2.0 * 0.5, 0.0, 0.5 * 1.0 + 2.0 * 0.25, 0.5 * 2.0 + 2.0 * 0.75];
+        let want = [
+            0.5 * 4.0 + 2.0 * 0.5,
+            0.0,
+            0.5 * 1.0 + 2.0 * 0.25,
+            0.5 * 2.0 + 2.0 * 0.75,
+        ];
         for (a, b) in pa[0].data().iter().zip(want) {
             assert!((a - b).abs() < 1e-15, "{a} vs {b}");
         }
@@ -586,7 +596,11 @@ mod tests {
             for s0 in 0..2 {
                 for u in 0..2 {
                     let p = orig.get(&[s1, s0, u]);
-                    let inc = if u == 1 && p > 0.0 { 2.0 * q1[s1] * q0[s0] } else { 0.0 };
+                    let inc = if u == 1 && p > 0.0 {
+                        2.0 * q1[s1] * q0[s0]
+                    } else {
+                        0.0
+                    };
                     assert!((pb[0].get(&[s1, s0, u]) - (0.5 * p + inc)).abs() < 1e-15);
                 }
             }
@@ -623,8 +637,12 @@ mod tests {
 
     #[test]
     fn habits_accumulate_policy_posteriors() {
-        let e = update_habits(&[1.0, 1.0, 2.0], &[0.5, 0.25, 0.25], &DirichletOptions::with_rate(2.0))
-            .unwrap();
+        let e = update_habits(
+            &[1.0, 1.0, 2.0],
+            &[0.5, 0.25, 0.25],
+            &DirichletOptions::with_rate(2.0),
+        )
+        .unwrap();
         assert_eq!(e, vec![2.0, 1.5, 2.5]);
         let h = habits_from_counts(&e);
         assert!((h.iter().sum::<f64>() - 1.0).abs() < 1e-15);

@@ -98,7 +98,8 @@ impl PolicyEvaluator<DiscreteModel> for ExactEfe {
         policies: &[DiscretePolicy],
     ) -> Result<Vec<Efe>> {
         let set = policy_set(model, policies)?;
-        let ledgers = EfeEvaluator::new(model, self.options)?.evaluate(&belief_to_vecs(belief), &set)?;
+        let ledgers =
+            EfeEvaluator::new(model, self.options)?.evaluate(&belief_to_vecs(belief), &set)?;
         Ok(ledgers
             .iter()
             .map(|l| ledger_to_efe(l, &self.options))

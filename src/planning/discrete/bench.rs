@@ -323,9 +323,11 @@ fn pymdp_timings(opts: &BenchOptions) -> std::result::Result<Vec<(String, String
         let Ok(v) = serde_json::from_str::<Value>(line) else {
             continue;
         };
-        if let (Some(m), Some(c), Some(s)) =
-            (v["model"].as_str(), v["call"].as_str(), v["seconds"].as_f64())
-        {
+        if let (Some(m), Some(c), Some(s)) = (
+            v["model"].as_str(),
+            v["call"].as_str(),
+            v["seconds"].as_f64(),
+        ) {
             rows.push((m.to_string(), c.to_string(), s));
         }
     }

@@ -399,7 +399,14 @@ impl Search<'_> {
         }
         let g: Vec<f64> = branches
             .iter()
-            .map(|b| b.efe.total() + if b.pruned { self.opts.prune_penalty } else { 0.0 })
+            .map(|b| {
+                b.efe.total()
+                    + if b.pruned {
+                        self.opts.prune_penalty
+                    } else {
+                        0.0
+                    }
+            })
             .collect();
         let q_u = self.action_probs(&g);
         let mut expected = Efe::default();

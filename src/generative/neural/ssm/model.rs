@@ -164,7 +164,7 @@ impl DeepSsm {
 
     /// `p_θ(s_t | s_{t−1}, a_{t−1})`: LSTM cell on concat(state, action) with recurrent
     /// memory `mem`, then the Gaussian head. Returns the Gaussian and the new memory.
-    pub fn prior(
+    pub fn transition(
         &self,
         prev: &Tensor,
         action: &Tensor,
@@ -221,7 +221,7 @@ impl DeepSsm {
         let mut states = Vec::with_capacity(t);
         for k in 0..t {
             let a = actions.narrow(1, k, 1)?.squeeze(1)?;
-            let (p, m) = self.prior(&prev, &a, &mem)?;
+            let (p, m) = self.transition(&prev, &a, &mem)?;
             let q = self.posterior(&feats.narrow(1, k, 1)?.squeeze(1)?, &prev, &a)?;
             kls.push(q.kl(&p)?);
             let s = q.rsample(rng)?;

@@ -122,7 +122,7 @@ impl DeepSsm {
         let a = self
             .action_tensor(if prev.is_some() { action } else { &[0.0, 0.0] }, 1)
             .map_err(&e)?;
-        let (p, m) = self.prior(&s, &a, &mem).map_err(&e)?;
+        let (p, m) = self.transition(&s, &a, &mem).map_err(&e)?;
         let q = self
             .posterior(&self.encode(&o).map_err(&e)?, &s, &a)
             .map_err(&e)?;
@@ -200,7 +200,7 @@ impl DeepSsm {
         mem: &LstmState,
     ) -> candle_core::Result<(GaussianParams, LstmState)> {
         let n = s.dim(0)?;
-        self.prior(s, &self.action_tensor(a, n)?, mem)
+        self.transition(s, &self.action_tensor(a, n)?, mem)
     }
 }
 
