@@ -25,6 +25,7 @@ pub mod gradcheck;
 pub mod layers;
 pub mod ops;
 pub mod params;
+pub mod ssm;
 pub mod threads;
 pub mod train;
 
