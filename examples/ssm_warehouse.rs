@@ -6,7 +6,6 @@
 //! (defaults 200, 300, target/ssm_warehouse). The default model is Table 1's networks at
 //! 80×64 with d = 32.
 
-
 use actinf::generative::neural::ssm::planning::{GLow, StatePreference};
 use actinf::generative::neural::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
@@ -32,6 +31,7 @@ fn record(out: &std::path::Path, frames: usize, seed: u64) -> actinf::Result<()>
             dt: 0.1,
             seed,
             map: None,
+            waypoints: None,
             camera: CameraArgs {
                 width: 80,
                 height: 64,
@@ -147,6 +147,9 @@ fn main() -> actinf::Result<()> {
         println!("wrote {}", p.display());
     }
     let p0 = actinf::generative::GenerativeModel::prior(&model);
-    println!("prior p(s_0): mean norm {:.3}", p0.mean.iter().map(|v| v * v).sum::<f32>().sqrt());
+    println!(
+        "prior p(s_0): mean norm {:.3}",
+        p0.mean.iter().map(|v| v * v).sum::<f32>().sqrt()
+    );
     Ok(())
 }

@@ -31,6 +31,7 @@ pub(crate) fn record(dir: &Path, frames: usize, seed: u64) {
             dt: 0.1,
             seed,
             map: None,
+            waypoints: None,
             camera: CameraArgs {
                 width: 20,
                 height: 16,
