@@ -45,8 +45,9 @@ pub fn softmax_in_place(x: &mut [f64]) {
 
 /// Natural log clamped from below at `ln(eps)`: `ln(max(x, eps))`.
 ///
-/// pymdp's `log_stable` uses `eps = 1e-16`; this is how zero probabilities
-/// enter log-space without producing `-inf`.
+/// This is how zero probabilities enter log-space without producing `-inf`
+/// (pymdp 1.0.4's `log_stable` uses `eps = f64::EPSILON`, see
+/// `inference::discrete::ln_stable`).
 pub fn ln_eps(x: f64, eps: f64) -> f64 {
     x.max(eps).ln()
 }

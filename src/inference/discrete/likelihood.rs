@@ -24,18 +24,7 @@ pub fn entropy(p: &[f64]) -> f64 {
     -p.iter().map(|&x| xlogy_stable(x, x)).sum::<f64>()
 }
 
-/// In-place softmax `exp(x − max x) / Σ exp(x − max x)` (jax `nn.softmax`).
-pub fn softmax_in_place(x: &mut [f64]) {
-    let mx = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let mut s = 0.0;
-    for v in x.iter_mut() {
-        *v = (*v - mx).exp();
-        s += *v;
-    }
-    for v in x.iter_mut() {
-        *v /= s;
-    }
-}
+pub use crate::math::softmax_in_place;
 
 /// One-hot observation vectors from outcome indices (one per modality).
 ///
