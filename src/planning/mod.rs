@@ -33,4 +33,5 @@ pub use efe::{Efe, EfeStdError};
 pub use evaluator::{Policy, PolicyEvaluator};
 pub use planner::{ActionSelection, Planner, PolicyPosterior, policy_posterior, select_policy};
 pub mod discrete;
+pub mod hierarchical;
 pub mod route;

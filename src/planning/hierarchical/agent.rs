@@ -1,0 +1,289 @@
+//! The two-level navigator (paper 003 §4.4).
+
+use super::GoalConditioned;
+use crate::belief::Categorical;
+use crate::generative::GenerativeModel;
+use crate::generative::location::LocationModel;
+use crate::planning::route::{Route, RouteConfig, plan_route};
+use crate::planning::{Efe, Planner, Policy, PolicyEvaluator, select_policy};
+use crate::{Error, Result};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the navigator.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct NavigatorConfig {
+    /// `G_high` parameters.
+    pub route: RouteConfig,
+    /// Re-plan the route at least every this many steps (≥ 1), besides every
+    /// change of location.
+    pub replan_every: usize,
+    /// Weight `ε` of a uniform component mixed into the location dynamics
+    /// prior `P(l_T | l_{T−1})` before localising, so the agent can
+    /// relocalise anywhere when the evidence insists (0 < ε ≤ 1; 1 = flat).
+    pub relocalise: f64,
+    /// Seed of the stochastic action selection (unused when deterministic).
+    pub seed: u64,
+}
+
+impl Default for NavigatorConfig {
+    fn default() -> Self {
+        Self {
+            route: RouteConfig::default(),
+            replan_every: 10,
+            relocalise: 1e-3,
+            seed: 0,
+        }
+    }
+}
+
+/// What one navigator step decided.
+#[derive(Debug, Clone)]
+pub struct NavStep<A> {
+    /// The most probable location under `Q(l)`.
+    pub location: usize,
+    /// Its probability.
+    pub location_prob: f64,
+    /// The route (from `location` to the goal) in force after this step.
+    pub route: Option<Route>,
+    /// True when the route was re-planned this step.
+    pub replanned: bool,
+    /// True when this step ended a high-level step: the agent reached the
+    /// location that was next on the previous route.
+    pub reached_next: bool,
+    /// True when the agent is at the goal location (no action is taken).
+    pub at_goal: bool,
+    /// The lower-level `G` of every policy (empty at the goal).
+    pub efe: Vec<Efe>,
+    /// The policy posterior `q(π)` (empty at the goal).
+    pub q_pi: Vec<f64>,
+    /// The action to execute (`None` at the goal).
+    pub action: Option<A>,
+}
+
+/// The hierarchical active-inference agent of paper 003: a lower-level
+/// generative model `M` with its `G_low` evaluator `V`, and a higher-level
+/// location model `L` planned on by `G_high`.
+///
+/// Each [`step`](HierarchicalAgent::step):
+/// 1. **localise** — `Q(l_T) ∝ Q(l | s, p) · [(1 − ε) P(l_T | l_{T−1}) + ε/n]`
+///    (eq. 9's accuracy and complexity), the location is its mode;
+/// 2. **plan the route** with `G_high` (eq. 11) when there is none, when the
+///    location changed (a high-level step ended, or the agent relocalised
+///    elsewhere) or every `replan_every` steps;
+/// 3. **hand down the goal** — the next location's expected evidence
+///    `Q(s_{T+1,0}, p_{T+1,0} | l_T, m_T)` becomes the lower level's preference
+///    ([`GoalConditioned`]);
+/// 4. **act** — the lower-level policy posterior `σ(−γ G_low)` over the
+///    policies, and the selected policy's first action.
+///
+/// At the goal location no action is returned. Nothing here depends on the
+/// location model being an experience map: any [`LocationModel`] whose
+/// evidence the evaluator accepts as a goal plugs in.
+#[derive(Debug)]
+pub struct HierarchicalAgent<M: GenerativeModel, L, V: PolicyEvaluator<M>> {
+    low: M,
+    high: L,
+    planner: Planner<V>,
+    policies: Vec<V::Policy>,
+    cfg: NavigatorConfig,
+    rng: ChaCha8Rng,
+    goal: Option<usize>,
+    q_location: Option<Categorical>,
+    route: Option<Route>,
+    since_plan: usize,
+}
+
+impl<M, L, V> HierarchicalAgent<M, L, V>
+where
+    M: GenerativeModel + Sync,
+    M::Belief: Sync,
+    L: LocationModel,
+    V: PolicyEvaluator<M> + GoalConditioned<L::Evidence> + Sync,
+    V::Policy: Policy<Action = M::Action> + Sync,
+{
+    /// Composes the two levels; errors on an empty policy set or a bad config.
+    pub fn new(
+        low: M,
+        high: L,
+        planner: Planner<V>,
+        policies: Vec<V::Policy>,
+        cfg: NavigatorConfig,
+    ) -> Result<Self> {
+        if policies.is_empty() {
+            return Err(Error::Config(
+                "the navigator needs at least one policy".into(),
+            ));
+        }
+        if cfg.replan_every == 0 {
+            return Err(Error::Config("replan_every must be ≥ 1".into()));
+        }
+        if !(cfg.relocalise > 0.0 && cfg.relocalise <= 1.0) {
+            return Err(Error::Config(format!(
+                "relocalise weight {} must be in (0, 1]",
+                cfg.relocalise
+            )));
+        }
+        Ok(Self {
+            low,
+            high,
+            planner,
+            policies,
+            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            cfg,
+            goal: None,
+            q_location: None,
+            route: None,
+            since_plan: 0,
+        })
+    }
+
+    /// The lower-level model.
+    pub fn low(&self) -> &M {
+        &self.low
+    }
+
+    /// The location model.
+    pub fn high(&self) -> &L {
+        &self.high
+    }
+
+    /// The location model, mutably (e.g. to keep learning the map). Changing
+    /// the map invalidates the route, which is re-planned at the next step.
+    pub fn high_mut(&mut self) -> &mut L {
+        self.route = None;
+        &mut self.high
+    }
+
+    /// The planner (evaluator, precision, selection).
+    pub fn planner(&self) -> &Planner<V> {
+        &self.planner
+    }
+
+    /// The policies considered at the lower level.
+    pub fn policies(&self) -> &[V::Policy] {
+        &self.policies
+    }
+
+    /// The goal location.
+    pub fn goal(&self) -> Option<usize> {
+        self.goal
+    }
+
+    /// The current route.
+    pub fn route(&self) -> Option<&Route> {
+        self.route.as_ref()
+    }
+
+    /// The current location posterior `Q(l)`.
+    pub fn location_belief(&self) -> Option<&Categorical> {
+        self.q_location.as_ref()
+    }
+
+    /// Sets the goal location `P(l)` is centred on; the route is re-planned.
+    pub fn set_goal(&mut self, goal: usize) -> Result<()> {
+        self.high.check_location(goal)?;
+        self.goal = Some(goal);
+        self.route = None;
+        Ok(())
+    }
+
+    /// Forgets the location belief (e.g. after the agent was moved), so the
+    /// next step localises under a flat prior.
+    pub fn reset_location(&mut self) {
+        self.q_location = None;
+        self.route = None;
+    }
+
+    /// `Q(l_T)` from the evidence and the previous belief (see the type docs).
+    pub fn localise(&self, evidence: &L::Evidence) -> Result<Categorical> {
+        let n = self.high.len();
+        let prev = self.q_location.as_ref().filter(|q| q.len() == n);
+        match prev {
+            None => self.high.localise(evidence),
+            Some(q) => {
+                let from = argmax(q.probs());
+                let t = self.high.transition(from, None)?;
+                let eps = self.cfg.relocalise;
+                let prior = Categorical::new(
+                    t.probs()
+                        .iter()
+                        .map(|p| (1.0 - eps) * p + eps / n as f64)
+                        .collect(),
+                )?;
+                self.high.posterior(evidence, &prior)
+            }
+        }
+    }
+
+    /// One perceive–plan–act step at the lower-level belief `belief` with the
+    /// current evidence for the location model.
+    pub fn step(
+        &mut self,
+        belief: &M::Belief,
+        evidence: &L::Evidence,
+    ) -> Result<NavStep<M::Action>> {
+        let goal = self
+            .goal
+            .ok_or_else(|| Error::Config("navigator step without a goal: call set_goal".into()))?;
+        self.high.check_location(goal)?;
+        let q = self.localise(evidence)?;
+        let location = argmax(q.probs());
+        let location_prob = q.probs()[location];
+        let previous_next = self.route.as_ref().and_then(Route::next);
+        let previous_start = self.route.as_ref().map(|r| r.locations[0]);
+        self.q_location = Some(q);
+        let reached_next = previous_next == Some(location);
+        if location == goal {
+            self.route = None;
+            return Ok(NavStep {
+                location,
+                location_prob,
+                route: None,
+                replanned: false,
+                reached_next,
+                at_goal: true,
+                efe: Vec::new(),
+                q_pi: Vec::new(),
+                action: None,
+            });
+        }
+        self.since_plan += 1;
+        let replan = previous_start != Some(location) || self.since_plan >= self.cfg.replan_every;
+        if replan {
+            self.route = Some(plan_route(&self.high, location, goal, &self.cfg.route)?);
+            self.since_plan = 0;
+        }
+        let route = self.route.as_ref().expect("planned above");
+        let next = route
+            .next()
+            .expect("a route away from the goal has a next location");
+        let target = self.high.expected_evidence(next)?;
+        self.planner.evaluator.set_goal(&target)?;
+        let post = self.planner.plan(&self.low, belief, &self.policies)?;
+        let i = select_policy(&post.q_pi, self.planner.selection, &mut self.rng)?;
+        Ok(NavStep {
+            location,
+            location_prob,
+            route: self.route.clone(),
+            replanned: replan,
+            reached_next,
+            at_goal: false,
+            efe: post.efe,
+            q_pi: post.q_pi,
+            action: Some(self.policies[i].first_action()),
+        })
+    }
+}
+
+/// Index of the largest probability (the first on ties).
+fn argmax(p: &[f64]) -> usize {
+    p.iter()
+        .enumerate()
+        .fold(
+            (0, f64::NEG_INFINITY),
+            |b, (i, &v)| if v > b.1 { (i, v) } else { b },
+        )
+        .0
+}

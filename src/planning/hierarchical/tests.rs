@@ -1,0 +1,467 @@
+use super::*;
+use crate::Error;
+use crate::generative::GenerativeModel;
+use crate::generative::location::{ExperienceConfig, ExperienceMap, LocationModel, StatePose};
+use crate::generative::pose::{Pose2, PoseCellConfig, ViewConfig};
+use crate::planning::policies::ActionPlan;
+use crate::planning::{Efe, Planner, PolicyEvaluator};
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+const DT: f64 = 0.5;
+
+/// An L-shaped corridor: 5 places along +x, then 4 along +y, 2 cells apart,
+/// every place looking the same (one latent state for all: pure aliasing).
+fn corridor() -> ExperienceMap {
+    let cfg = ExperienceConfig {
+        pose_threshold: 1.0,
+        pose_periods: [None, None, Some(36.0)],
+        ..ExperienceConfig::default()
+    };
+    let mut map = ExperienceMap::new(cfg).unwrap();
+    let mut poses = Vec::new();
+    for i in 0..5 {
+        poses.push([2.0 * i as f64, 0.0, 0.0]);
+    }
+    for j in 1..5 {
+        poses.push([8.0, 2.0 * j as f64, 9.0]);
+    }
+    let mut prev = Pose2::new(0.0, 0.0, 0.0);
+    for p in poses {
+        let here = Pose2::new(p[0], p[1], p[2] * TAU / 36.0);
+        map.learn(
+            &StatePose {
+                state: vec![1.0, 0.0],
+                pose: p,
+            },
+            &here.relative_to(&prev),
+        )
+        .unwrap();
+        prev = here;
+    }
+    assert_eq!(map.len(), 9);
+    map
+}
+
+fn arcs(h: usize) -> Vec<ActionPlan<[f64; 2]>> {
+    [[1.0, 0.0], [0.3, 0.8], [0.3, -0.8]]
+        .iter()
+        .map(|a| ActionPlan::repeat(*a, h).unwrap())
+        .collect()
+}
+
+fn pose_low() -> WithPose<NoState> {
+    WithPose::new(NoState, DT, 1.0, 36.0, [0.01, 0.01, 0.01])
+}
+
+/// Drives the true pose with the agent's actions (perfect odometry) until the
+/// goal; returns the locations at which high-level steps ended and the steps.
+fn drive<V>(
+    agent: &mut HierarchicalAgent<WithPose<NoState>, ExperienceMap, V>,
+    start: [f64; 3],
+    max_steps: usize,
+) -> (Vec<usize>, usize, [f64; 3])
+where
+    V: PolicyEvaluator<WithPose<NoState>, Policy = ActionPlan<[f64; 2]>>
+        + GoalConditioned<StatePose>
+        + Sync,
+{
+    let low = pose_low();
+    let mut p = PoseGaussian::new(start, [0.01; 3]).unwrap();
+    let mut reached = Vec::new();
+    for t in 0..max_steps {
+        let belief = StatePoseBelief { state: (), pose: p };
+        let ev = StatePose {
+            state: vec![1.0, 0.0],
+            pose: p.mean,
+        };
+        let s = agent.step(&belief, &ev).unwrap();
+        if s.reached_next {
+            reached.push(s.location);
+        }
+        if s.at_goal {
+            return (reached, t, p.mean);
+        }
+        let a = s.action.unwrap();
+        p = low.predict_pose(&p, &a);
+        p.var = [0.01; 3];
+    }
+    panic!("goal not reached in {max_steps} steps; at {:?}", p.mean);
+}
+
+#[test]
+fn pose_only_agent_follows_the_route_round_the_corner() {
+    let map = corridor();
+    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        map,
+        Planner::new(eval),
+        arcs(6),
+        NavigatorConfig::default(),
+    )
+    .unwrap();
+    agent.set_goal(8).unwrap();
+    let (reached, steps, end) = drive(&mut agent, [0.0, 0.0, 0.0], 120);
+    // every high-level step ended at the next location of the route, in order
+    assert_eq!(reached, (1..=8).collect::<Vec<_>>());
+    // ≈ 16 cells of path at 0.5 cells per step, plus the turn
+    assert!(steps < 60, "{steps} steps");
+    // arrival = the goal is the most probable location: past the half-way
+    // point (1 cell) from the previous place, within one 0.5-cell step
+    let g = agent.high().expected_evidence(8).unwrap().pose;
+    assert!((end[0] - g[0]).hypot(end[1] - g[1]) < 1.5, "{end:?}");
+}
+
+#[test]
+fn agent_goes_back_along_the_corridor_from_the_far_end() {
+    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        corridor(),
+        Planner::new(eval),
+        arcs(6),
+        NavigatorConfig::default(),
+    )
+    .unwrap();
+    agent.set_goal(0).unwrap();
+    // start at the last place facing away from the goal (+y)
+    let (mut reached, steps, end) = drive(&mut agent, [8.0, 8.0, 9.0], 200);
+    // it turns round first, and may re-enter the corner place while turning
+    // the corner; the high-level steps still follow the route in order
+    reached.dedup();
+    assert_eq!(reached, (0..8).rev().collect::<Vec<_>>());
+    assert!(steps < 120, "{steps} steps");
+    assert!(end[0].hypot(end[1]) < 1.5, "{end:?}");
+}
+
+/// A state model whose latent is the metric position `(x, y)` plus the heading,
+/// with an evaluator scoring `Σ_τ ‖(x, y)_τ − goal‖²/2` (a unit-variance KL).
+#[derive(Clone, Copy)]
+struct PositionState;
+
+impl GenerativeModel for PositionState {
+    type State = [f64; 3];
+    type Observation = [f64; 3];
+    type Action = [f64; 2];
+    type Belief = [f64; 3];
+    type ObservationBelief = [f64; 3];
+    fn prior(&self) -> [f64; 3] {
+        [0.0; 3]
+    }
+    fn predict(&self, b: &[f64; 3], a: &[f64; 2]) -> crate::Result<[f64; 3]> {
+        let th = b[2] + a[1] * DT;
+        Ok([b[0] + a[0] * DT * th.cos(), b[1] + a[0] * DT * th.sin(), th])
+    }
+    fn predict_observation(&self, b: &[f64; 3]) -> crate::Result<[f64; 3]> {
+        Ok(*b)
+    }
+}
+
+#[derive(Default)]
+struct PositionRisk {
+    goal: Option<Vec<f64>>,
+}
+
+impl PolicyEvaluator<PositionState> for PositionRisk {
+    type Policy = ActionPlan<[f64; 2]>;
+    fn evaluate(
+        &self,
+        m: &PositionState,
+        b: &[f64; 3],
+        p: &Self::Policy,
+        _: u64,
+    ) -> crate::Result<Efe> {
+        let g = self.goal.as_ref().expect("goal set");
+        let mut s = *b;
+        let mut risk = 0.0;
+        for a in p.actions() {
+            s = m.predict(&s, a)?;
+            risk += 0.5 * ((s[0] - g[0]).powi(2) + (s[1] - g[1]).powi(2));
+        }
+        Ok(Efe::from_terms(-risk, 0.0, 0.0, 0.0))
+    }
+}
+
+impl GoalConditioned<[f64]> for PositionRisk {
+    fn set_goal(&mut self, g: &[f64]) -> crate::Result<()> {
+        self.goal = Some(g.to_vec());
+        Ok(())
+    }
+}
+
+#[test]
+fn state_goal_alone_drives_the_lower_level() {
+    // nodes store the metric position as their "latent state"; the pose term
+    // is switched off, so only the state preference handed down can steer
+    let cfg = ExperienceConfig {
+        state_threshold: 1e-6,
+        pose_threshold: 1.0,
+        pose_periods: [None, None, None],
+        ..ExperienceConfig::default()
+    };
+    let mut map = ExperienceMap::new(cfg).unwrap();
+    let places = [[1.0, 0.0], [3.0, 0.0], [5.0, 0.0], [5.0, 2.0], [5.0, 4.0]];
+    let mut prev = Pose2::new(1.0, 0.0, 0.0);
+    for p in places {
+        let here = Pose2::new(p[0], p[1], 0.0);
+        map.learn(
+            &StatePose {
+                state: vec![p[0], p[1]],
+                pose: [p[0], p[1], 0.0],
+            },
+            &here.relative_to(&prev),
+        )
+        .unwrap();
+        prev = here;
+    }
+    assert_eq!(map.len(), 5);
+    let low = WithPose::new(PositionState, DT, 1.0, TAU, [0.0; 3]);
+    let mut eval = PoseGoalEvaluator::new(PositionRisk::default(), 1.0);
+    eval.pose_weight = 0.0;
+    let mut agent = HierarchicalAgent::new(
+        low.clone(),
+        map,
+        Planner::new(eval),
+        arcs(4),
+        NavigatorConfig::default(),
+    )
+    .unwrap();
+    agent.set_goal(4).unwrap();
+    let mut s = [1.0, 0.0, 0.0];
+    let mut reached = Vec::new();
+    for _ in 0..100 {
+        let belief = StatePoseBelief {
+            state: s,
+            pose: PoseGaussian::new(s, [1.0; 3]).unwrap(),
+        };
+        let ev = StatePose {
+            state: vec![s[0], s[1]],
+            pose: [s[0], s[1], 0.0],
+        };
+        let st = agent.step(&belief, &ev).unwrap();
+        if st.reached_next {
+            reached.push(st.location);
+        }
+        if st.at_goal {
+            break;
+        }
+        // the pose term is off: every G is the inner state risk
+        let risk = agent
+            .planner()
+            .evaluator
+            .inner
+            .evaluate(&PositionState, &s, &agent.policies()[0], 0)
+            .unwrap()
+            .risk;
+        assert!((st.efe[0].risk - risk).abs() < 1e-12);
+        s = low.inner.predict(&s, &st.action.unwrap()).unwrap();
+    }
+    assert_eq!(reached, vec![1, 2, 3, 4]);
+}
+
+#[test]
+fn pose_dynamics_match_the_closed_form_of_eq_14() {
+    let m = WithPose::new(NoState, 0.2, 0.5, 36.0, [0.1, 0.2, 0.3]);
+    let (v, w, k) = (0.4, 0.7, 9);
+    let mut p = PoseGaussian::new([3.0, -2.0, 4.0], [1.0; 3]).unwrap();
+    for _ in 0..k {
+        p = m.predict_pose(&p, &[v, w]);
+    }
+    // θ_i = θ0 + i α, x = x0 + (vΔt/c) Σ_{i=1..k} cos θ_i  (eq. 14, θ updated first)
+    let th0 = 4.0 * TAU / 36.0;
+    let a = w * 0.2;
+    let amp = (k as f64 * a / 2.0).sin() / (a / 2.0).sin() * v * 0.2 / 0.5;
+    let mid = th0 + (k as f64 + 1.0) * a / 2.0;
+    assert!((p.mean[0] - (3.0 + amp * mid.cos())).abs() < 1e-12);
+    assert!((p.mean[1] - (-2.0 + amp * mid.sin())).abs() < 1e-12);
+    let th = (th0 + k as f64 * a) * 36.0 / TAU;
+    assert!((p.mean[2] - th).abs() < 1e-12);
+    for (j, q) in [0.1, 0.2, 0.3].iter().enumerate() {
+        assert!((p.var[j] - (1.0 + k as f64 * q)).abs() < 1e-12);
+    }
+    // the composed model predicts the same pose
+    let b = StatePoseBelief {
+        state: (),
+        pose: PoseGaussian::new([3.0, -2.0, 4.0], [1.0; 3]).unwrap(),
+    };
+    let b1 = m.predict(&b, &[v, w]).unwrap();
+    assert_eq!(b1.pose, m.predict_pose(&b.pose, &[v, w]));
+    assert!(m.predict(&b, &[f64::NAN, 0.0]).is_err());
+}
+
+#[test]
+fn pose_term_ledger_is_the_closed_form_kl_and_stays_consistent() {
+    let m = WithPose::new(NoState, 1.0, 1.0, 36.0, [0.5, 0.5, 0.5]);
+    let mut eval = PoseGoalEvaluator::new(PoseOnly, 2.0);
+    eval.pose_weight = 3.0;
+    eval.goal_var[2] = 400.0;
+    eval.set_goal(&StatePose {
+        state: vec![1.0],
+        pose: [4.0, 0.0, 35.0],
+    })
+    .unwrap();
+    let b = StatePoseBelief {
+        state: (),
+        pose: PoseGaussian::new([0.0, 0.0, 0.0], [0.5; 3]).unwrap(),
+    };
+    let pol = ActionPlan::repeat([1.0, 0.0], 1).unwrap();
+    let e = eval.evaluate(&m, &b, &pol, 0).unwrap();
+    e.check_consistency(1e-12).unwrap();
+    // after one step: mean (1, 0, 0), var 1; goal (4, 0, 35) with var (4, 4, 400);
+    // heading difference 1 cell the short way round
+    let kl = |d: f64, v: f64, gv: f64| 0.5 * ((gv / v).ln() + (v + d * d) / gv - 1.0);
+    let expect = 3.0 * (kl(3.0, 1.0, 4.0) + kl(0.0, 1.0, 4.0) + kl(1.0, 1.0, 400.0));
+    assert!((e.risk - expect).abs() < 1e-12, "{} vs {expect}", e.risk);
+    assert!((e.total() - expect).abs() < 1e-12);
+    // a bad preferred variance is a typed error
+    eval.goal_var[1] = 0.0;
+    assert!(matches!(
+        eval.evaluate(&m, &b, &pol, 0),
+        Err(Error::InvalidValue { .. })
+    ));
+}
+
+#[test]
+fn relocalising_elsewhere_replans_from_there() {
+    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        corridor(),
+        Planner::new(eval),
+        arcs(3),
+        NavigatorConfig::default(),
+    )
+    .unwrap();
+    assert!(
+        agent
+            .step(
+                &StatePoseBelief {
+                    state: (),
+                    pose: PoseGaussian::new([0.0; 3], [1.0; 3]).unwrap()
+                },
+                &StatePose {
+                    state: vec![1.0, 0.0],
+                    pose: [0.0; 3]
+                }
+            )
+            .is_err(),
+        "no goal set"
+    );
+    agent.set_goal(4).unwrap();
+    let at = |p: [f64; 3]| {
+        (
+            StatePoseBelief {
+                state: (),
+                pose: PoseGaussian::new(p, [0.01; 3]).unwrap(),
+            },
+            StatePose {
+                state: vec![1.0, 0.0],
+                pose: p,
+            },
+        )
+    };
+    let (b, e) = at([0.0, 0.0, 0.0]);
+    let s = agent.step(&b, &e).unwrap();
+    assert!(s.replanned && s.location == 0);
+    assert_eq!(s.route.unwrap().locations, vec![0, 1, 2, 3, 4]);
+    let s = agent.step(&b, &e).unwrap();
+    assert!(!s.replanned);
+    // the evidence now sits exactly on place 7 (kidnapped robot): the agent
+    // relocalises despite the dynamics prior and re-plans back round the corner
+    let (b, e) = at([8.0, 6.0, 9.0]);
+    let s = agent.step(&b, &e).unwrap();
+    assert_eq!(s.location, 7);
+    assert!(s.replanned && !s.reached_next);
+    assert_eq!(s.route.unwrap().locations, vec![7, 6, 5, 4]);
+    // replanned at the latest every `replan_every` steps
+    let n = NavigatorConfig::default().replan_every;
+    let replans = (0..n)
+        .filter(|_| agent.step(&b, &e).unwrap().replanned)
+        .count();
+    assert_eq!(replans, 1);
+}
+
+#[test]
+fn bad_navigator_configuration_is_refused() {
+    let mk = |cfg: NavigatorConfig, pols: Vec<ActionPlan<[f64; 2]>>| {
+        HierarchicalAgent::new(
+            pose_low(),
+            corridor(),
+            Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
+            pols,
+            cfg,
+        )
+        .map(|_| ())
+    };
+    assert!(mk(NavigatorConfig::default(), vec![]).is_err());
+    let c = NavigatorConfig {
+        replan_every: 0,
+        ..NavigatorConfig::default()
+    };
+    assert!(mk(c, arcs(2)).is_err());
+    let c = NavigatorConfig {
+        relocalise: 0.0,
+        ..NavigatorConfig::default()
+    };
+    assert!(mk(c, arcs(2)).is_err());
+    let mut a = HierarchicalAgent::new(
+        pose_low(),
+        corridor(),
+        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
+        arcs(2),
+        NavigatorConfig::default(),
+    )
+    .unwrap();
+    assert!(matches!(a.set_goal(9), Err(Error::OutOfRange { .. })));
+}
+
+#[test]
+fn path_integrator_injects_at_revisited_views_only_when_enabled() {
+    let cells = PoseCellConfig {
+        dims: [21, 21, 12],
+        ..PoseCellConfig::default()
+    };
+    let views = ViewConfig {
+        recent_guard: 2,
+        ..ViewConfig::default()
+    };
+    let mut with = PathIntegrator::new(cells.clone(), Some(views), 0.5).unwrap();
+    let mut without = PathIntegrator::new(cells, None, 0.5).unwrap();
+    let state = |i: usize| {
+        let mut s = vec![0.05; 6];
+        s[i % 6] = 1.0;
+        s
+    };
+    let step = Pose2::new(0.5, 0.0, 0.0);
+    let mut injected = 0;
+    for i in 0..12 {
+        let a = with.frame(&state(i), &step).unwrap();
+        let b = without.frame(&state(i), &step).unwrap();
+        assert!(b.view.is_none());
+        let m = a.view.unwrap();
+        assert_eq!(m.created, i < 6, "frame {i}");
+        if m.injection.is_some() {
+            injected += 1;
+        }
+        // the evidence is the latent state and the decoded packet centre
+        assert_eq!(a.evidence.state, state(i));
+        assert_eq!(a.evidence.pose, a.pose.cell_pose);
+        if i < 6 {
+            assert_eq!(a.evidence.pose, b.evidence.pose, "no view matched yet");
+        }
+    }
+    // views 0–3 inject on their revisit; 4 and 5 are among the 2 newest
+    assert_eq!(injected, 4);
+    assert_eq!(with.views().unwrap().views().len(), 6);
+    assert!(with.view_memory_bytes() > 6 * 6 * 8);
+    // bad input is refused
+    assert!(with.frame(&[0.0; 6], &step).is_err());
+    assert!(
+        with.frame(&state(0), &Pose2::new(f64::NAN, 0.0, 0.0))
+            .is_err()
+    );
+    assert!(PathIntegrator::new(PoseCellConfig::default(), None, 0.0).is_err());
+    // turning on the spot: the twist keeps the sign of the motion
+    let t = PathIntegrator::twist_of(&Pose2::new(-0.2, 0.0, FRAC_PI_2 * 0.1), 0.2);
+    assert!((t.linear + 1.0).abs() < 1e-12 && (t.angular - FRAC_PI_2 * 0.5).abs() < 1e-12);
+}
