@@ -45,6 +45,8 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+#[cfg(feature = "neural")]
+pub mod demo;
 mod observer;
 
 pub use observer::{LogObserver, Observer, Recorder};

@@ -7,15 +7,21 @@ use std::process::ExitCode;
 mod bench;
 
 /// actinf: active inference, from tabular POMDPs to robot navigation.
+///
+/// With no subcommand, runs the hierarchical navigation demo (`actinf demo`).
 #[derive(Parser, Debug)]
 #[command(name = "actinf", version, about)]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The hierarchical active-inference demo of paper 003 in the warehouse
+    /// (mapping drive, ablations, image-goal navigation, report).
+    #[cfg(feature = "neural")]
+    Demo(actinf::agent::demo::DemoArgs),
     /// Discrete (categorical POMDP) models.
     Pomdp {
         #[command(subcommand)]
@@ -53,7 +59,19 @@ enum PomdpCommand {
 }
 
 fn run(cli: Cli) -> actinf::Result<String> {
-    match cli.command {
+    #[cfg(feature = "neural")]
+    let command = cli
+        .command
+        .unwrap_or_else(|| Command::Demo(actinf::agent::demo::DemoArgs::default()));
+    #[cfg(not(feature = "neural"))]
+    let Some(command) = cli.command else {
+        return Err(actinf::Error::Config(
+            "no subcommand: the demo needs the `neural` feature (see --help)".into(),
+        ));
+    };
+    match command {
+        #[cfg(feature = "neural")]
+        Command::Demo(a) => actinf::agent::demo::run(&a),
         Command::Pomdp {
             command: PomdpCommand::Replay { file },
         } => actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string()),

@@ -1,0 +1,168 @@
+//! Map building on a recorded drive, in three variants (full model and two
+//! ablations), with the map-quality metrics of the report.
+
+use super::drive::Recording;
+use crate::generative::location::{ExperienceConfig, ExperienceMap, LocationModel, align_similarity};
+use crate::generative::pose::{PoseCellConfig, ViewConfig};
+use crate::planning::hierarchical::PathIntegrator;
+use crate::Result;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Which parts of the model build the map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum Variant {
+    /// Latent states and pose cells with view-memory injection (the model).
+    Full,
+    /// Ablation: pose cells from odometry alone (no view injection).
+    OdometryOnly,
+    /// Ablation: latent similarity alone (the pose plays no part in matching).
+    LatentOnly,
+}
+
+impl Variant {
+    /// Its name in the report.
+    pub fn label(self) -> &'static str {
+        match self {
+            Variant::Full => "full model (latent + pose cells + view injection)",
+            Variant::OdometryOnly => "odometry only (no view injection)",
+            Variant::LatentOnly => "latent similarity only (no pose)",
+        }
+    }
+}
+
+/// Map-quality figures of one variant.
+#[derive(Debug, Clone, Serialize)]
+pub struct MapStats {
+    /// The variant.
+    pub variant: Variant,
+    /// Locations (experience nodes).
+    pub nodes: usize,
+    /// Links.
+    pub links: usize,
+    /// Loop-closure links added.
+    pub loop_closures: usize,
+    /// Frames re-assigned to an existing node other than the current one.
+    pub relocalisations: usize,
+    /// Of those, how many put the robot on a node created > 1 m from where it truly is.
+    pub wrong_closures: usize,
+    /// Distinct nodes that were ever wrongly merged with a place > 1 m away.
+    pub wrong_nodes: usize,
+    /// RMS error (m) of the node positions after the best similarity transform.
+    pub map_rmse: f64,
+    /// Scale of that transform.
+    pub align_scale: f64,
+    /// Map memory (bytes).
+    pub memory_bytes: usize,
+    /// Map memory per node (bytes).
+    pub bytes_per_node: f64,
+    /// View-memory bytes (0 without views).
+    pub view_bytes: usize,
+    /// Seconds in the pose cells and view memory.
+    pub pose_s: f64,
+    /// Seconds in the experience map (matching, linking, relaxation).
+    pub map_s: f64,
+}
+
+/// A built map with what evaluation needs.
+#[derive(Debug, Clone)]
+pub struct MapRun {
+    /// The figures.
+    pub stats: MapStats,
+    /// The map.
+    pub map: ExperienceMap,
+    /// The path integrator in its final state (to continue navigating with).
+    pub integrator: PathIntegrator,
+    /// True position (m) where each node was created.
+    pub node_truth: Vec<[f64; 2]>,
+    /// The alignment map frame → world.
+    pub align: crate::generative::location::Similarity2,
+}
+
+/// The pose-cell configuration of the demo: the paper's 61 × 61 × 36 cube with
+/// 0.35 m cells, so the cube (21.35 m) spans the 18.2 × 13.2 m warehouse
+/// without the wrap-around aliasing two places.
+pub fn pose_cell_config() -> PoseCellConfig {
+    PoseCellConfig {
+        cell_size: 0.35,
+        ..PoseCellConfig::default()
+    }
+}
+
+/// The experience-map configuration of a variant: paper 003 §5.2 thresholds
+/// (δ_s = 0.04, δ_p = 6 cells); the latent-only ablation ignores the pose.
+pub fn experience_config(v: Variant) -> ExperienceConfig {
+    let mut c = ExperienceConfig::default();
+    if v == Variant::LatentOnly {
+        c.pose_threshold = 1e9;
+    }
+    c
+}
+
+/// Builds the map of `variant` from the recording.
+pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
+    let views = (variant == Variant::Full).then(ViewConfig::default);
+    let mut integ = PathIntegrator::new(pose_cell_config(), views, dt)?;
+    let mut map = ExperienceMap::new(experience_config(variant))?;
+    let mut node_truth = Vec::new();
+    let (mut pose_s, mut map_s) = (0.0, 0.0);
+    let (mut reloc, mut wrong, mut closures) = (0, 0, 0);
+    let mut wrong_node = Vec::new();
+    for (t, latent) in rec.latents.iter().enumerate() {
+        let truth = rec.true_poses[t];
+        let t0 = Instant::now();
+        let fe = integ.frame(latent, &rec.odometry[t])?;
+        pose_s += t0.elapsed().as_secs_f64();
+        let prev = map.current();
+        let t0 = Instant::now();
+        let up = map.learn(&fe.evidence, &rec.odometry[t])?;
+        map_s += t0.elapsed().as_secs_f64();
+        if up.created {
+            node_truth.push([truth.x, truth.y]);
+            wrong_node.push(false);
+        } else if prev != Some(up.location) {
+            reloc += 1;
+            let n = node_truth[up.location];
+            if (n[0] - truth.x).hypot(n[1] - truth.y) > 1.0 {
+                wrong += 1;
+                wrong_node[up.location] = true;
+            }
+        }
+        closures += usize::from(up.loop_closure);
+    }
+    let pts: Vec<[f64; 2]> = (0..map.len())
+        .map(|i| map.node(i).map(|n| [n.map_pose.x, n.map_pose.y]))
+        .collect::<Result<_>>()?;
+    let align = align_similarity(&pts, &node_truth, true)?;
+    let se: f64 = pts
+        .iter()
+        .zip(&node_truth)
+        .map(|(p, q)| {
+            let a = align.apply(*p);
+            (a[0] - q[0]).powi(2) + (a[1] - q[1]).powi(2)
+        })
+        .sum();
+    let stats = MapStats {
+        variant,
+        nodes: map.len(),
+        links: map.link_count(),
+        loop_closures: closures,
+        relocalisations: reloc,
+        wrong_closures: wrong,
+        wrong_nodes: wrong_node.iter().filter(|w| **w).count(),
+        map_rmse: (se / pts.len() as f64).sqrt(),
+        align_scale: align.scale,
+        memory_bytes: map.memory_bytes(),
+        bytes_per_node: map.memory_per_node(),
+        view_bytes: integ.view_memory_bytes(),
+        pose_s,
+        map_s,
+    };
+    Ok(MapRun {
+        stats,
+        map,
+        integrator: integ,
+        node_truth,
+        align,
+    })
+}

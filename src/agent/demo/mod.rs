@@ -1,0 +1,352 @@
+//! The end-to-end hierarchical active-inference demo of paper 003 in the
+//! simulated warehouse (`cargo run --release`, or `actinf demo`).
+//!
+//! 1. **Mapping drive** ([`drive`]): a long teleop-like route (default 9000
+//!    frames at 200 ms, 30 minutes) through all four aisles with loops, with
+//!    noisy twists and odometry; every frame is rendered and filtered through
+//!    the deep state-space model (posterior mean = latent state).
+//! 2. **Maps** ([`mapping`]): on the same recording, the full model (latent +
+//!    pose cells + view injection) and two ablations (odometry only; latent
+//!    similarity only) each build an experience map; wrong loop closures, map
+//!    error after the best similarity transform and memory are measured.
+//! 3. **Navigation** ([`navigate`]): chained goal episodes from where the drive
+//!    ended; each goal is an image, recognised as the node with the closest
+//!    latent, reached by the [`HierarchicalAgent`](crate::planning::hierarchical::HierarchicalAgent)
+//!    (G_high route, G_low actions); success and SPL as Habitat defines them.
+//! 4. **Report** ([`report`]): `report.md` with the table, figures as SVG and PNG,
+//!    the map as JSON.
+//!
+//! Ground truth (true poses, geodesic distances) is used only to evaluate and
+//! to draw, never by the agent.
+
+pub mod drive;
+pub mod latent;
+pub mod mapping;
+pub mod navigate;
+pub mod report;
+#[cfg(test)]
+mod tests;
+
+use crate::generative::location::{ExperienceMap, LocationModel};
+use crate::generative::neural::ssm::{DeepSsm, SsmConfig};
+use crate::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
+use crate::{Error, Result};
+use mapping::{MapRun, MapStats, Variant};
+use navigate::{EpisodeResult, NavSettings, NavTimings};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// `actinf demo` arguments.
+#[derive(clap::Args, Debug, Clone)]
+pub struct DemoArgs {
+    /// Frames of the mapping drive (200 ms each).
+    #[arg(long, default_value_t = 9000)]
+    pub frames: usize,
+    /// Goal episodes.
+    #[arg(long, default_value_t = 20)]
+    pub episodes: usize,
+    /// Report directory.
+    #[arg(long, default_value = "target/actinf-demo")]
+    pub out: PathBuf,
+    /// Seed (drive noise, goals, Monte-Carlo G_low).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// State-space model checkpoint (safetensors written by `actinf train ssm`);
+    /// default: the model embedded in the crate.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Step limit per goal episode.
+    #[arg(long, default_value_t = 300)]
+    pub max_steps: usize,
+}
+
+impl Default for DemoArgs {
+    fn default() -> Self {
+        Self {
+            frames: 9000,
+            episodes: 20,
+            out: PathBuf::from("target/actinf-demo"),
+            seed: 1,
+            model: None,
+            max_steps: 300,
+        }
+    }
+}
+
+/// Where the state-space model came from.
+#[derive(Debug, Clone)]
+pub enum ModelSource {
+    /// A checkpoint file.
+    File(PathBuf),
+    /// Freshly initialised weights (no training): a random-projection encoder.
+    Untrained(u64),
+}
+
+/// Everything the demo measured.
+#[derive(Debug)]
+pub struct DemoOutcome {
+    /// Map figures per variant.
+    pub maps: Vec<MapStats>,
+    /// Goal episodes.
+    pub episodes: Vec<EpisodeResult>,
+    /// Navigation timings.
+    pub nav_timings: NavTimings,
+    /// The report file.
+    pub report: PathBuf,
+    /// The markdown text.
+    pub markdown: String,
+}
+
+/// Loads the state-space model the demo runs on.
+pub fn load_model(args: &DemoArgs) -> Result<(DeepSsm, ModelSource)> {
+    match &args.model {
+        Some(p) => Ok((DeepSsm::load(p)?, ModelSource::File(p.clone()))),
+        None => Ok((
+            DeepSsm::new(SsmConfig::default(), args.seed)?,
+            ModelSource::Untrained(args.seed),
+        )),
+    }
+}
+
+/// Runs the demo with `model`, writing the report under `args.out`.
+pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result<DemoOutcome> {
+    let t_all = Instant::now();
+    let dt = 0.2;
+    let scene = scenes::warehouse();
+    let renderer = Renderer::new(&scene, CameraConfig::default())?;
+    let robot = drive::robot_config();
+    let grid = OccupancyGrid::from_scene(&scene, 0.05, robot.radius)?;
+    std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
+    let t0 = Instant::now();
+    let experts = drive::WaypointExperts::new(&scene, &grid, robot)?;
+    let setup_s = t0.elapsed().as_secs_f64();
+    let rec = drive::record(&scene, &renderer, &experts, &model, args.frames, dt, args.seed, 32)?;
+    let runs: Vec<MapRun> = [Variant::Full, Variant::OdometryOnly, Variant::LatentOnly]
+        .iter()
+        .map(|v| mapping::build(&rec, *v, dt))
+        .collect::<Result<_>>()?;
+    // the full map round-trips through its file format
+    let map_path = args.out.join("map.json");
+    runs[0].map.save(&map_path)?;
+    let back = ExperienceMap::load(&map_path)?;
+    if back.len() != runs[0].map.len() || back.link_count() != runs[0].map.link_count() {
+        return Err(Error::Numerical("saved map does not reload identically".into()));
+    }
+    let nav = NavSettings {
+        episodes: args.episodes,
+        max_steps: args.max_steps,
+        dt,
+        samples: 8,
+        horizon: 6,
+        seed: args.seed,
+    };
+    let (episodes, nav_t) = navigate::run(&scene, &renderer, &grid, model, &rec, &runs[0], &nav)?;
+    let total_s = t_all.elapsed().as_secs_f64();
+    // figures
+    let t0 = Instant::now();
+    let truth = report::truth_line(&rec.true_poses);
+    for (run, name) in runs.iter().zip(["map_full", "map_odometry_only", "map_latent_only"]) {
+        let (pts, links) = report::aligned_map(run)?;
+        report::figure(
+            &scene,
+            &[
+                report::Layer { lines: vec![truth.clone()], dots: &[], color: [150, 150, 150], width: 0.03 },
+                report::Layer { lines: links, dots: &[], color: [30, 90, 200], width: 0.04 },
+                report::Layer { lines: vec![], dots: &pts, color: [20, 60, 160], width: 0.06 },
+            ],
+            &args.out,
+            name,
+        )?;
+    }
+    let (pts, links) = report::aligned_map(&runs[0])?;
+    let show: Vec<&EpisodeResult> = episodes.iter().take(3).collect();
+    let mut layers = vec![
+        report::Layer { lines: links, dots: &[], color: [150, 170, 220], width: 0.03 },
+    ];
+    let goals: Vec<[f64; 2]> = show.iter().map(|e| e.goal).collect();
+    let starts: Vec<[f64; 2]> = show.iter().map(|e| e.start).collect();
+    for e in &show {
+        layers.push(report::Layer { lines: vec![report::route_line(&pts, e)], dots: &[], color: [20, 160, 60], width: 0.08 });
+        layers.push(report::Layer { lines: vec![e.trajectory.clone()], dots: &[], color: [210, 30, 30], width: 0.04 });
+    }
+    layers.push(report::Layer { lines: vec![], dots: &goals, color: [20, 160, 60], width: 0.18 });
+    layers.push(report::Layer { lines: vec![], dots: &starts, color: [20, 60, 200], width: 0.15 });
+    report::figure(&scene, &layers, &args.out, "navigation")?;
+    let fig_s = t0.elapsed().as_secs_f64();
+    let timing = Timing {
+        frames: args.frames,
+        setup_s,
+        render_s: rec.render_s,
+        ssm_s: rec.ssm_s,
+        drive_s: rec.drive_s,
+        total_s,
+        fig_s,
+    };
+    let md = markdown(args, source, &runs, &episodes, &nav_t, &timing);
+    let report_path = args.out.join("report.md");
+    crate::world::fsio::atomic_write(&report_path, md.as_bytes())?;
+    Ok(DemoOutcome {
+        maps: runs.into_iter().map(|r| r.stats).collect(),
+        episodes,
+        nav_timings: nav_t,
+        report: report_path,
+        markdown: md,
+    })
+}
+
+struct Timing {
+    frames: usize,
+    setup_s: f64,
+    render_s: f64,
+    ssm_s: f64,
+    drive_s: f64,
+    total_s: f64,
+    fig_s: f64,
+}
+
+fn mean(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+    if n == 0 { 0.0 } else { s / n as f64 }
+}
+
+fn markdown(
+    args: &DemoArgs,
+    source: &ModelSource,
+    runs: &[MapRun],
+    eps: &[EpisodeResult],
+    nav: &NavTimings,
+    t: &Timing,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(s, "# Hierarchical active inference in the warehouse (paper 003)\n");
+    let _ = writeln!(
+        s,
+        "Command: `actinf demo --frames {} --episodes {} --seed {}{}` ({} frames at 200 ms = {:.1} min of driving).\n",
+        args.frames,
+        args.episodes,
+        args.seed,
+        args.model.as_ref().map(|p| format!(" --model {}", p.display())).unwrap_or_default(),
+        args.frames,
+        args.frames as f64 * 0.2 / 60.0
+    );
+    let model = match source {
+        ModelSource::File(p) => format!("checkpoint `{}`", p.display()),
+        ModelSource::Untrained(seed) => format!(
+            "**untrained** Table-1 networks (seed {seed}): the latent state is a random projection of the image, not a learned place code"
+        ),
+    };
+    let _ = writeln!(s, "State-space model: {model}.\n");
+    let _ = writeln!(s, "## Maps (same drive, three models)\n");
+    let _ = writeln!(
+        s,
+        "| model | nodes | links | loop-closure links | relocalisations | wrong closures (> 1 m) | wrongly merged nodes | map RMSE after similarity (m) | scale | map memory | per node |"
+    );
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in runs {
+        let m = &r.stats;
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} KiB | {:.0} B |",
+            m.variant.label(),
+            m.nodes,
+            m.links,
+            m.loop_closures,
+            m.relocalisations,
+            m.wrong_closures,
+            m.wrong_nodes,
+            m.map_rmse,
+            m.align_scale,
+            m.memory_bytes as f64 / 1024.0,
+            m.bytes_per_node
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
+        runs[0].stats.view_bytes as f64 / 1024.0
+    );
+    let _ = writeln!(s, "## Navigation to image goals (full model)\n");
+    let sr = mean(eps.iter().map(|e| e.metrics.success));
+    let spl = mean(eps.iter().map(|e| e.metrics.spl));
+    let recog = eps.iter().filter(|e| e.goal_node_error <= 1.0).count();
+    let _ = writeln!(
+        s,
+        "| episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal images recognised within 1 m | mean steps | high-level steps | re-plans |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let _ = writeln!(
+        s,
+        "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {}/{} | {:.0} | {:.1} | {:.1} |\n",
+        eps.len(),
+        sr,
+        spl,
+        mean(eps.iter().map(|e| e.metrics.soft_spl)),
+        mean(eps.iter().map(|e| e.metrics.distance_to_goal)),
+        recog,
+        eps.len(),
+        mean(eps.iter().map(|e| e.steps as f64)),
+        mean(eps.iter().map(|e| e.high_level_steps as f64)),
+        mean(eps.iter().map(|e| e.replans as f64)),
+    );
+    let _ = writeln!(
+        s,
+        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (5 twist policies, horizon {}, 8 Monte-Carlo trajectories, plus the pose term of eq. 12). It stops when its location posterior puts the goal node first. Success: stopped within 1 m (geodesic) of the goal; {} steps at most.\n",
+        6, args.max_steps
+    );
+    let _ = writeln!(s, "| # | start | goal | goal node error (m) | steps | final distance (m) | success | SPL |\n|---|---|---|---|---|---|---|---|");
+    for (i, e) in eps.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "| {} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.2} | {} | {:.2} | {} | {:.2} |",
+            i, e.start[0], e.start[1], e.goal[0], e.goal[1], e.goal_node_error, e.steps,
+            e.metrics.distance_to_goal, e.metrics.success, e.metrics.spl
+        );
+    }
+    let _ = writeln!(s, "\n## Timings\n");
+    let f = t.frames.max(1) as f64;
+    let ns = nav.steps.max(1) as f64;
+    let _ = writeln!(s, "| component | total (s) | per frame/step (ms) |\n|---|---|---|");
+    let _ = writeln!(s, "| set-up (scene, geodesic fields) | {:.2} | |", t.setup_s);
+    let _ = writeln!(s, "| drive: rendering | {:.2} | {:.2} |", t.render_s, 1e3 * t.render_s / f);
+    let _ = writeln!(s, "| drive: state-space model (batched encoder, posterior, prior memory) | {:.2} | {:.2} |", t.ssm_s, 1e3 * t.ssm_s / f);
+    let _ = writeln!(s, "| drive: expert and robot | {:.2} | {:.2} |", t.drive_s, 1e3 * t.drive_s / f);
+    for r in runs {
+        let _ = writeln!(s, "| map ({}): pose cells + views | {:.2} | {:.2} |", r.stats.variant.label(), r.stats.pose_s, 1e3 * r.stats.pose_s / f);
+        let _ = writeln!(s, "| map ({}): experience map | {:.2} | {:.2} |", r.stats.variant.label(), r.stats.map_s, 1e3 * r.stats.map_s / f);
+    }
+    let _ = writeln!(s, "| navigation: goal recognition | {:.2} | |", nav.goal_s);
+    let _ = writeln!(s, "| navigation: rendering | {:.2} | {:.2} |", nav.render_s, 1e3 * nav.render_s / ns);
+    let _ = writeln!(s, "| navigation: state-space model | {:.2} | {:.2} |", nav.ssm_s, 1e3 * nav.ssm_s / ns);
+    let _ = writeln!(s, "| navigation: pose cells + views | {:.2} | {:.2} |", nav.pose_s, 1e3 * nav.pose_s / ns);
+    let _ = writeln!(s, "| navigation: localise + G_high route + G_low | {:.2} | {:.2} |", nav.plan_s, 1e3 * nav.plan_s / ns);
+    let _ = writeln!(s, "| figures | {:.2} | |", t.fig_s);
+    let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
+    let _ = writeln!(
+        s,
+        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: the first three goal episodes: planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run)."
+    );
+    s
+}
+
+/// `actinf demo`: runs and returns the console summary.
+pub fn run(args: &DemoArgs) -> Result<String> {
+    let (model, source) = load_model(args)?;
+    let out = run_with(args, model, &source)?;
+    let m = &out.maps[0];
+    let sr = mean(out.episodes.iter().map(|e| e.metrics.success));
+    let spl = mean(out.episodes.iter().map(|e| e.metrics.spl));
+    Ok(format!(
+        "hierarchical active inference demo: {} nodes, {} wrong closures, map RMSE {:.2} m; SR {:.2}, SPL {:.2} over {} goals\nreport: {}",
+        m.nodes,
+        m.wrong_closures,
+        m.map_rmse,
+        sr,
+        spl,
+        out.episodes.len(),
+        display(&out.report)
+    ))
+}
+
+fn display(p: &Path) -> String {
+    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string()
+}

@@ -1,0 +1,271 @@
+//! Goal-directed navigation on the built map: image goals, chained episodes.
+
+use super::drive::{Recording, robot_config};
+use super::latent;
+use super::mapping::{MapRun, pose_cell_config};
+use crate::generative::location::{ExperienceMap, LocationModel};
+use crate::generative::neural::ssm::DeepSsm;
+use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
+use crate::generative::pose::{Pose2 as GPose, cosine_distance};
+use crate::planning::hierarchical::{
+    HierarchicalAgent, NavigatorConfig, PathIntegrator, PoseGaussian, PoseGoalEvaluator,
+    StatePoseBelief, WithPose,
+};
+use crate::planning::policies::ActionPlan;
+use crate::planning::Planner;
+use crate::world::fmm::FmmOrder;
+use crate::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
+use crate::world::robot::{self, Command, Twist};
+use crate::world::{GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, Vec2};
+use crate::{Error, Result};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+use std::time::Instant;
+
+/// Parameters of the navigation phase.
+#[derive(Debug, Clone, Copy)]
+pub struct NavSettings {
+    /// Goal episodes.
+    pub episodes: usize,
+    /// Step limit per episode.
+    pub max_steps: usize,
+    /// Control period (s).
+    pub dt: f64,
+    /// `G_low` trajectories per policy.
+    pub samples: usize,
+    /// Policy horizon (steps).
+    pub horizon: usize,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// One goal episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeResult {
+    /// Start position (m).
+    pub start: [f64; 2],
+    /// Goal position (m), where the goal image was taken.
+    pub goal: [f64; 2],
+    /// The node the goal image was recognised as.
+    pub goal_node: usize,
+    /// Distance (m) from the goal to where that node was created (recognition error).
+    pub goal_node_error: f64,
+    /// Steps taken.
+    pub steps: usize,
+    /// High-level steps completed (next nodes reached).
+    pub high_level_steps: usize,
+    /// Route re-plans.
+    pub replans: usize,
+    /// Habitat metrics (success within 1 m on STOP, SPL, …).
+    pub metrics: NavMetrics,
+    /// True trajectory (m).
+    #[serde(skip)]
+    pub trajectory: Vec<[f64; 2]>,
+    /// The first planned route (node numbers).
+    #[serde(skip)]
+    pub first_route: Vec<usize>,
+}
+
+/// Timings of the navigation phase (seconds, summed over steps).
+#[derive(Debug, Clone, Default, Serialize)]
+pub struct NavTimings {
+    /// Steps in all.
+    pub steps: usize,
+    /// Rendering.
+    pub render_s: f64,
+    /// Encoder + posterior + prior memory.
+    pub ssm_s: f64,
+    /// Pose cells and views.
+    pub pose_s: f64,
+    /// Localisation + route + `G_low` planning.
+    pub plan_s: f64,
+    /// Goal recognition (goal-image latent and node search).
+    pub goal_s: f64,
+}
+
+/// The lower-level policies: repeated twists (straight on, arcs, turns on the spot).
+pub fn policies(horizon: usize) -> Result<Vec<ActionPlan<[f64; 2]>>> {
+    [[0.25, 0.0], [0.12, 0.6], [0.12, -0.6], [0.0, 1.0], [0.0, -1.0]]
+        .iter()
+        .map(|a| ActionPlan::repeat(*a, horizon))
+        .collect()
+}
+
+fn node_state_variance(map: &ExperienceMap) -> Result<Vec<f64>> {
+    let n = map.len() as f64;
+    let d = map.node(0)?.state.len();
+    let mut m = vec![0.0; d];
+    let mut v = vec![0.0; d];
+    for i in 0..map.len() {
+        for (k, x) in map.node(i)?.state.iter().enumerate() {
+            m[k] += x / n;
+        }
+    }
+    for i in 0..map.len() {
+        for (k, x) in map.node(i)?.state.iter().enumerate() {
+            v[k] += (x - m[k]).powi(2) / n;
+        }
+    }
+    Ok(v.into_iter().map(|x| x.max(1e-6)).collect())
+}
+
+/// The node whose latent state is closest (cosine) to the goal image's.
+fn recognise(map: &ExperienceMap, goal: &[f64]) -> Result<usize> {
+    let mut best = (0, f64::INFINITY);
+    for i in 0..map.len() {
+        let d = cosine_distance(goal, &map.node(i)?.state)?;
+        if d < best.1 {
+            best = (i, d);
+        }
+    }
+    Ok(best.0)
+}
+
+/// Runs chained goal episodes from where the mapping drive ended.
+#[allow(clippy::too_many_arguments)]
+pub fn run(
+    scene: &Scene,
+    renderer: &Renderer,
+    grid: &OccupancyGrid,
+    model: DeepSsm,
+    rec: &Recording,
+    built: &MapRun,
+    s: &NavSettings,
+) -> Result<(Vec<EpisodeResult>, NavTimings)> {
+    let map = built.map.clone();
+    if map.is_empty() {
+        return Err(Error::Config("cannot navigate on an empty map".into()));
+    }
+    let robot = robot_config();
+    let pc = pose_cell_config();
+    let low = WithPose::new(model, s.dt, pc.cell_size, pc.dims[2] as f64, [0.02, 0.02, 0.05]);
+    let var = node_state_variance(&map)?;
+    let d = var.len();
+    let glow = GLow {
+        samples: s.samples,
+        seed: s.seed,
+        preference: StatePreference {
+            mean: vec![0.0; d],
+            var,
+        },
+    };
+    let eval = PoseGoalEvaluator::new(glow, 1.5);
+    let nav_cfg = NavigatorConfig {
+        seed: s.seed,
+        ..NavigatorConfig::default()
+    };
+    let mut agent = HierarchicalAgent::new(low, map, Planner::new(eval), policies(s.horizon)?, nav_cfg)?;
+    let mut integ: PathIntegrator = built.integrator.clone();
+    let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ 0x6e61_7669);
+    let mut pose = rec.end_pose;
+    let mut odo: GPose = rec.end_odometry;
+    let mut action = rec.end_action;
+    let mut belief: Option<SsmBelief> = rec.last_belief.clone();
+    let mut frame = renderer.render(&pose);
+    let mut out = Vec::with_capacity(s.episodes);
+    let mut tm = NavTimings::default();
+    for _ in 0..s.episodes {
+        // a goal: a pose the mapping drive passed through, 3–14 m (geodesic) away
+        let t0 = Instant::now();
+        let mut chosen = None;
+        for _ in 0..200 {
+            let k = rng.random_range(0..rec.true_poses.len());
+            let g = rec.true_poses[k];
+            let field = GeodesicField::new(grid, g.position(), FmmOrder::Second)?;
+            if let Some(dist) = field.at(pose.position())
+                && (3.0..14.0).contains(&dist)
+            {
+                chosen = Some((g, field, dist));
+                break;
+            }
+        }
+        let Some((goal, field, start_distance)) = chosen else {
+            return Err(Error::Config("no reachable goal 3–14 m away".into()));
+        };
+        let goal_img = latent::frame_image(&agent.low().inner, &renderer.render(&goal))?;
+        let gl = latent::goal_latent(&agent.low().inner, &goal_img, 5)?;
+        let goal_node = recognise(agent.high(), &latent::to_f64(&gl.mean))?;
+        let nt = built.node_truth[goal_node];
+        let goal_node_error = (nt[0] - goal.x).hypot(nt[1] - goal.y);
+        agent.set_goal(goal_node)?;
+        tm.goal_s += t0.elapsed().as_secs_f64();
+        let start = pose;
+        let mut positions = vec![pose.position()];
+        let (mut called_stop, mut steps, mut hl, mut replans) = (false, 0, 0, 0);
+        let mut first_route = Vec::new();
+        while steps < s.max_steps {
+            let t0 = Instant::now();
+            renderer.render_into(&pose, &mut frame);
+            let img = latent::frame_image(&agent.low().inner, &frame)?;
+            tm.render_s += t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let f = latent::encode(&agent.low().inner, &[&img])?;
+            let b = latent::filter_features(&agent.low().inner, belief.as_ref(), action, &f, 0)?;
+            tm.ssm_s += t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let fe = integ.frame(&latent::to_f64(&b.mean), &odo)?;
+            tm.pose_s += t0.elapsed().as_secs_f64();
+            let t0 = Instant::now();
+            let sb = StatePoseBelief {
+                state: b.clone(),
+                pose: PoseGaussian::new(fe.evidence.pose, [0.25, 0.25, 1.0])?,
+            };
+            let st = agent.step(&sb, &fe.evidence)?;
+            tm.plan_s += t0.elapsed().as_secs_f64();
+            belief = Some(b);
+            tm.steps += 1;
+            hl += usize::from(st.reached_next);
+            replans += usize::from(st.replanned);
+            if first_route.is_empty()
+                && let Some(r) = &st.route
+            {
+                first_route = r.locations.clone();
+            }
+            if st.at_goal {
+                called_stop = true;
+                odo = GPose::default();
+                action = [0.0, 0.0];
+                break;
+            }
+            let a = st.action.expect("an action away from the goal");
+            let tw = Twist {
+                v: a[0],
+                omega: a[1],
+                dt: s.dt,
+            };
+            let m = robot::apply(scene, &robot, &pose, &Command::Twist(tw), &mut rng);
+            pose = m.pose;
+            odo = GPose::new(m.odometry.x, m.odometry.y, m.odometry.theta);
+            action = a;
+            positions.push(pose.position());
+            steps += 1;
+        }
+        let final_distance = field.at(pose.position()).unwrap_or(f64::INFINITY);
+        let log = EpisodeLog {
+            positions: positions.clone(),
+            called_stop,
+            start_distance,
+            final_distance: if final_distance.is_finite() { final_distance } else { 1e3 },
+            success_distance: 1.0,
+        };
+        out.push(EpisodeResult {
+            start: [start.x, start.y],
+            goal: [goal.x, goal.y],
+            goal_node,
+            goal_node_error,
+            steps,
+            high_level_steps: hl,
+            replans,
+            metrics: nav_metrics(&log)?,
+            trajectory: positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
+            first_route,
+        });
+    }
+    Ok((out, tm))
+}
+
+/// Where the goal poses came from (for the figures).
+pub fn goal_pose(e: &EpisodeResult) -> Pose2 {
+    Pose2::new(e.goal[0], e.goal[1], 0.0)
+}
