@@ -8,7 +8,7 @@ use crate::generative::neural::ssm::{DeepSsm, SsmImage};
 use crate::generative::pose::Pose2 as GPose;
 use crate::world::fmm::FmmOrder;
 use crate::world::robot::{self, Command, NoiseConfig, RobotConfig, Twist};
-use crate::world::{GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, ShortestPathExpert, Vec2};
+use crate::world::{GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, Vec2};
 use crate::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -69,10 +69,41 @@ pub fn robot_config() -> RobotConfig {
     }
 }
 
-/// Experts towards each waypoint of [`LAPS`], built once.
+/// Teleop-like drivers towards each waypoint of [`LAPS`], built once: each
+/// steers towards the lowest geodesic distance to its waypoint seen 0.35 m
+/// ahead over 24 headings (a cheap pure-pursuit on the FMM field; the
+/// shortest-path expert's collision-checked heading search costs ~10 ms).
 pub struct WaypointExperts {
     targets: Vec<Vec2>,
-    experts: Vec<ShortestPathExpert>,
+    experts: Vec<GeodesicField>,
+}
+
+/// Linear speed of the drive (m/s).
+pub const SPEED: f64 = 0.25;
+
+/// The twist towards lower geodesic distance on `field`; `None` within 0.5 m.
+pub fn pursue(field: &GeodesicField, pose: &Pose2, dt: f64) -> Option<Twist> {
+    let d = field.at(pose.position())?;
+    if d < 0.5 {
+        return None;
+    }
+    let mut best: Option<(f64, f64)> = None;
+    for k in 0..24 {
+        let phi = pose.theta + (k as f64 - 12.0) * std::f64::consts::TAU / 24.0;
+        let q = pose.position() + Vec2::new(phi.cos(), phi.sin()).scale(0.35);
+        if let Some(dq) = field.at(q)
+            && best.is_none_or(|(b, _)| dq < b)
+        {
+            best = Some((dq, phi));
+        }
+    }
+    let Some((_, phi)) = best else {
+        return Some(Twist { v: 0.0, omega: 1.0, dt });
+    };
+    let e = crate::world::geometry::wrap_angle(phi - pose.theta);
+    let omega = (2.0 * e).clamp(-1.0, 1.0);
+    let v = if e.abs() < 60f64.to_radians() { SPEED * e.cos() } else { 0.0 };
+    Some(Twist { v, omega, dt })
 }
 
 impl WaypointExperts {
@@ -87,17 +118,15 @@ impl WaypointExperts {
                 }
             }
         }
+        let _ = (scene, robot);
         let experts = targets
             .iter()
-            .map(|&t| {
-                let f = GeodesicField::new(grid, t, FmmOrder::Second)?;
-                Ok(ShortestPathExpert::new(scene, f, robot, 0.5))
-            })
+            .map(|&t| GeodesicField::new(grid, t, FmmOrder::Second))
             .collect::<Result<Vec<_>>>()?;
         Ok(Self { targets, experts })
     }
 
-    fn expert(&self, p: (f64, f64)) -> &ShortestPathExpert {
+    fn expert(&self, p: (f64, f64)) -> &GeodesicField {
         let q = Vec2::new(p.0, p.1);
         let i = self
             .targets
@@ -190,7 +219,7 @@ pub fn record(
         let t = Instant::now();
         let mut twist = None;
         for _ in 0..route.len() {
-            match experts.expert(route[wp]).twist(&pose, dt) {
+            match pursue(experts.expert(route[wp]), &pose, dt) {
                 Some(tw) => {
                     twist = Some(tw);
                     break;

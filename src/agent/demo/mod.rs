@@ -43,9 +43,13 @@ pub struct DemoArgs {
     /// Frames of the mapping drive (200 ms each).
     #[arg(long, default_value_t = 9000)]
     pub frames: usize,
-    /// Goal episodes.
+    /// Goal episodes with image goals.
     #[arg(long, default_value_t = 20)]
     pub episodes: usize,
+    /// Further episodes with the goal location given instead of an image
+    /// (paper 003 §5.3.3's setting; separates navigation from recognition).
+    #[arg(long, default_value_t = 10)]
+    pub location_episodes: usize,
     /// Report directory.
     #[arg(long, default_value = "target/actinf-demo")]
     pub out: PathBuf,
@@ -66,6 +70,7 @@ impl Default for DemoArgs {
         Self {
             frames: 9000,
             episodes: 20,
+            location_episodes: 10,
             out: PathBuf::from("target/actinf-demo"),
             seed: 1,
             model: None,
@@ -135,11 +140,16 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     }
     let nav = NavSettings {
         episodes: args.episodes,
+        location_episodes: args.location_episodes,
         max_steps: args.max_steps,
         dt,
         samples: 8,
-        horizon: 6,
+        horizon: 10,
         seed: args.seed,
+        state_weight: match source {
+            ModelSource::Untrained(_) => 0.0,
+            ModelSource::File(_) => 1.0,
+        },
     };
     let (episodes, nav_t) = navigate::run(&scene, &renderer, &grid, model, &rec, &runs[0], &nav)?;
     let total_s = t_all.elapsed().as_secs_f64();
@@ -160,7 +170,12 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         )?;
     }
     let (pts, links) = report::aligned_map(&runs[0])?;
-    let show: Vec<&EpisodeResult> = episodes.iter().take(3).collect();
+    let show: Vec<&EpisodeResult> = episodes
+        .iter()
+        .filter(|e| !e.image_goal)
+        .take(3)
+        .chain(episodes.iter().filter(|e| e.image_goal).take(3 - episodes.iter().filter(|e| !e.image_goal).count().min(3)))
+        .collect();
     let mut layers = vec![
         report::Layer { lines: links, dots: &[], color: [150, 170, 220], width: 0.03 },
     ];
@@ -222,9 +237,10 @@ fn markdown(
     let _ = writeln!(s, "# Hierarchical active inference in the warehouse (paper 003)\n");
     let _ = writeln!(
         s,
-        "Command: `actinf demo --frames {} --episodes {} --seed {}{}` ({} frames at 200 ms = {:.1} min of driving).\n",
+        "Command: `actinf demo --frames {} --episodes {} --location-episodes {} --seed {}{}` ({} frames at 200 ms = {:.1} min of driving).\n",
         args.frames,
         args.episodes,
+        args.location_episodes,
         args.seed,
         args.model.as_ref().map(|p| format!(" --model {}", p.display())).unwrap_or_default(),
         args.frames,
@@ -266,39 +282,44 @@ fn markdown(
         "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
         runs[0].stats.view_bytes as f64 / 1024.0
     );
-    let _ = writeln!(s, "## Navigation to image goals (full model)\n");
-    let sr = mean(eps.iter().map(|e| e.metrics.success));
-    let spl = mean(eps.iter().map(|e| e.metrics.spl));
-    let recog = eps.iter().filter(|e| e.goal_node_error <= 1.0).count();
+    let _ = writeln!(s, "## Navigation (full model's map)\n");
     let _ = writeln!(
         s,
-        "| episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal images recognised within 1 m | mean steps | high-level steps | re-plans |\n|---|---|---|---|---|---|---|---|---|"
+        "| goals | episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal node created within 1 m of the goal | mean steps | high-level steps | re-plans |\n|---|---|---|---|---|---|---|---|---|---|"
     );
+    for (label, image) in [("images", true), ("locations given", false)] {
+        let sel: Vec<&EpisodeResult> = eps.iter().filter(|e| e.image_goal == image).collect();
+        if sel.is_empty() {
+            continue;
+        }
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {}/{} | {:.0} | {:.1} | {:.1} |",
+            label,
+            sel.len(),
+            mean(sel.iter().map(|e| e.metrics.success)),
+            mean(sel.iter().map(|e| e.metrics.spl)),
+            mean(sel.iter().map(|e| e.metrics.soft_spl)),
+            mean(sel.iter().map(|e| e.metrics.distance_to_goal)),
+            sel.iter().filter(|e| e.goal_node_error <= 1.0).count(),
+            sel.len(),
+            mean(sel.iter().map(|e| e.steps as f64)),
+            mean(sel.iter().map(|e| e.high_level_steps as f64)),
+            mean(sel.iter().map(|e| e.replans as f64)),
+        );
+    }
+    let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "| {} | {:.2} | {:.2} | {:.2} | {:.2} | {}/{} | {:.0} | {:.1} | {:.1} |\n",
-        eps.len(),
-        sr,
-        spl,
-        mean(eps.iter().map(|e| e.metrics.soft_spl)),
-        mean(eps.iter().map(|e| e.metrics.distance_to_goal)),
-        recog,
-        eps.len(),
-        mean(eps.iter().map(|e| e.steps as f64)),
-        mean(eps.iter().map(|e| e.high_level_steps as f64)),
-        mean(eps.iter().map(|e| e.replans as f64)),
+        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (7 twist policies: straight on, or turning on the spot left/right for ¼, ½, ¾ of the horizon and then straight; horizon {}; 8 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). It stops when its location posterior puts the goal node first and its decoded pose is within one cell (0.35 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most.\n",
+        10, args.max_steps
     );
-    let _ = writeln!(
-        s,
-        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (5 twist policies, horizon {}, 8 Monte-Carlo trajectories, plus the pose term of eq. 12). It stops when its location posterior puts the goal node first. Success: stopped within 1 m (geodesic) of the goal; {} steps at most.\n",
-        6, args.max_steps
-    );
-    let _ = writeln!(s, "| # | start | goal | goal node error (m) | steps | final distance (m) | success | SPL |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| # | goal | start | goal position | goal node error (m) | steps | final distance (m) | success | SPL |\n|---|---|---|---|---|---|---|---|---|");
     for (i, e) in eps.iter().enumerate() {
         let _ = writeln!(
             s,
-            "| {} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.2} | {} | {:.2} | {} | {:.2} |",
-            i, e.start[0], e.start[1], e.goal[0], e.goal[1], e.goal_node_error, e.steps,
+            "| {} | {} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.2} | {} | {:.2} | {} | {:.2} |",
+            i, if e.image_goal { "image" } else { "location" }, e.start[0], e.start[1], e.goal[0], e.goal[1], e.goal_node_error, e.steps,
             e.metrics.distance_to_goal, e.metrics.success, e.metrics.spl
         );
     }
@@ -323,7 +344,7 @@ fn markdown(
     let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
     let _ = writeln!(
         s,
-        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: the first three goal episodes: planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run)."
+        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: three goal episodes (given locations first): planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run)."
     );
     s
 }
@@ -333,16 +354,19 @@ pub fn run(args: &DemoArgs) -> Result<String> {
     let (model, source) = load_model(args)?;
     let out = run_with(args, model, &source)?;
     let m = &out.maps[0];
-    let sr = mean(out.episodes.iter().map(|e| e.metrics.success));
-    let spl = mean(out.episodes.iter().map(|e| e.metrics.spl));
+    let img: Vec<&EpisodeResult> = out.episodes.iter().filter(|e| e.image_goal).collect();
+    let loc: Vec<&EpisodeResult> = out.episodes.iter().filter(|e| !e.image_goal).collect();
     Ok(format!(
-        "hierarchical active inference demo: {} nodes, {} wrong closures, map RMSE {:.2} m; SR {:.2}, SPL {:.2} over {} goals\nreport: {}",
+        "hierarchical active inference demo: {} nodes, {} wrong closures, map RMSE {:.2} m; image goals SR {:.2} SPL {:.2} ({} episodes); given locations SR {:.2} SPL {:.2} ({})\nreport: {}",
         m.nodes,
         m.wrong_closures,
         m.map_rmse,
-        sr,
-        spl,
-        out.episodes.len(),
+        mean(img.iter().map(|e| e.metrics.success)),
+        mean(img.iter().map(|e| e.metrics.spl)),
+        img.len(),
+        mean(loc.iter().map(|e| e.metrics.success)),
+        mean(loc.iter().map(|e| e.metrics.spl)),
+        loc.len(),
         display(&out.report)
     ))
 }

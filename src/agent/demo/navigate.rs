@@ -26,8 +26,11 @@ use std::time::Instant;
 /// Parameters of the navigation phase.
 #[derive(Debug, Clone, Copy)]
 pub struct NavSettings {
-    /// Goal episodes.
+    /// Goal episodes with image goals.
     pub episodes: usize,
+    /// Further episodes with the goal location given (paper 003 §5.3.3's
+    /// setting): the goal node is the one created nearest the goal pose.
+    pub location_episodes: usize,
     /// Step limit per episode.
     pub max_steps: usize,
     /// Control period (s).
@@ -38,11 +41,15 @@ pub struct NavSettings {
     pub horizon: usize,
     /// Seed.
     pub seed: u64,
+    /// Weight of the state (latent) term of `G_low`; 0 plans on the pose term alone.
+    pub state_weight: f64,
 }
 
 /// One goal episode.
 #[derive(Debug, Clone, Serialize)]
 pub struct EpisodeResult {
+    /// True for an image goal, false when the goal location was given.
+    pub image_goal: bool,
     /// Start position (m).
     pub start: [f64; 2],
     /// Goal position (m), where the goal image was taken.
@@ -84,12 +91,21 @@ pub struct NavTimings {
     pub goal_s: f64,
 }
 
-/// The lower-level policies: repeated twists (straight on, arcs, turns on the spot).
+/// The lower-level policies over `horizon` steps: straight on, and turning on
+/// the spot left or right for ¼, ½ or ¾ of the horizon before going straight
+/// (turn-then-go sequences let `G_low` see what a turn is for).
 pub fn policies(horizon: usize) -> Result<Vec<ActionPlan<[f64; 2]>>> {
-    [[0.25, 0.0], [0.12, 0.6], [0.12, -0.6], [0.0, 1.0], [0.0, -1.0]]
-        .iter()
-        .map(|a| ActionPlan::repeat(*a, horizon))
-        .collect()
+    let (go, left, right) = ([0.25, 0.0], [0.0, 1.5], [0.0, -1.5]);
+    let mut out = vec![ActionPlan::repeat(go, horizon)?];
+    for turn in [left, right] {
+        for k in [horizon / 4, horizon / 2, 3 * horizon / 4] {
+            let k = k.max(1).min(horizon);
+            let mut a = vec![turn; k];
+            a.extend(std::iter::repeat_n(go, horizon - k));
+            out.push(ActionPlan::sequence(a)?);
+        }
+    }
+    Ok(out)
 }
 
 fn node_state_variance(map: &ExperienceMap) -> Result<Vec<f64>> {
@@ -139,7 +155,8 @@ pub fn run(
     }
     let robot = robot_config();
     let pc = pose_cell_config();
-    let low = WithPose::new(model, s.dt, pc.cell_size, pc.dims[2] as f64, [0.02, 0.02, 0.05]);
+    let mut low = WithPose::new(model, s.dt, pc.cell_size, pc.dims[2] as f64, [0.02, 0.02, 0.05]);
+    low.xy_periods = [Some(pc.dims[0] as f64), Some(pc.dims[1] as f64)];
     let var = node_state_variance(&map)?;
     let d = var.len();
     let glow = GLow {
@@ -150,7 +167,8 @@ pub fn run(
             var,
         },
     };
-    let eval = PoseGoalEvaluator::new(glow, 1.5);
+    let mut eval = PoseGoalEvaluator::new(glow, 1.5);
+    eval.state_weight = s.state_weight;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         ..NavigatorConfig::default()
@@ -165,7 +183,8 @@ pub fn run(
     let mut frame = renderer.render(&pose);
     let mut out = Vec::with_capacity(s.episodes);
     let mut tm = NavTimings::default();
-    for _ in 0..s.episodes {
+    for ep in 0..s.episodes + s.location_episodes {
+        let image_goal = ep < s.episodes;
         // a goal: a pose the mapping drive passed through, 3–14 m (geodesic) away
         let t0 = Instant::now();
         let mut chosen = None;
@@ -183,9 +202,21 @@ pub fn run(
         let Some((goal, field, start_distance)) = chosen else {
             return Err(Error::Config("no reachable goal 3–14 m away".into()));
         };
-        let goal_img = latent::frame_image(&agent.low().inner, &renderer.render(&goal))?;
-        let gl = latent::goal_latent(&agent.low().inner, &goal_img, 5)?;
-        let goal_node = recognise(agent.high(), &latent::to_f64(&gl.mean))?;
+        let goal_node = if image_goal {
+            let goal_img = latent::frame_image(&agent.low().inner, &renderer.render(&goal))?;
+            let gl = latent::goal_latent(&agent.low().inner, &goal_img, 5)?;
+            recognise(agent.high(), &latent::to_f64(&gl.mean))?
+        } else {
+            // evaluation-side choice of the goal location (no image)
+            (0..built.node_truth.len())
+                .min_by(|&a, &b| {
+                    let d = |i: usize| {
+                        (built.node_truth[i][0] - goal.x).hypot(built.node_truth[i][1] - goal.y)
+                    };
+                    d(a).total_cmp(&d(b))
+                })
+                .expect("a non-empty map")
+        };
         let nt = built.node_truth[goal_node];
         let goal_node_error = (nt[0] - goal.x).hypot(nt[1] - goal.y);
         agent.set_goal(goal_node)?;
@@ -194,6 +225,9 @@ pub fn run(
         let mut positions = vec![pose.position()];
         let (mut called_stop, mut steps, mut hl, mut replans) = (false, 0, 0, 0);
         let mut first_route = Vec::new();
+        let mut approach = 0usize;
+        let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
+        let periods = agent.low().periods();
         while steps < s.max_steps {
             let t0 = Instant::now();
             renderer.render_into(&pose, &mut frame);
@@ -211,7 +245,31 @@ pub fn run(
                 state: b.clone(),
                 pose: PoseGaussian::new(fe.evidence.pose, [0.25, 0.25, 1.0])?,
             };
-            let st = agent.step(&sb, &fe.evidence)?;
+            let mut st = agent.step(&sb, &fe.evidence)?;
+            if st.at_goal {
+                // final approach: towards the goal node's own pose until the
+                // decoded pose is within one cell of it (or 40 steps)
+                let near = PoseGaussian::new(goal_cell, [1.0; 3])?;
+                let gap: f64 = (0..2)
+                    .map(|k| {
+                        let mut d = fe.evidence.pose[k] - near.mean[k];
+                        if let Some(p) = periods[k] {
+                            d = d.rem_euclid(p);
+                            if d > p / 2.0 {
+                                d -= p;
+                            }
+                        }
+                        d * d
+                    })
+                    .sum::<f64>()
+                    .sqrt();
+                if gap > 1.0 && approach < 40 {
+                    approach += 1;
+                    let (_, a) = agent.act_towards(&sb, goal_node)?;
+                    st.at_goal = false;
+                    st.action = Some(a);
+                }
+            }
             tm.plan_s += t0.elapsed().as_secs_f64();
             belief = Some(b);
             tm.steps += 1;
@@ -250,6 +308,7 @@ pub fn run(
             success_distance: 1.0,
         };
         out.push(EpisodeResult {
+            image_goal,
             start: [start.x, start.y],
             goal: [goal.x, goal.y],
             goal_node,

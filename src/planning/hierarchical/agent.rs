@@ -217,6 +217,21 @@ where
         }
     }
 
+    /// The lower level's action towards `location` itself (its expected
+    /// evidence as the preference), e.g. for the final approach once the
+    /// location posterior already puts the goal first.
+    pub fn act_towards(
+        &mut self,
+        belief: &M::Belief,
+        location: usize,
+    ) -> Result<(crate::planning::PolicyPosterior, M::Action)> {
+        let target = self.high.expected_evidence(location)?;
+        self.planner.evaluator.set_goal(&target)?;
+        let post = self.planner.plan(&self.low, belief, &self.policies)?;
+        let i = select_policy(&post.q_pi, self.planner.selection, &mut self.rng)?;
+        Ok((post, self.policies[i].first_action()))
+    }
+
     /// One perceive–plan–act step at the lower-level belief `belief` with the
     /// current evidence for the location model.
     pub fn step(

@@ -43,16 +43,17 @@ impl PoseGaussian {
         Ok(Self { mean, var })
     }
 
-    /// `KL[self ‖ goal]` for diagonal Gaussians, the heading difference taken
-    /// on the circle of period `theta_period` (the shortest way round).
-    pub fn kl_to(&self, goal: &PoseGaussian, theta_period: f64) -> f64 {
+    /// `KL[self ‖ goal]` for diagonal Gaussians, differences on periodic axes
+    /// (`periods[k] = Some(P)`, e.g. the wrapping pose-cell cube) taken the
+    /// shortest way round.
+    pub fn kl_to(&self, goal: &PoseGaussian, periods: [Option<f64>; 3]) -> f64 {
         (0..3)
             .map(|k| {
                 let mut d = self.mean[k] - goal.mean[k];
-                if k == 2 {
-                    d = d.rem_euclid(theta_period);
-                    if d > theta_period / 2.0 {
-                        d -= theta_period;
+                if let Some(p) = periods[k] {
+                    d = d.rem_euclid(p);
+                    if d > p / 2.0 {
+                        d -= p;
                     }
                 }
                 let (v, gv) = (self.var[k], goal.var[k]);
@@ -89,6 +90,9 @@ pub struct WithPose<M> {
     pub theta_cells: f64,
     /// Variance added per step on `(x, y, θ)` (cells²).
     pub process_var: [f64; 3],
+    /// Periods of the x and y axes (`Some(n)` for a wrapping pose-cell cube of
+    /// `n` cells; `None` by default); θ always wraps at `theta_cells`.
+    pub xy_periods: [Option<f64>; 2],
 }
 
 impl<M> WithPose<M> {
@@ -100,7 +104,13 @@ impl<M> WithPose<M> {
             cell_size,
             theta_cells,
             process_var,
+            xy_periods: [None, None],
         }
+    }
+
+    /// The periods of `(x, y, θ)`.
+    pub fn periods(&self) -> [Option<f64>; 3] {
+        [self.xy_periods[0], self.xy_periods[1], Some(self.theta_cells)]
     }
 
     /// One eq. 14 step of the pose belief under the twist `a = (v, ω)`.
@@ -248,6 +258,9 @@ pub struct PoseGoalEvaluator<V> {
     pub inner: V,
     /// Weight `w` of the pose term.
     pub pose_weight: f64,
+    /// Weight of the inner (state) ledger; at 0 the inner evaluator is not
+    /// called and only the pose term decides.
+    pub state_weight: f64,
     /// Variances of the preferred pose (cells²).
     pub goal_var: [f64; 3],
     /// The preferred pose mean, set by [`GoalConditioned::set_goal`].
@@ -264,6 +277,7 @@ impl<V> PoseGoalEvaluator<V> {
         Self {
             inner,
             pose_weight: 1.0,
+            state_weight: 1.0,
             goal_var: [v, v, 1e8],
             goal: None,
         }
@@ -285,7 +299,7 @@ impl<V> PoseGoalEvaluator<V> {
         let mut risk = 0.0;
         for a in policy.actions() {
             p = model.predict_pose(&p, a);
-            risk += p.kl_to(&goal, model.theta_cells);
+            risk += p.kl_to(&goal, model.periods());
         }
         risk
     }
@@ -325,12 +339,33 @@ where
                 reason: "must be finite and > 0".into(),
             });
         }
-        let e = self
-            .inner
-            .evaluate(&model.inner, &belief.state, policy, stream)?;
+        if !(self.state_weight.is_finite() && self.state_weight >= 0.0) {
+            return Err(Error::Config(format!(
+                "state weight {} must be finite and ≥ 0",
+                self.state_weight
+            )));
+        }
         let pose = self.pose_weight * self.pose_risk(model, &belief.pose, policy);
-        let mut out = Efe::from_terms(e.utility - pose, e.state_info_gain, e.novelty, e.ambiguity);
-        out.std_error = e.std_error;
+        if self.state_weight == 0.0 {
+            policy.actions().iter().try_for_each(check_twist)?;
+            return Ok(Efe::from_terms(-pose, 0.0, 0.0, 0.0));
+        }
+        let e = self.inner.evaluate(&model.inner, &belief.state, policy, stream)?;
+        let w = self.state_weight;
+        let mut out = Efe::from_terms(
+            w * e.utility - pose,
+            w * e.state_info_gain,
+            w * e.novelty,
+            w * e.ambiguity,
+        );
+        out.std_error = e.std_error.map(|mut se| {
+            se.total *= w;
+            se.utility *= w;
+            se.state_info_gain *= w;
+            se.risk *= w;
+            se.ambiguity *= w;
+            se
+        });
         Ok(out)
     }
 }
