@@ -38,6 +38,33 @@ pub struct TrainSsmArgs {
     /// Use the tiny test networks (4 conv layers of 4/8 filters, 32 hidden units).
     #[arg(long)]
     pub tiny: bool,
+    /// Encoder filters per layer, comma-separated (default Table 1's 32,32,64,64,128,128,
+    /// 256,256; strides alternate 2/1 starting with 2).
+    #[arg(long, value_delimiter = ',')]
+    pub filters: Option<Vec<usize>>,
+    /// Width of the posterior's fully connected layer (default Table 1's 512).
+    #[arg(long)]
+    pub hidden: Option<usize>,
+    /// LSTM cell size of the prior (default Table 1's 512).
+    #[arg(long)]
+    pub lstm: Option<usize>,
+    /// Pixel standard deviation σ of the Gaussian likelihood (default 0.1).
+    #[arg(long)]
+    pub obs_sigma: Option<f64>,
+    /// Held-out test sequences from another directory (a sequence or a directory of them);
+    /// then every sequence under `--data` is used for training.
+    #[arg(long)]
+    pub test: Option<PathBuf>,
+    /// Sequences held out for testing (the last ones by name) when there are several.
+    #[arg(long, default_value_t = 1)]
+    pub holdout: usize,
+    /// Checkpoint period (steps).
+    #[arg(long, default_value_t = 100)]
+    pub checkpoint_every: usize,
+    /// Also write a parameters-only bundle with the configuration embedded (the format of
+    /// the shipped models, `DeepSsm::save_bundle`).
+    #[arg(long)]
+    pub bundle: Option<PathBuf>,
     /// Image width the model expects (default: that of the data).
     #[arg(long)]
     pub width: Option<usize>,
@@ -71,10 +98,21 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     } else {
         SsmConfig::default()
     };
+    let strides = match &a.filters {
+        Some(f) => (0..f.len())
+            .map(|i| if i % 2 == 0 { 2 } else { 1 })
+            .collect(),
+        None => base.strides.clone(),
+    };
     let cfg = SsmConfig {
         width: a.width.unwrap_or(f0.width),
         height: a.height.unwrap_or(f0.height),
         state_dim: a.state_dim,
+        filters: a.filters.clone().unwrap_or_else(|| base.filters.clone()),
+        strides,
+        hidden: a.hidden.unwrap_or(base.hidden),
+        lstm: a.lstm.unwrap_or(base.lstm),
+        obs_sigma: a.obs_sigma.unwrap_or(base.obs_sigma),
         ..base
     };
     cfg.validate()?;
@@ -82,10 +120,26 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         .iter()
         .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
         .collect::<Result<Vec<_>>>()?;
-    let (train_set, test_set, split) = if seqs.len() > 1 {
-        let test = seqs.pop().expect("len > 1");
-        let s = format!("held out sequence {}", test.source);
-        (seqs, vec![test], s)
+    let (train_set, test_set, split) = if let Some(t) = &a.test {
+        let test = sequence_dirs(t)?
+            .iter()
+            .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
+            .collect::<Result<Vec<_>>>()?;
+        let names: Vec<&str> = test.iter().map(|s| s.source.as_str()).collect();
+        let s = format!("held out sequence(s) {}", names.join(", "));
+        (seqs, test, s)
+    } else if seqs.len() > 1 {
+        if a.holdout == 0 || a.holdout >= seqs.len() {
+            return Err(Error::Config(format!(
+                "--holdout {} must be between 1 and {} (the number of sequences − 1)",
+                a.holdout,
+                seqs.len() - 1
+            )));
+        }
+        let test = seqs.split_off(seqs.len() - a.holdout);
+        let names: Vec<&str> = test.iter().map(|s| s.source.as_str()).collect();
+        let s = format!("held out sequence(s) {}", names.join(", "));
+        (seqs, test, s)
     } else {
         let s = seqs.pop().expect("one sequence");
         let cut = s.frames.len() * 4 / 5;
@@ -118,7 +172,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         seed: a.seed,
         progress: a.progress,
         checkpoint: Some(a.out.clone()),
-        checkpoint_every: 100,
+        checkpoint_every: a.checkpoint_every.max(1),
     };
     let before = evaluate(&model, &test_set, &tc, a.seed ^ 0x5eed)?;
     let rep = train(&model, &train_set, &tc)?;
@@ -127,6 +181,9 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         return Err(Error::Numerical(
             "held-out free energy is not finite".into(),
         ));
+    }
+    if let Some(b) = &a.bundle {
+        model.save_bundle(b)?;
     }
     let fe = |e: &super::training::SsmEvaluation| {
         format!(
@@ -141,7 +198,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     Ok(format!(
         "trained SSM ({} parameters, {}x{} images, d = {}) for {} steps on {} sequence(s) at \
          {:.1} frames/s; final training loss {:.3}\n{split}\nheld-out before: {}\nheld-out after:  {}\n\
-         checkpoint: {}",
+         checkpoint: {}{}",
         model.store().num_params(),
         cfg.width,
         cfg.height,
@@ -152,6 +209,10 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         rep.final_loss,
         fe(&before),
         fe(&after),
-        a.out.display()
+        a.out.display(),
+        a.bundle
+            .as_ref()
+            .map(|b| format!("\nbundle: {}", b.display()))
+            .unwrap_or_default()
     ))
 }

@@ -21,11 +21,14 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+pub mod bundle;
 pub mod cli;
 mod config;
 mod image;
 mod model;
+pub mod places;
 pub mod planning;
+pub mod shipped;
 #[cfg(test)]
 mod tests;
 pub mod training;

@@ -108,20 +108,7 @@ impl DeepSsm {
         let o = self.images_tensor(&[obs])?;
         let _g = crate::generative::neural::ops::no_grad();
         let e = terr("SSM filter step");
-        let d = self.config().state_dim;
-        let (s, mem) = match prev {
-            Some(b) => (
-                vec_tensor(&b.mean, 1).map_err(&e)?,
-                Self::mem_of(&b.h, &b.c, 1).map_err(&e)?,
-            ),
-            None => (
-                Tensor::zeros((1, d), DType::F32, &Device::Cpu).map_err(&e)?,
-                self.zero_memory(1).map_err(&e)?,
-            ),
-        };
-        let a = self
-            .action_tensor(if prev.is_some() { action } else { &[0.0, 0.0] }, 1)
-            .map_err(&e)?;
+        let (s, a, mem) = self.filter_inputs(prev, action).map_err(&e)?;
         let (p, m) = self.transition(&s, &a, &mem).map_err(&e)?;
         let q = self
             .posterior(&self.encode(&o).map_err(&e)?, &s, &a)
@@ -147,6 +134,51 @@ impl DeepSsm {
                 accuracy: -nll,
             },
         ))
+    }
+
+    /// The posterior alone, `q(s_t | μ_{t−1}, a_{t−1}, o_t)`, without the free-energy ledger
+    /// (no decoding: the fast path for perception loops). Same belief as [`Self::filter`].
+    ///
+    /// # Errors
+    /// As [`Self::filter`].
+    pub fn filter_posterior(
+        &self,
+        prev: Option<&SsmBelief>,
+        action: &[f64; 2],
+        obs: &SsmImage,
+    ) -> Result<SsmBelief> {
+        check_twist(action)?;
+        let o = self.images_tensor(&[obs])?;
+        let _g = crate::generative::neural::ops::no_grad();
+        let e = terr("SSM filter step");
+        let (s, a, mem) = self.filter_inputs(prev, action).map_err(&e)?;
+        let (_, m) = self.transition(&s, &a, &mem).map_err(&e)?;
+        let q = self
+            .posterior(&self.encode(&o).map_err(&e)?, &s, &a)
+            .map_err(&e)?;
+        Ok(SsmBelief {
+            mean: row(&q.mean),
+            log_var: row(&q.log_var),
+            h: row(&m.h),
+            c: row(&m.c),
+        })
+    }
+
+    fn filter_inputs(
+        &self,
+        prev: Option<&SsmBelief>,
+        action: &[f64; 2],
+    ) -> candle_core::Result<(Tensor, Tensor, LstmState)> {
+        let d = self.config().state_dim;
+        let (s, mem) = match prev {
+            Some(b) => (vec_tensor(&b.mean, 1)?, Self::mem_of(&b.h, &b.c, 1)?),
+            None => (
+                Tensor::zeros((1, d), DType::F32, &Device::Cpu)?,
+                self.zero_memory(1)?,
+            ),
+        };
+        let a = self.action_tensor(if prev.is_some() { action } else { &[0.0, 0.0] }, 1)?;
+        Ok((s, a, mem))
     }
 
     /// Decodes a batch of latent vectors (each of length `d`) to mean images.

@@ -1,0 +1,195 @@
+//! A self-describing, parameters-only file format for a trained deep state-space model:
+//! one safetensors file holding every parameter as `param/<name>` (f32) and the
+//! [`SsmConfig`] as JSON bytes in the `u8` tensor `meta/ssm_config`. Unlike a training
+//! checkpoint ([`DeepSsm::save`]) it carries no optimiser moments (a third of the size) and
+//! needs no sidecar, so it can be embedded in the binary with `include_bytes!`
+//! ([`super::shipped`]).
+
+use super::{DeepSsm, SsmConfig};
+use crate::generative::neural::train::{AdamW, AdamWConfig};
+use crate::{Error, Result};
+use candle_core::{DType, Device, Tensor};
+use std::collections::HashMap;
+use std::path::Path;
+
+/// Name of the tensor holding the configuration JSON.
+pub const CONFIG_TENSOR: &str = "meta/ssm_config";
+
+fn perr(source: &str, message: impl Into<String>) -> Error {
+    Error::Parse {
+        source_name: source.to_string(),
+        message: message.into(),
+    }
+}
+
+impl DeepSsm {
+    /// Writes the parameters and the configuration to one safetensors file (atomically:
+    /// temporary file in the same directory, then rename).
+    ///
+    /// # Errors
+    /// Serialisation or I/O failures ([`Error::Io`] naming the path).
+    pub fn save_bundle(&self, path: &Path) -> Result<()> {
+        let json = serde_json::to_vec(self.config())
+            .map_err(|e| Error::Config(format!("serialising SSM config: {e}")))?;
+        let conv = |e: candle_core::Error| perr(&path.display().to_string(), e.to_string());
+        let mut map: HashMap<String, Tensor> = HashMap::new();
+        for (name, var) in self.store().named_vars() {
+            map.insert(format!("param/{name}"), var.as_tensor().detach());
+        }
+        let n = json.len();
+        map.insert(
+            CONFIG_TENSOR.into(),
+            Tensor::from_vec(json, n, &Device::Cpu).map_err(conv)?,
+        );
+        let file = path
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "ssm".into());
+        let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
+        candle_core::safetensors::save(&map, &tmp).map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            Error::io(&tmp, std::io::Error::other(e.to_string()))
+        })?;
+        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    }
+
+    /// Reads a bundle written by [`Self::save_bundle`] from memory. `expected`, when given,
+    /// must equal the embedded configuration; `source` names the bytes in errors.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] for bytes that are not a safetensors file, a missing or malformed
+    /// configuration, a missing, extra or mis-shaped parameter tensor; [`Error::Config`] for
+    /// an embedded configuration that is invalid or differs from `expected`;
+    /// [`Error::Numerical`] for non-finite weights.
+    pub fn from_bytes_named(
+        bytes: &[u8],
+        expected: Option<&SsmConfig>,
+        source: &str,
+    ) -> Result<Self> {
+        let map = candle_core::safetensors::load_buffer(bytes, &Device::Cpu)
+            .map_err(|e| perr(source, format!("not a safetensors SSM bundle: {e}")))?;
+        let cfg_t = map
+            .get(CONFIG_TENSOR)
+            .ok_or_else(|| perr(source, format!("missing tensor {CONFIG_TENSOR}")))?;
+        let json = cfg_t
+            .to_dtype(DType::U8)
+            .and_then(|t| t.flatten_all()?.to_vec1::<u8>())
+            .map_err(|e| perr(source, format!("{CONFIG_TENSOR}: {e}")))?;
+        let cfg: SsmConfig = serde_json::from_slice(&json)
+            .map_err(|e| perr(source, format!("{CONFIG_TENSOR} is not an SSM config: {e}")))?;
+        if let Some(exp) = expected {
+            if exp != &cfg {
+                return Err(Error::Config(format!(
+                    "{source} was written for another SSM configuration ({cfg:?}), expected \
+                     {exp:?}"
+                )));
+            }
+        }
+        let model = Self::new(cfg, 0)?;
+        let vars = model.store().named_vars();
+        let n_params = map.keys().filter(|k| k.starts_with("param/")).count();
+        if n_params != vars.len() {
+            return Err(perr(
+                source,
+                format!(
+                    "{n_params} parameter tensors, the configuration has {}",
+                    vars.len()
+                ),
+            ));
+        }
+        for (name, var) in &vars {
+            let key = format!("param/{name}");
+            let t = map
+                .get(&key)
+                .ok_or_else(|| perr(source, format!("missing tensor {key}")))?;
+            if t.shape() != var.shape() {
+                return Err(perr(
+                    source,
+                    format!(
+                        "tensor {key} has shape {:?}, expected {:?}",
+                        t.dims(),
+                        var.dims()
+                    ),
+                ));
+            }
+            let t = t
+                .to_dtype(var.dtype())
+                .map_err(|e| perr(source, format!("{key}: {e}")))?;
+            var.set(&t)
+                .map_err(|e| perr(source, format!("{key}: {e}")))?;
+        }
+        model.check_weights()?;
+        Ok(model)
+    }
+
+    /// [`Self::from_bytes_named`] with the source named `"SSM bundle"`.
+    ///
+    /// # Errors
+    /// As [`Self::from_bytes_named`].
+    pub fn from_bytes(bytes: &[u8], expected: Option<&SsmConfig>) -> Result<Self> {
+        Self::from_bytes_named(bytes, expected, "SSM bundle")
+    }
+
+    /// Reads a bundle file ([`Self::save_bundle`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`] when the file cannot be read, otherwise as [`Self::from_bytes_named`].
+    pub fn load_bundle(path: &Path, expected: Option<&SsmConfig>) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::from_bytes_named(&bytes, expected, &path.display().to_string())
+    }
+
+    /// A fresh optimiser over this model's parameters (for fine-tuning a loaded bundle).
+    pub fn optimizer(&self, cfg: AdamWConfig) -> AdamW {
+        AdamW::new(self.store().named_vars(), cfg)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generative::neural::ssm::SsmImage;
+
+    #[test]
+    fn bundle_round_trips_and_rejects_bad_bytes() {
+        let m = DeepSsm::new(SsmConfig::tiny(), 3).unwrap();
+        let tmp = tempfile::tempdir().unwrap();
+        let p = tmp.path().join("m.safetensors");
+        m.save_bundle(&p).unwrap();
+        let bytes = std::fs::read(&p).unwrap();
+        let back = DeepSsm::from_bytes(&bytes, Some(&SsmConfig::tiny())).unwrap();
+        let img = SsmImage::new(3, 16, 20, vec![0.3; 3 * 16 * 20]).unwrap();
+        let (a, _) = m.filter(None, &[0.0, 0.0], &img).unwrap();
+        let (b, _) = back.filter(None, &[0.0, 0.0], &img).unwrap();
+        assert_eq!(a, b);
+        // Another expected configuration: a typed configuration error.
+        let other = SsmConfig {
+            state_dim: 5,
+            ..SsmConfig::tiny()
+        };
+        assert!(matches!(
+            DeepSsm::from_bytes(&bytes, Some(&other)),
+            Err(Error::Config(_))
+        ));
+        // Corrupt and truncated bytes: parse errors, no panic.
+        assert!(matches!(
+            DeepSsm::from_bytes(&bytes[..bytes.len() / 2], None),
+            Err(Error::Parse { .. })
+        ));
+        assert!(matches!(
+            DeepSsm::from_bytes(b"not a model", None),
+            Err(Error::Parse { .. })
+        ));
+        // A training checkpoint (no embedded config) is not a bundle.
+        let ck = tmp.path().join("ck.safetensors");
+        m.save_params(&ck).unwrap();
+        assert!(matches!(
+            DeepSsm::load_bundle(&ck, None),
+            Err(Error::Parse { .. })
+        ));
+        assert!(matches!(
+            DeepSsm::load_bundle(&tmp.path().join("missing"), None),
+            Err(Error::Io { .. })
+        ));
+    }
+}
