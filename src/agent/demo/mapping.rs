@@ -89,6 +89,16 @@ pub fn pose_cell_config() -> PoseCellConfig {
     }
 }
 
+/// The view memory of the demo: OpenRatSLAM's constants with a stricter
+/// match threshold (cosine 0.015 instead of 0.04) — the racks alias, and a
+/// loose view match injects energy at the wrong place.
+pub fn view_config() -> ViewConfig {
+    ViewConfig {
+        match_threshold: 0.015,
+        ..ViewConfig::default()
+    }
+}
+
 /// The experience-map configuration of a variant: paper 003 §5.2 thresholds
 /// (δ_s = 0.04, δ_p = 6 cells); the latent-only ablation ignores the pose.
 pub fn experience_config(v: Variant) -> ExperienceConfig {
@@ -101,7 +111,7 @@ pub fn experience_config(v: Variant) -> ExperienceConfig {
 
 /// Builds the map of `variant` from the recording.
 pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
-    let views = (variant == Variant::Full).then(ViewConfig::default);
+    let views = (variant == Variant::Full).then(view_config);
     let mut integ = PathIntegrator::new(pose_cell_config(), views, dt)?;
     let mut map = ExperienceMap::new(experience_config(variant))?;
     let mut node_truth = Vec::new();

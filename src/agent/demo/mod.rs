@@ -28,7 +28,7 @@ pub mod report;
 mod tests;
 
 use crate::generative::location::{ExperienceMap, LocationModel};
-use crate::generative::neural::ssm::{DeepSsm, SsmConfig};
+use crate::generative::neural::ssm::DeepSsm;
 use crate::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
 use crate::{Error, Result};
 use mapping::{MapRun, MapStats, Variant};
@@ -63,6 +63,14 @@ pub struct DemoArgs {
     /// Step limit per goal episode.
     #[arg(long, default_value_t = 300)]
     pub max_steps: usize,
+    /// Weight of G_low's latent-state term against its pose term (eq. 12);
+    /// 0 plans on the pose alone. An untrained model always uses 0.
+    #[arg(long, default_value_t = 1.0)]
+    pub state_weight: f64,
+    /// Which map (and path integrator) navigation runs on: `full` or
+    /// `odometry` (the no-view-injection ablation).
+    #[arg(long, default_value = "full")]
+    pub nav_map: String,
 }
 
 impl Default for DemoArgs {
@@ -75,6 +83,8 @@ impl Default for DemoArgs {
             seed: 1,
             model: None,
             max_steps: 300,
+            state_weight: 1.0,
+            nav_map: "full".into(),
         }
     }
 }
@@ -82,6 +92,9 @@ impl Default for DemoArgs {
 /// Where the state-space model came from.
 #[derive(Debug, Clone)]
 pub enum ModelSource {
+    /// The pre-trained warehouse model embedded in the crate
+    /// ([`shipped::warehouse`](crate::generative::neural::ssm::shipped::warehouse)).
+    Shipped,
     /// A checkpoint file.
     File(PathBuf),
     /// Freshly initialised weights (no training): a random-projection encoder.
@@ -108,8 +121,8 @@ pub fn load_model(args: &DemoArgs) -> Result<(DeepSsm, ModelSource)> {
     match &args.model {
         Some(p) => Ok((DeepSsm::load(p)?, ModelSource::File(p.clone()))),
         None => Ok((
-            DeepSsm::new(SsmConfig::default(), args.seed)?,
-            ModelSource::Untrained(args.seed),
+            crate::generative::neural::ssm::shipped::warehouse()?,
+            ModelSource::Shipped,
         )),
     }
 }
@@ -119,7 +132,13 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     let t_all = Instant::now();
     let dt = 0.2;
     let scene = scenes::warehouse();
-    let renderer = Renderer::new(&scene, CameraConfig::default())?;
+    // the camera the model sees: its own image size, Habitat's 90° HFOV at 0.88 m
+    let camera = CameraConfig {
+        width: model.config().width,
+        height: model.config().height,
+        ..CameraConfig::default()
+    };
+    let renderer = Renderer::new(&scene, camera)?;
     let robot = drive::robot_config();
     let grid = OccupancyGrid::from_scene(&scene, 0.05, robot.radius)?;
     std::fs::create_dir_all(&args.out).map_err(|e| Error::io(&args.out, e))?;
@@ -148,10 +167,23 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         seed: args.seed,
         state_weight: match source {
             ModelSource::Untrained(_) => 0.0,
-            ModelSource::File(_) => 1.0,
+            ModelSource::File(_) | ModelSource::Shipped => args.state_weight,
         },
     };
-    let (episodes, nav_t) = navigate::run(&scene, &renderer, &grid, model, &rec, &runs[0], &nav)?;
+    let nav_run = match args.nav_map.as_str() {
+        "full" => 0,
+        "odometry" => 1,
+        other => {
+            return Err(Error::InvalidValue {
+                what: "--nav-map".into(),
+                index: String::new(),
+                value: other.into(),
+                reason: "must be full or odometry".into(),
+            });
+        }
+    };
+    let (episodes, nav_t) =
+        navigate::run(&scene, &renderer, &grid, model, &rec, &runs[nav_run], &nav)?;
     let total_s = t_all.elapsed().as_secs_f64();
     // figures
     let t0 = Instant::now();
@@ -169,7 +201,7 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
             name,
         )?;
     }
-    let (pts, links) = report::aligned_map(&runs[0])?;
+    let (pts, links) = report::aligned_map(&runs[nav_run])?;
     let show: Vec<&EpisodeResult> = episodes
         .iter()
         .filter(|e| !e.image_goal)
@@ -237,19 +269,22 @@ fn markdown(
     let _ = writeln!(s, "# Hierarchical active inference in the warehouse (paper 003)\n");
     let _ = writeln!(
         s,
-        "Command: `actinf demo --frames {} --episodes {} --location-episodes {} --seed {}{}` ({} frames at 200 ms = {:.1} min of driving).\n",
+        "Command: `actinf demo --frames {} --episodes {} --location-episodes {} --seed {} --state-weight {} --nav-map {}{}` ({} frames at 200 ms = {:.1} min of driving).\n",
         args.frames,
         args.episodes,
         args.location_episodes,
         args.seed,
+        args.state_weight,
+        args.nav_map,
         args.model.as_ref().map(|p| format!(" --model {}", p.display())).unwrap_or_default(),
         args.frames,
         args.frames as f64 * 0.2 / 60.0
     );
     let model = match source {
+        ModelSource::Shipped => "the pre-trained warehouse model embedded in the crate (`shipped::warehouse()`, 64×48 px, d = 32; trained by `actinf train ssm`, commands in README.md)".to_string(),
         ModelSource::File(p) => format!("checkpoint `{}`", p.display()),
         ModelSource::Untrained(seed) => format!(
-            "**untrained** Table-1 networks (seed {seed}): the latent state is a random projection of the image, not a learned place code"
+            "**untrained** networks (seed {seed}): the latent state is a random projection of the image, not a learned place code, so G_low plans on the pose term alone"
         ),
     };
     let _ = writeln!(s, "State-space model: {model}.\n");
@@ -282,7 +317,7 @@ fn markdown(
         "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
         runs[0].stats.view_bytes as f64 / 1024.0
     );
-    let _ = writeln!(s, "## Navigation (full model's map)\n");
+    let _ = writeln!(s, "## Navigation (on the `{}` map)\n", args.nav_map);
     let _ = writeln!(
         s,
         "| goals | episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal node created within 1 m of the goal | mean steps | high-level steps | re-plans |\n|---|---|---|---|---|---|---|---|---|---|"

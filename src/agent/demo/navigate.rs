@@ -64,6 +64,8 @@ pub struct EpisodeResult {
     pub high_level_steps: usize,
     /// Route re-plans.
     pub replans: usize,
+    /// Collisions (bump-sensor events, each followed by a 2-step back-off reflex).
+    pub bumps: usize,
     /// Habitat metrics (success within 1 m on STOP, SPL, …).
     pub metrics: NavMetrics,
     /// True trajectory (m).
@@ -226,6 +228,8 @@ pub fn run(
         let (mut called_stop, mut steps, mut hl, mut replans) = (false, 0, 0, 0);
         let mut first_route = Vec::new();
         let mut approach = 0usize;
+        let mut backoff = 0usize;
+        let mut bumps = 0usize;
         let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
         let periods = agent.low().periods();
         while steps < s.max_steps {
@@ -286,7 +290,12 @@ pub fn run(
                 action = [0.0, 0.0];
                 break;
             }
-            let a = st.action.expect("an action away from the goal");
+            let mut a = st.action.expect("an action away from the goal");
+            if backoff > 0 {
+                // bump reflex (outside G_low): back off after a collision
+                backoff -= 1;
+                a = [-0.15, 0.0];
+            }
             let tw = Twist {
                 v: a[0],
                 omega: a[1],
@@ -296,6 +305,10 @@ pub fn run(
             pose = m.pose;
             odo = GPose::new(m.odometry.x, m.odometry.y, m.odometry.theta);
             action = a;
+            if m.collided && backoff == 0 {
+                backoff = 2;
+                bumps += 1;
+            }
             positions.push(pose.position());
             steps += 1;
         }
@@ -316,6 +329,7 @@ pub fn run(
             steps,
             high_level_steps: hl,
             replans,
+            bumps,
             metrics: nav_metrics(&log)?,
             trajectory: positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
             first_route,
