@@ -79,7 +79,7 @@ pub struct WaypointExperts {
 }
 
 /// Linear speed of the drive (m/s).
-pub const SPEED: f64 = 0.25;
+pub const SPEED: f64 = 0.5;
 
 /// The twist towards lower geodesic distance on `field`; `None` within 0.5 m.
 pub fn pursue(field: &GeodesicField, pose: &Pose2, dt: f64) -> Option<Twist> {
@@ -98,11 +98,19 @@ pub fn pursue(field: &GeodesicField, pose: &Pose2, dt: f64) -> Option<Twist> {
         }
     }
     let Some((_, phi)) = best else {
-        return Some(Twist { v: 0.0, omega: 1.0, dt });
+        return Some(Twist {
+            v: 0.0,
+            omega: 1.0,
+            dt,
+        });
     };
     let e = crate::world::geometry::wrap_angle(phi - pose.theta);
     let omega = (2.0 * e).clamp(-1.0, 1.0);
-    let v = if e.abs() < 60f64.to_radians() { SPEED * e.cos() } else { 0.0 };
+    let v = if e.abs() < 60f64.to_radians() {
+        SPEED * e.cos()
+    } else {
+        0.0
+    };
     Some(Twist { v, omega, dt })
 }
 

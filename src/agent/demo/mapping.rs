@@ -2,10 +2,12 @@
 //! ablations), with the map-quality metrics of the report.
 
 use super::drive::Recording;
-use crate::generative::location::{ExperienceConfig, ExperienceMap, LocationModel, align_similarity};
+use crate::Result;
+use crate::generative::location::{
+    ExperienceConfig, ExperienceMap, LocationModel, align_similarity,
+};
 use crate::generative::pose::{PoseCellConfig, ViewConfig};
 use crate::planning::hierarchical::PathIntegrator;
-use crate::Result;
 use serde::Serialize;
 use std::time::Instant;
 

@@ -48,7 +48,7 @@ pub struct DemoArgs {
     pub episodes: usize,
     /// Further episodes with the goal location given instead of an image
     /// (paper 003 §5.3.3's setting; separates navigation from recognition).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 5)]
     pub location_episodes: usize,
     /// Report directory.
     #[arg(long, default_value = "target/actinf-demo")]
@@ -61,7 +61,7 @@ pub struct DemoArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Step limit per goal episode.
-    #[arg(long, default_value_t = 300)]
+    #[arg(long, default_value_t = 250)]
     pub max_steps: usize,
     /// Weight of G_low's latent-state term against its pose term (eq. 12);
     /// 0 plans on the pose alone. An untrained model always uses 0.
@@ -78,11 +78,11 @@ impl Default for DemoArgs {
         Self {
             frames: 9000,
             episodes: 20,
-            location_episodes: 10,
+            location_episodes: 5,
             out: PathBuf::from("target/actinf-demo"),
             seed: 1,
             model: None,
-            max_steps: 300,
+            max_steps: 250,
             state_weight: 1.0,
             nav_map: "full".into(),
         }
@@ -145,7 +145,16 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     let t0 = Instant::now();
     let experts = drive::WaypointExperts::new(&scene, &grid, robot)?;
     let setup_s = t0.elapsed().as_secs_f64();
-    let rec = drive::record(&scene, &renderer, &experts, &model, args.frames, dt, args.seed, 32)?;
+    let rec = drive::record(
+        &scene,
+        &renderer,
+        &experts,
+        &model,
+        args.frames,
+        dt,
+        args.seed,
+        32,
+    )?;
     let runs: Vec<MapRun> = [Variant::Full, Variant::OdometryOnly, Variant::LatentOnly]
         .iter()
         .map(|v| mapping::build(&rec, *v, dt))
@@ -155,15 +164,17 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     runs[0].map.save(&map_path)?;
     let back = ExperienceMap::load(&map_path)?;
     if back.len() != runs[0].map.len() || back.link_count() != runs[0].map.link_count() {
-        return Err(Error::Numerical("saved map does not reload identically".into()));
+        return Err(Error::Numerical(
+            "saved map does not reload identically".into(),
+        ));
     }
     let nav = NavSettings {
         episodes: args.episodes,
         location_episodes: args.location_episodes,
         max_steps: args.max_steps,
         dt,
-        samples: 8,
-        horizon: 10,
+        samples: 6,
+        horizon: 8,
         seed: args.seed,
         state_weight: match source {
             ModelSource::Untrained(_) => 0.0,
@@ -188,14 +199,32 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     // figures
     let t0 = Instant::now();
     let truth = report::truth_line(&rec.true_poses);
-    for (run, name) in runs.iter().zip(["map_full", "map_odometry_only", "map_latent_only"]) {
+    for (run, name) in runs
+        .iter()
+        .zip(["map_full", "map_odometry_only", "map_latent_only"])
+    {
         let (pts, links) = report::aligned_map(run)?;
         report::figure(
             &scene,
             &[
-                report::Layer { lines: vec![truth.clone()], dots: &[], color: [150, 150, 150], width: 0.03 },
-                report::Layer { lines: links, dots: &[], color: [30, 90, 200], width: 0.04 },
-                report::Layer { lines: vec![], dots: &pts, color: [20, 60, 160], width: 0.06 },
+                report::Layer {
+                    lines: vec![truth.clone()],
+                    dots: &[],
+                    color: [150, 150, 150],
+                    width: 0.03,
+                },
+                report::Layer {
+                    lines: links,
+                    dots: &[],
+                    color: [30, 90, 200],
+                    width: 0.04,
+                },
+                report::Layer {
+                    lines: vec![],
+                    dots: &pts,
+                    color: [20, 60, 160],
+                    width: 0.06,
+                },
             ],
             &args.out,
             name,
@@ -206,19 +235,47 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         .iter()
         .filter(|e| !e.image_goal)
         .take(3)
-        .chain(episodes.iter().filter(|e| e.image_goal).take(3 - episodes.iter().filter(|e| !e.image_goal).count().min(3)))
+        .chain(
+            episodes
+                .iter()
+                .filter(|e| e.image_goal)
+                .take(3 - episodes.iter().filter(|e| !e.image_goal).count().min(3)),
+        )
         .collect();
-    let mut layers = vec![
-        report::Layer { lines: links, dots: &[], color: [150, 170, 220], width: 0.03 },
-    ];
+    let mut layers = vec![report::Layer {
+        lines: links,
+        dots: &[],
+        color: [150, 170, 220],
+        width: 0.03,
+    }];
     let goals: Vec<[f64; 2]> = show.iter().map(|e| e.goal).collect();
     let starts: Vec<[f64; 2]> = show.iter().map(|e| e.start).collect();
     for e in &show {
-        layers.push(report::Layer { lines: vec![report::route_line(&pts, e)], dots: &[], color: [20, 160, 60], width: 0.08 });
-        layers.push(report::Layer { lines: vec![e.trajectory.clone()], dots: &[], color: [210, 30, 30], width: 0.04 });
+        layers.push(report::Layer {
+            lines: vec![report::route_line(&pts, e)],
+            dots: &[],
+            color: [20, 160, 60],
+            width: 0.08,
+        });
+        layers.push(report::Layer {
+            lines: vec![e.trajectory.clone()],
+            dots: &[],
+            color: [210, 30, 30],
+            width: 0.04,
+        });
     }
-    layers.push(report::Layer { lines: vec![], dots: &goals, color: [20, 160, 60], width: 0.18 });
-    layers.push(report::Layer { lines: vec![], dots: &starts, color: [20, 60, 200], width: 0.15 });
+    layers.push(report::Layer {
+        lines: vec![],
+        dots: &goals,
+        color: [20, 160, 60],
+        width: 0.18,
+    });
+    layers.push(report::Layer {
+        lines: vec![],
+        dots: &starts,
+        color: [20, 60, 200],
+        width: 0.15,
+    });
     report::figure(&scene, &layers, &args.out, "navigation")?;
     let fig_s = t0.elapsed().as_secs_f64();
     let timing = Timing {
@@ -266,7 +323,10 @@ fn markdown(
     t: &Timing,
 ) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "# Hierarchical active inference in the warehouse (paper 003)\n");
+    let _ = writeln!(
+        s,
+        "# Hierarchical active inference in the warehouse (paper 003)\n"
+    );
     let _ = writeln!(
         s,
         "Command: `actinf demo --frames {} --episodes {} --location-episodes {} --seed {} --state-weight {} --nav-map {}{}` ({} frames at 200 ms = {:.1} min of driving).\n",
@@ -276,7 +336,10 @@ fn markdown(
         args.seed,
         args.state_weight,
         args.nav_map,
-        args.model.as_ref().map(|p| format!(" --model {}", p.display())).unwrap_or_default(),
+        args.model
+            .as_ref()
+            .map(|p| format!(" --model {}", p.display()))
+            .unwrap_or_default(),
         args.frames,
         args.frames as f64 * 0.2 / 60.0
     );
@@ -346,35 +409,101 @@ fn markdown(
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (7 twist policies: straight on, or turning on the spot left/right for ¼, ½, ¾ of the horizon and then straight; horizon {}; 8 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). It stops when its location posterior puts the goal node first and its decoded pose is within one cell (0.35 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most.\n",
-        10, args.max_steps
+        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (7 twist policies: straight on, or turning on the spot left/right for ¼, ½, ¾ of the horizon and then straight; horizon {}; 6 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). It stops when its location posterior puts the goal node first and its decoded pose is within one cell (0.35 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most.\n",
+        8, args.max_steps
     );
-    let _ = writeln!(s, "| # | goal | start | goal position | goal node error (m) | steps | final distance (m) | success | SPL |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        s,
+        "| # | goal | start | goal position | goal node error (m) | steps | final distance (m) | success | SPL |\n|---|---|---|---|---|---|---|---|---|"
+    );
     for (i, e) in eps.iter().enumerate() {
         let _ = writeln!(
             s,
             "| {} | {} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.2} | {} | {:.2} | {} | {:.2} |",
-            i, if e.image_goal { "image" } else { "location" }, e.start[0], e.start[1], e.goal[0], e.goal[1], e.goal_node_error, e.steps,
-            e.metrics.distance_to_goal, e.metrics.success, e.metrics.spl
+            i,
+            if e.image_goal { "image" } else { "location" },
+            e.start[0],
+            e.start[1],
+            e.goal[0],
+            e.goal[1],
+            e.goal_node_error,
+            e.steps,
+            e.metrics.distance_to_goal,
+            e.metrics.success,
+            e.metrics.spl
         );
     }
     let _ = writeln!(s, "\n## Timings\n");
     let f = t.frames.max(1) as f64;
     let ns = nav.steps.max(1) as f64;
-    let _ = writeln!(s, "| component | total (s) | per frame/step (ms) |\n|---|---|---|");
-    let _ = writeln!(s, "| set-up (scene, geodesic fields) | {:.2} | |", t.setup_s);
-    let _ = writeln!(s, "| drive: rendering | {:.2} | {:.2} |", t.render_s, 1e3 * t.render_s / f);
-    let _ = writeln!(s, "| drive: state-space model (batched encoder, posterior, prior memory) | {:.2} | {:.2} |", t.ssm_s, 1e3 * t.ssm_s / f);
-    let _ = writeln!(s, "| drive: expert and robot | {:.2} | {:.2} |", t.drive_s, 1e3 * t.drive_s / f);
+    let _ = writeln!(
+        s,
+        "| component | total (s) | per frame/step (ms) |\n|---|---|---|"
+    );
+    let _ = writeln!(
+        s,
+        "| set-up (scene, geodesic fields) | {:.2} | |",
+        t.setup_s
+    );
+    let _ = writeln!(
+        s,
+        "| drive: rendering | {:.2} | {:.2} |",
+        t.render_s,
+        1e3 * t.render_s / f
+    );
+    let _ = writeln!(
+        s,
+        "| drive: state-space model (batched encoder, posterior, prior memory) | {:.2} | {:.2} |",
+        t.ssm_s,
+        1e3 * t.ssm_s / f
+    );
+    let _ = writeln!(
+        s,
+        "| drive: expert and robot | {:.2} | {:.2} |",
+        t.drive_s,
+        1e3 * t.drive_s / f
+    );
     for r in runs {
-        let _ = writeln!(s, "| map ({}): pose cells + views | {:.2} | {:.2} |", r.stats.variant.label(), r.stats.pose_s, 1e3 * r.stats.pose_s / f);
-        let _ = writeln!(s, "| map ({}): experience map | {:.2} | {:.2} |", r.stats.variant.label(), r.stats.map_s, 1e3 * r.stats.map_s / f);
+        let _ = writeln!(
+            s,
+            "| map ({}): pose cells + views | {:.2} | {:.2} |",
+            r.stats.variant.label(),
+            r.stats.pose_s,
+            1e3 * r.stats.pose_s / f
+        );
+        let _ = writeln!(
+            s,
+            "| map ({}): experience map | {:.2} | {:.2} |",
+            r.stats.variant.label(),
+            r.stats.map_s,
+            1e3 * r.stats.map_s / f
+        );
     }
     let _ = writeln!(s, "| navigation: goal recognition | {:.2} | |", nav.goal_s);
-    let _ = writeln!(s, "| navigation: rendering | {:.2} | {:.2} |", nav.render_s, 1e3 * nav.render_s / ns);
-    let _ = writeln!(s, "| navigation: state-space model | {:.2} | {:.2} |", nav.ssm_s, 1e3 * nav.ssm_s / ns);
-    let _ = writeln!(s, "| navigation: pose cells + views | {:.2} | {:.2} |", nav.pose_s, 1e3 * nav.pose_s / ns);
-    let _ = writeln!(s, "| navigation: localise + G_high route + G_low | {:.2} | {:.2} |", nav.plan_s, 1e3 * nav.plan_s / ns);
+    let _ = writeln!(
+        s,
+        "| navigation: rendering | {:.2} | {:.2} |",
+        nav.render_s,
+        1e3 * nav.render_s / ns
+    );
+    let _ = writeln!(
+        s,
+        "| navigation: state-space model | {:.2} | {:.2} |",
+        nav.ssm_s,
+        1e3 * nav.ssm_s / ns
+    );
+    let _ = writeln!(
+        s,
+        "| navigation: pose cells + views | {:.2} | {:.2} |",
+        nav.pose_s,
+        1e3 * nav.pose_s / ns
+    );
+    let _ = writeln!(
+        s,
+        "| navigation: localise + G_high route + G_low | {:.2} | {:.2} |",
+        nav.plan_s,
+        1e3 * nav.plan_s / ns
+    );
     let _ = writeln!(s, "| figures | {:.2} | |", t.fig_s);
     let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
     let _ = writeln!(
@@ -407,5 +536,8 @@ pub fn run(args: &DemoArgs) -> Result<String> {
 }
 
 fn display(p: &Path) -> String {
-    std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf()).display().to_string()
+    std::fs::canonicalize(p)
+        .unwrap_or_else(|_| p.to_path_buf())
+        .display()
+        .to_string()
 }

@@ -7,12 +7,12 @@ use crate::generative::location::{ExperienceMap, LocationModel};
 use crate::generative::neural::ssm::DeepSsm;
 use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
 use crate::generative::pose::{Pose2 as GPose, cosine_distance};
+use crate::planning::Planner;
 use crate::planning::hierarchical::{
     HierarchicalAgent, NavigatorConfig, PathIntegrator, PoseGaussian, PoseGoalEvaluator,
     StatePoseBelief, WithPose,
 };
 use crate::planning::policies::ActionPlan;
-use crate::planning::Planner;
 use crate::world::fmm::FmmOrder;
 use crate::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
 use crate::world::robot::{self, Command, Twist};
@@ -97,7 +97,7 @@ pub struct NavTimings {
 /// the spot left or right for ¼, ½ or ¾ of the horizon before going straight
 /// (turn-then-go sequences let `G_low` see what a turn is for).
 pub fn policies(horizon: usize) -> Result<Vec<ActionPlan<[f64; 2]>>> {
-    let (go, left, right) = ([0.25, 0.0], [0.0, 1.5], [0.0, -1.5]);
+    let (go, left, right) = ([super::drive::SPEED, 0.0], [0.0, 1.5], [0.0, -1.5]);
     let mut out = vec![ActionPlan::repeat(go, horizon)?];
     for turn in [left, right] {
         for k in [horizon / 4, horizon / 2, 3 * horizon / 4] {
@@ -157,7 +157,13 @@ pub fn run(
     }
     let robot = robot_config();
     let pc = pose_cell_config();
-    let mut low = WithPose::new(model, s.dt, pc.cell_size, pc.dims[2] as f64, [0.02, 0.02, 0.05]);
+    let mut low = WithPose::new(
+        model,
+        s.dt,
+        pc.cell_size,
+        pc.dims[2] as f64,
+        [0.02, 0.02, 0.05],
+    );
     low.xy_periods = [Some(pc.dims[0] as f64), Some(pc.dims[1] as f64)];
     let var = node_state_variance(&map)?;
     let d = var.len();
@@ -175,7 +181,8 @@ pub fn run(
         seed: s.seed,
         ..NavigatorConfig::default()
     };
-    let mut agent = HierarchicalAgent::new(low, map, Planner::new(eval), policies(s.horizon)?, nav_cfg)?;
+    let mut agent =
+        HierarchicalAgent::new(low, map, Planner::new(eval), policies(s.horizon)?, nav_cfg)?;
     let mut integ: PathIntegrator = built.integrator.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ 0x6e61_7669);
     let mut pose = rec.end_pose;
@@ -317,7 +324,11 @@ pub fn run(
             positions: positions.clone(),
             called_stop,
             start_distance,
-            final_distance: if final_distance.is_finite() { final_distance } else { 1e3 },
+            final_distance: if final_distance.is_finite() {
+                final_distance
+            } else {
+                1e3
+            },
             success_distance: 1.0,
         };
         out.push(EpisodeResult {

@@ -26,7 +26,10 @@ pub struct Layer<'a> {
 pub fn aligned_map(run: &MapRun) -> Result<(Vec<[f64; 2]>, Vec<Vec<[f64; 2]>>)> {
     let m = &run.map;
     let pts: Vec<[f64; 2]> = (0..m.len())
-        .map(|i| m.node(i).map(|n| run.align.apply([n.map_pose.x, n.map_pose.y])))
+        .map(|i| {
+            m.node(i)
+                .map(|n| run.align.apply([n.map_pose.x, n.map_pose.y]))
+        })
         .collect::<Result<_>>()?;
     let mut links = Vec::new();
     for l in 0..m.len() {
@@ -84,8 +87,14 @@ fn png_with(scene: &Scene, layers: &[Layer], path: &Path) -> Result<()> {
         let cx = (p[0] - x0) * ppm;
         let cy = (y1 - p[1]) * ppm;
         let r = (rad * ppm).max(0.8);
-        let (r0, r1) = ((cy - r).floor().max(0.0) as usize, ((cy + r).ceil().max(0.0) as usize).min(h));
-        let (c0, c1) = ((cx - r).floor().max(0.0) as usize, ((cx + r).ceil().max(0.0) as usize).min(w));
+        let (r0, r1) = (
+            (cy - r).floor().max(0.0) as usize,
+            ((cy + r).ceil().max(0.0) as usize).min(h),
+        );
+        let (c0, c1) = (
+            (cx - r).floor().max(0.0) as usize,
+            ((cx + r).ceil().max(0.0) as usize).min(w),
+        );
         for row in r0..r1 {
             for col in c0..c1 {
                 let (dx, dy) = (col as f64 + 0.5 - cx, row as f64 + 0.5 - cy);
@@ -103,7 +112,10 @@ fn png_with(scene: &Scene, layers: &[Layer], path: &Path) -> Result<()> {
                 for k in 0..=n {
                     let t = k as f64 / n as f64;
                     dot(
-                        [s[0][0] + t * (s[1][0] - s[0][0]), s[0][1] + t * (s[1][1] - s[0][1])],
+                        [
+                            s[0][0] + t * (s[1][0] - s[0][0]),
+                            s[0][1] + t * (s[1][1] - s[0][1]),
+                        ],
                         l.width / 2.0,
                         l.color,
                     );
@@ -119,7 +131,10 @@ fn png_with(scene: &Scene, layers: &[Layer], path: &Path) -> Result<()> {
 
 /// Writes `name.svg` and `name.png` under `dir`.
 pub fn figure(scene: &Scene, layers: &[Layer], dir: &Path, name: &str) -> Result<()> {
-    crate::world::fsio::atomic_write(dir.join(format!("{name}.svg")), svg_with(scene, layers).as_bytes())?;
+    crate::world::fsio::atomic_write(
+        dir.join(format!("{name}.svg")),
+        svg_with(scene, layers).as_bytes(),
+    )?;
     png_with(scene, layers, &dir.join(format!("{name}.png")))
 }
 

@@ -1,1 +1,93 @@
+use super::*;
+use crate::generative::neural::ssm::SsmConfig;
 
+fn short_args(out: &Path) -> DemoArgs {
+    DemoArgs {
+        frames: 160,
+        episodes: 1,
+        location_episodes: 1,
+        out: out.to_path_buf(),
+        seed: 3,
+        model: None,
+        max_steps: 15,
+        state_weight: 1.0,
+        nav_map: "full".into(),
+    }
+}
+
+fn tiny() -> DeepSsm {
+    DeepSsm::new(SsmConfig::tiny(), 5).unwrap()
+}
+
+#[test]
+fn same_seed_same_map_and_a_complete_report() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let src = ModelSource::Untrained(5);
+    let ra = run_with(&short_args(&a), tiny(), &src).unwrap();
+    let rb = run_with(&short_args(&b), tiny(), &src).unwrap();
+    let ja = std::fs::read_to_string(a.join("map.json")).unwrap();
+    let jb = std::fs::read_to_string(b.join("map.json")).unwrap();
+    assert_eq!(ja, jb, "same seed, same map");
+    assert_eq!(ra.maps.len(), 3);
+    let full = &ra.maps[0];
+    assert!(full.nodes >= 2 && full.map_rmse.is_finite());
+    // memory is the map's: bytes per node times nodes (plus a constant)
+    assert!(full.memory_bytes as f64 >= full.bytes_per_node * full.nodes as f64 - 1.0);
+    assert_eq!(ra.episodes.len(), 2);
+    assert_eq!(
+        ra.episodes.iter().map(|e| e.steps).collect::<Vec<_>>(),
+        rb.episodes.iter().map(|e| e.steps).collect::<Vec<_>>()
+    );
+    for f in [
+        "report.md",
+        "map_full.svg",
+        "map_full.png",
+        "map_odometry_only.png",
+        "map_latent_only.svg",
+        "navigation.svg",
+        "navigation.png",
+    ] {
+        assert!(a.join(f).metadata().unwrap().len() > 100, "{f}");
+    }
+    assert!(ra.markdown.contains("| full model"));
+    // a different seed drives a different (noisy) route
+    let c = dir.path().join("c");
+    let mut args = short_args(&c);
+    args.seed = 4;
+    run_with(&args, tiny(), &src).unwrap();
+    assert_ne!(ja, std::fs::read_to_string(c.join("map.json")).unwrap());
+}
+
+#[test]
+fn corrupt_saved_map_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let a = dir.path().join("a");
+    let mut args = short_args(&a);
+    args.episodes = 0;
+    args.location_episodes = 0;
+    run_with(&args, tiny(), &ModelSource::Untrained(5)).unwrap();
+    let p = a.join("map.json");
+    let good = std::fs::read_to_string(&p).unwrap();
+    assert!(ExperienceMap::load(&p).is_ok());
+    std::fs::write(&p, &good[..good.len() / 2]).unwrap();
+    let e = ExperienceMap::load(&p).unwrap_err().to_string();
+    assert!(e.contains("map.json"), "{e}");
+    std::fs::write(&p, good.replacen("\"visits\":", "\"visits\":-", 1)).unwrap();
+    assert!(ExperienceMap::load(&p).is_err());
+}
+
+#[test]
+fn bad_arguments_are_typed_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut args = short_args(dir.path());
+    args.frames = 0;
+    assert!(run_with(&args, tiny(), &ModelSource::Untrained(5)).is_err());
+    let mut args = short_args(dir.path());
+    args.nav_map = "nope".into();
+    args.frames = 40;
+    assert!(matches!(
+        run_with(&args, tiny(), &ModelSource::Untrained(5)),
+        Err(Error::InvalidValue { .. })
+    ));
+}

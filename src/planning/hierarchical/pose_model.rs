@@ -110,7 +110,11 @@ impl<M> WithPose<M> {
 
     /// The periods of `(x, y, θ)`.
     pub fn periods(&self) -> [Option<f64>; 3] {
-        [self.xy_periods[0], self.xy_periods[1], Some(self.theta_cells)]
+        [
+            self.xy_periods[0],
+            self.xy_periods[1],
+            Some(self.theta_cells),
+        ]
     }
 
     /// One eq. 14 step of the pose belief under the twist `a = (v, ω)`.
@@ -350,7 +354,9 @@ where
             policy.actions().iter().try_for_each(check_twist)?;
             return Ok(Efe::from_terms(-pose, 0.0, 0.0, 0.0));
         }
-        let e = self.inner.evaluate(&model.inner, &belief.state, policy, stream)?;
+        let e = self
+            .inner
+            .evaluate(&model.inner, &belief.state, policy, stream)?;
         let w = self.state_weight;
         let mut out = Efe::from_terms(
             w * e.utility - pose,

@@ -465,3 +465,35 @@ fn path_integrator_injects_at_revisited_views_only_when_enabled() {
     let t = PathIntegrator::twist_of(&Pose2::new(-0.2, 0.0, FRAC_PI_2 * 0.1), 0.2);
     assert!((t.linear + 1.0).abs() < 1e-12 && (t.angular - FRAC_PI_2 * 0.5).abs() < 1e-12);
 }
+
+#[test]
+fn pose_kl_wraps_periodic_axes_and_state_weight_zero_skips_the_state_term() {
+    let a = PoseGaussian::new([1.0, 0.0, 0.0], [1.0; 3]).unwrap();
+    let b = PoseGaussian::new([60.0, 0.0, 0.0], [1.0; 3]).unwrap();
+    // 2 cells apart across the edge of a 61-cell cube, 59 without the wrap
+    let wrapped = a.kl_to(&b, [Some(61.0), None, Some(36.0)]);
+    let flat = a.kl_to(&b, [None, None, Some(36.0)]);
+    assert!((wrapped - 0.5 * 4.0).abs() < 1e-12, "{wrapped}");
+    assert!((flat - 0.5 * 59.0 * 59.0).abs() < 1e-9, "{flat}");
+    // state weight 0: the (panicking-if-called) inner evaluator is skipped
+    struct Never;
+    impl PolicyEvaluator<NoState> for Never {
+        type Policy = ActionPlan<[f64; 2]>;
+        fn evaluate(&self, _: &NoState, _: &(), _: &Self::Policy, _: u64) -> crate::Result<Efe> {
+            panic!("inner evaluator called with state weight 0")
+        }
+    }
+    let mut eval = PoseGoalEvaluator::new(Never, 1.0);
+    eval.state_weight = 0.0;
+    eval.goal = Some([3.0, 0.0, 0.0]);
+    let m = pose_low();
+    let b = StatePoseBelief {
+        state: (),
+        pose: PoseGaussian::new([0.0; 3], [1.0; 3]).unwrap(),
+    };
+    let pol = ActionPlan::repeat([1.0, 0.0], 2).unwrap();
+    let e = eval.evaluate(&m, &b, &pol, 0).unwrap();
+    assert!((e.total() - eval.pose_risk(&m, &b.pose, &pol)).abs() < 1e-12);
+    eval.state_weight = f64::NAN;
+    assert!(eval.evaluate(&m, &b, &pol, 0).is_err());
+}
