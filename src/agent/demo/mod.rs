@@ -21,6 +21,7 @@
 
 pub mod drive;
 pub mod latent;
+pub mod map_frame;
 pub mod mapping;
 pub mod navigate;
 pub mod report;

@@ -2,6 +2,7 @@
 
 use super::drive::{Recording, robot_config};
 use super::latent;
+use super::map_frame::{MapEvidence, MapFrame};
 use super::mapping::{MapRun, pose_cell_config};
 use crate::generative::location::{ExperienceMap, LocationModel};
 use crate::generative::neural::ssm::DeepSsm;
@@ -175,14 +176,23 @@ pub fn run(
             var,
         },
     };
-    let mut eval = PoseGoalEvaluator::new(glow, 1.5);
+    let mut eval = PoseGoalEvaluator::new(glow, 0.5);
     eval.state_weight = s.state_weight;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         ..NavigatorConfig::default()
     };
-    let mut agent =
-        HierarchicalAgent::new(low, map, Planner::new(eval), policies(s.horizon)?, nav_cfg)?;
+    let mut est = map
+        .robot_pose()
+        .ok_or_else(|| Error::Config("the map has no current node".into()))?;
+    let frame_map = MapFrame { map, metres: 1.0 };
+    let mut agent = HierarchicalAgent::new(
+        low,
+        frame_map,
+        Planner::new(eval),
+        policies(s.horizon)?,
+        nav_cfg,
+    )?;
     let mut integ: PathIntegrator = built.integrator.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ 0x6e61_7669);
     let mut pose = rec.end_pose;
@@ -214,7 +224,7 @@ pub fn run(
         let goal_node = if image_goal {
             let goal_img = latent::frame_image(&agent.low().inner, &renderer.render(&goal))?;
             let gl = latent::goal_latent(&agent.low().inner, &goal_img, 5)?;
-            recognise(agent.high(), &latent::to_f64(&gl.mean))?
+            recognise(&agent.high().map, &latent::to_f64(&gl.mean))?
         } else {
             // evaluation-side choice of the goal location (no image)
             (0..built.node_truth.len())
@@ -238,7 +248,6 @@ pub fn run(
         let mut backoff = 0usize;
         let mut bumps = 0usize;
         let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
-        let periods = agent.low().periods();
         while steps < s.max_steps {
             let t0 = Instant::now();
             renderer.render_into(&pose, &mut frame);
@@ -250,31 +259,36 @@ pub fn run(
             tm.ssm_s += t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
             let fe = integ.frame(&latent::to_f64(&b.mean), &odo)?;
+            est = est.compose(&odo);
             tm.pose_s += t0.elapsed().as_secs_f64();
+            let ev = MapEvidence {
+                state: fe.evidence.state.clone(),
+                pose: [est.x, est.y, est.theta],
+            };
             let t0 = Instant::now();
             let sb = StatePoseBelief {
                 state: b.clone(),
-                pose: PoseGaussian::new(fe.evidence.pose, [0.25, 0.25, 1.0])?,
+                pose: PoseGaussian::new(ev.pose, [0.05, 0.05, 0.05])?,
             };
-            let mut st = agent.step(&sb, &fe.evidence)?;
+            let mut st = agent.step(&sb, &ev)?;
+            // a confident view match with the localised node pulls the
+            // dead-reckoned map pose half-way to that node's (RatSLAM-like)
+            let node = agent.high().map.node(st.location)?;
+            if cosine_distance(&ev.state, &node.state)? < 0.015 {
+                let np = node.map_pose;
+                let dth = crate::generative::pose::wrap_angle(np.theta - est.theta);
+                est = GPose::new(
+                    0.5 * (est.x + np.x),
+                    0.5 * (est.y + np.y),
+                    crate::generative::pose::wrap_angle(est.theta + 0.5 * dth),
+                );
+            }
             if st.at_goal {
                 // final approach: towards the goal node's own pose until the
                 // decoded pose is within one cell of it (or 40 steps)
                 let near = PoseGaussian::new(goal_cell, [1.0; 3])?;
-                let gap: f64 = (0..2)
-                    .map(|k| {
-                        let mut d = fe.evidence.pose[k] - near.mean[k];
-                        if let Some(p) = periods[k] {
-                            d = d.rem_euclid(p);
-                            if d > p / 2.0 {
-                                d -= p;
-                            }
-                        }
-                        d * d
-                    })
-                    .sum::<f64>()
-                    .sqrt();
-                if gap > 1.0 && approach < 40 {
+                let gap = (est.x - near.mean[0]).hypot(est.y - near.mean[1]);
+                if gap > 0.35 && approach < 40 {
                     approach += 1;
                     let (_, a) = agent.act_towards(&sb, goal_node)?;
                     st.at_goal = false;
