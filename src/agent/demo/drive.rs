@@ -147,6 +147,7 @@ impl WaypointExperts {
 
 /// Drives `frames` frames of `dt` seconds along the laps, rendering each frame
 /// and filtering it through the model, encoder batched `batch` frames at a time.
+#[allow(clippy::too_many_arguments)]
 pub fn record(
     scene: &Scene,
     renderer: &Renderer,

@@ -22,8 +22,11 @@ pub struct Layer<'a> {
     pub width: f64,
 }
 
+/// Points and polylines in world coordinates (m).
+pub type Drawing = (Vec<[f64; 2]>, Vec<Vec<[f64; 2]>>);
+
 /// The aligned node positions and link segments of a built map.
-pub fn aligned_map(run: &MapRun) -> Result<(Vec<[f64; 2]>, Vec<Vec<[f64; 2]>>)> {
+pub fn aligned_map(run: &MapRun) -> Result<Drawing> {
     let m = &run.map;
     let pts: Vec<[f64; 2]> = (0..m.len())
         .map(|i| {
