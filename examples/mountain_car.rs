@@ -5,9 +5,11 @@
 //! (`0.05(−2y − 1)` left of 0, a flattening hill to the right). The engine is
 //! weaker than the slope: pushing right at full throttle stalls near y ≈ −0.1.
 //! The agent holds a Gaussian belief over (position, velocity), updates it with
-//! an extended Kalman filter and scores two-phase plans ("push a₁ for K steps,
-//! then a₂") by the moment-matched Monte-Carlo EFE of paper 003, eq. 12
-//! (KL of predicted states to the goal N([0.5, 0], ·) + observation ambiguity).
+//! an extended Kalman filter and scores "push, brake, hold" plans (engine
+//! level l₁ for k₁ steps, then a swing at full throttle, or a braking level
+//! for k₂ steps and the level that balances gravity at the goal) by the
+//! moment-matched Monte-Carlo EFE of paper 003, eq. 12 (KL of predicted
+//! states to the goal N([0.5, 0], ·) + observation ambiguity).
 //!
 //! Run: `cargo run --release --example mountain_car [out.svg]`
 //! (default `out/mountain_car.svg`).
@@ -17,38 +19,19 @@ mod mountain_car;
 #[path = "common/svg.rs"]
 mod svg;
 
-use mountain_car::{ENGINE_FORCE_LIMIT, Ekf, GOAL, physics, standard_model};
+use mountain_car::{ENGINE_FORCE_LIMIT, Ekf, GOAL, physics, policies, standard_model};
 
 use actinf::agent::Agent;
 use actinf::belief::Gaussian;
 use actinf::planning::Planner;
 use actinf::planning::gaussian_efe::GaussianPreference;
 use actinf::planning::monte_carlo::{MomentMatched, MonteCarloConfig};
-use actinf::planning::policies::ActionPlan;
 use actinf::{Error, Result};
-use nalgebra::{DMatrix, DVector, dvector};
+use nalgebra::{DMatrix, dvector};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 
-const SAMPLES: usize = 40;
-
-/// Two-phase plans: engine level l₁ for K steps, then l₂ for the rest of the
-/// horizon (levels are `tanh(a)`; the executed action is the first one, so l₁
-/// comes from a fine grid that lets the car hold position on the slope).
-fn policies(horizon: usize) -> Vec<ActionPlan<DVector<f64>>> {
-    let action = |l: f64| dvector![(l.clamp(-0.995, 0.995)).atanh()];
-    let mut out = Vec::new();
-    for l1 in [-1.0, -0.5, 0.0, 0.5, 0.8, 0.9, 0.93, 0.95, 1.0] {
-        for k in [1, 2, 4, 8, 16] {
-            for l2 in [-1.0, 0.0, 0.93, 1.0] {
-                let mut seq = vec![action(l1); k];
-                seq.resize(horizon, action(l2));
-                out.push(ActionPlan::sequence(seq).expect("non-empty"));
-            }
-        }
-    }
-    out
-}
+const SAMPLES: usize = 20;
 
 fn main() -> Result<()> {
     let out = std::env::args()
@@ -105,7 +88,7 @@ fn main() -> Result<()> {
         ai_y.push(y);
         ai_v.push(v);
         ai_a.push(ENGINE_FORCE_LIMIT * a.tanh());
-        if reached.is_none() && (y - GOAL[0]).abs() < 0.1 {
+        if reached.is_none() && (y - GOAL[0]).abs() < 0.02 {
             reached = Some(t + 1);
         }
     }
@@ -132,7 +115,7 @@ fn main() -> Result<()> {
     );
     match reached {
         Some(t) => println!(
-            "MC-EFE agent        : within 0.1 of the goal at t = {t}, final position {:.3}, velocity {:.4}",
+            "MC-EFE agent        : within 0.02 of the goal at t = {t}, final position {:.3}, velocity {:.4}",
             ai_y[steps], ai_v[steps]
         ),
         None => println!(
@@ -140,6 +123,11 @@ fn main() -> Result<()> {
             ai_y[steps]
         ),
     }
+    let tail = &ai_y[steps - 19..];
+    println!(
+        "                      mean |x − goal| over the last 20 steps: {:.4}",
+        tail.iter().map(|y| (y - GOAL[0]).abs()).sum::<f64>() / tail.len() as f64
+    );
     let min_y = ai_y.iter().cloned().fold(f64::MAX, f64::min);
     println!(
         "                      first swung back to {min_y:.3} (away from the goal) to gain momentum"
@@ -212,9 +200,15 @@ fn main() -> Result<()> {
     println!();
     println!("What to notice: pushing right looks best over the first few steps (it moves toward");
     println!("the goal), but summed over the horizon the plans that first back up the left hill");
-    println!("have a lower expected free energy, so the agent swings. It parks on the crest near");
-    println!("0.42, where full throttle just balances gravity: holding 0.5 needs arriving with");
-    println!("spare momentum, which these two-phase plans rarely predict. The planner never");
+    println!(
+        "have a lower expected free energy, so the agent swings. On the right-hand slope every"
+    );
+    println!("position is an unstable equilibrium of the engine level that balances it, so the");
+    println!("plans must be able to brake: with push-then-hold plans only, every plan that pushes");
+    println!("now overshoots within the horizon, the agent keeps choosing plans that push later,");
+    println!(
+        "and it stalls at x ≈ 0.42 where full throttle just balances gravity. The planner never"
+    );
     println!("linearised the physics: it only sampled futures from the model.");
     Ok(())
 }

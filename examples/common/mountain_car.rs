@@ -7,6 +7,7 @@
 use actinf::belief::{Gaussian, KlDivergence};
 use actinf::generative::{GenerativeModel, ObservationVector, SampleModel, StateVector};
 use actinf::inference::{FreeEnergy, Inference, Posterior};
+use actinf::planning::policies::ActionPlan;
 use actinf::{Error, Result};
 use nalgebra::{DMatrix, DVector, dvector};
 use rand::Rng;
@@ -168,4 +169,56 @@ pub fn standard_model() -> MountainCar {
         )
         .expect("valid prior"),
     }
+}
+
+/// The engine level `tanh(a)` that balances gravity at the goal:
+/// `0.04·tanh(a*) = −Fg(0.5)`, i.e. tanh(a*) ≈ 0.931.
+pub fn hold_level() -> f64 {
+    -gravity(GOAL[0]) / ENGINE_FORCE_LIMIT
+}
+
+/// The engine command for level `l = tanh(a)` (clamped to |l| ≤ 0.995).
+pub fn level(l: f64) -> DVector<f64> {
+    dvector![l.clamp(-0.995, 0.995).atanh()]
+}
+
+/// The plan library of the example, the test and the bench: every plan is
+/// "level l₁ for k₁ steps", followed by one of
+///
+/// * full throttle (±1) for the rest of the horizon (swings), or
+/// * the holding level [`hold_level`] for the rest, or
+/// * a braking level l₂ ∈ {0, 0.5, 0.9} for k₂ ∈ {1, 2, 4, 8} steps and then
+///   the holding level.
+///
+/// The braking phase is what lets a plan *stop* at the goal. On the right-hand
+/// slope every position is an unstable equilibrium of its balancing level
+/// (gravity weakens uphill), so a car that reaches 0.5 with any speed left
+/// runs away under the holding level alone. Without a "push, brake, hold"
+/// plan, every open-loop plan that pushes now overshoots within the horizon,
+/// and the plans that *delay* pushing (a sub-balancing level first) score
+/// best; executing their first action bleeds the car's momentum each step
+/// until it stalls where full throttle just balances gravity (x ≈ 0.42).
+pub fn policies(horizon: usize) -> Vec<ActionPlan<DVector<f64>>> {
+    let hold = hold_level();
+    let mut out = Vec::new();
+    for l1 in [-1.0, -0.5, 0.0, 0.5, 0.9, hold, 0.95, 1.0] {
+        for k1 in [1usize, 2, 4, 8, 16] {
+            let head = vec![level(l1); k1.min(horizon)];
+            for rest in [-1.0, 1.0, hold] {
+                let mut seq = head.clone();
+                seq.resize(horizon, level(rest));
+                out.push(ActionPlan::sequence(seq).expect("non-empty"));
+            }
+            for l2 in [0.0, 0.5, 0.9] {
+                for k2 in [1usize, 2, 4, 8] {
+                    let mut seq = head.clone();
+                    seq.extend(std::iter::repeat_n(level(l2), k2));
+                    seq.resize(horizon, level(hold));
+                    seq.truncate(horizon);
+                    out.push(ActionPlan::sequence(seq).expect("non-empty"));
+                }
+            }
+        }
+    }
+    out
 }
