@@ -48,6 +48,18 @@ use std::f64::consts::PI;
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct Kalman;
 
+/// The Kalman update with a state-dependent sensor replaced by its
+/// moment-matched counterpart: `R = E_{q⁻}[R(x)]` under the predictive prior
+/// `q⁻ = N(μ⁻, Σ⁻)` ([`ObservationNoise::expected_at`]) instead of the
+/// plug-in `R(μ⁻)`. Then `S = C Σ⁻ Cᵀ + E[R(x)]` is the exact covariance of
+/// the predicted observation, so a belief that is only *probably* near a sharp
+/// sensor is not made over-confident by it. Identical to [`Kalman`] for a
+/// constant `R`; the ledger is that of the moment-matched model.
+///
+/// [`ObservationNoise::expected_at`]: crate::generative::gaussian::ObservationNoise::expected_at
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ExpectedNoiseKalman;
+
 /// The observed rows of `o` (finite entries); errors on ±∞ or a wrong length.
 fn observed_rows(o: &DVector<f64>, m: usize) -> Result<Vec<usize>> {
     if o.len() != m {
@@ -81,7 +93,12 @@ struct Update {
     neg_log_evidence: f64,
 }
 
-fn update(model: &LinearGaussian, prior: &Gaussian, o: &DVector<f64>) -> Result<Option<Update>> {
+fn update(
+    model: &LinearGaussian,
+    prior: &Gaussian,
+    o: &DVector<f64>,
+    expected_noise: bool,
+) -> Result<Option<Update>> {
     model.check_belief(prior)?;
     let rows = observed_rows(o, model.obs_dim())?;
     if rows.is_empty() {
@@ -89,7 +106,11 @@ fn update(model: &LinearGaussian, prior: &Gaussian, o: &DVector<f64>) -> Result<
     }
     let k = rows.len();
     let c_full = model.c();
-    let r_full = model.noise().at(prior.mean());
+    let r_full = if expected_noise {
+        model.noise().expected_at(prior.mean(), prior.cov())
+    } else {
+        model.noise().at(prior.mean())
+    };
     let c = DMatrix::from_fn(k, model.state_dim(), |i, j| c_full[(rows[i], j)]);
     let r = DMatrix::from_fn(k, k, |i, j| r_full[(rows[i], rows[j])]);
     let y = DVector::from_fn(k, |i, _| o[rows[i]]);
@@ -186,7 +207,7 @@ impl Kalman {
         prior: &Gaussian,
         observation: &DVector<f64>,
     ) -> Result<f64> {
-        Ok(update(model, prior, observation)?.map_or(0.0, |u| u.neg_log_evidence))
+        Ok(update(model, prior, observation, false)?.map_or(0.0, |u| u.neg_log_evidence))
     }
 
     /// Predict-then-update: the posterior at `t` from the posterior at `t − 1`,
@@ -232,6 +253,21 @@ impl Kalman {
     }
 }
 
+fn posterior(u: Option<Update>, prior: &Gaussian) -> Posterior<Gaussian> {
+    match u {
+        Some(u) => Posterior {
+            belief: u.posterior,
+            free_energy: u.free_energy,
+            iterations: 1,
+        },
+        None => Posterior {
+            belief: prior.clone(),
+            free_energy: FreeEnergy::default(),
+            iterations: 1,
+        },
+    }
+}
+
 impl Inference<LinearGaussian> for Kalman {
     fn infer(
         &self,
@@ -239,18 +275,18 @@ impl Inference<LinearGaussian> for Kalman {
         prior: &Gaussian,
         observation: &DVector<f64>,
     ) -> Result<Posterior<Gaussian>> {
-        Ok(match update(model, prior, observation)? {
-            Some(u) => Posterior {
-                belief: u.posterior,
-                free_energy: u.free_energy,
-                iterations: 1,
-            },
-            None => Posterior {
-                belief: prior.clone(),
-                free_energy: FreeEnergy::default(),
-                iterations: 1,
-            },
-        })
+        Ok(posterior(update(model, prior, observation, false)?, prior))
+    }
+}
+
+impl Inference<LinearGaussian> for ExpectedNoiseKalman {
+    fn infer(
+        &self,
+        model: &LinearGaussian,
+        prior: &Gaussian,
+        observation: &DVector<f64>,
+    ) -> Result<Posterior<Gaussian>> {
+        Ok(posterior(update(model, prior, observation, true)?, prior))
     }
 }
 

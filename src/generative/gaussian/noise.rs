@@ -163,6 +163,62 @@ impl ObservationNoise {
         }
     }
 
+    /// The diagonal of `E_q[R(x)]` under a Gaussian belief `q = N(μ, Σ)` over
+    /// the state, for the diagonal sensors (`None` for a constant `R`):
+    ///
+    /// * quadratic: `base + scale · (‖μ − c‖² + tr Σ)`;
+    /// * saturating: `base + scale · (1 − E_q[exp(−‖x − c‖²/(2w²))])` with
+    ///   `E_q[exp(−‖x − c‖²/(2w²))] = det(I + Σ/w²)^{−½} exp(−½ (μ − c)ᵀ (Σ + w² I)⁻¹ (μ − c))`
+    ///   (a Gaussian integral).
+    ///
+    /// This is the noise of the moment-matched sensor `o ≈ C x + v̄`,
+    /// `Cov[o] = C Σ Cᵀ + E_q[R(x)]` exactly; unlike the plug-in `R(μ)` it does
+    /// not promise a sharp reading to a belief that is only *probably* near
+    /// the beacon. Falls back to the plug-in when `Σ` is not positive definite.
+    pub fn expected_variances(
+        &self,
+        mean: &DVector<f64>,
+        cov: &DMatrix<f64>,
+    ) -> Option<DVector<f64>> {
+        match self {
+            Self::Constant { .. } => None,
+            Self::BeaconQuadraticDiag {
+                base,
+                scale,
+                beacon,
+            } => Some(base + scale * ((mean - beacon).norm_squared() + cov.trace())),
+            Self::BeaconSaturatingDiag {
+                base,
+                scale,
+                beacon,
+                width,
+            } => {
+                let w2 = width * width;
+                let n = mean.len();
+                let sw = cov + DMatrix::identity(n, n) * w2;
+                let Some(ch) = nalgebra::Cholesky::new(sw) else {
+                    return self.variances_at(mean);
+                };
+                let d = mean - beacon;
+                let quad = d.dot(&ch.solve(&d));
+                // det(I + Σ/w²) = det(Σ + w² I) / w^{2n}
+                let ln_det = 2.0 * ch.l().diagonal().iter().map(|v| v.ln()).sum::<f64>()
+                    - n as f64 * w2.ln();
+                let e = (-0.5 * (quad + ln_det)).exp();
+                Some(base + scale * (1.0 - e))
+            }
+        }
+    }
+
+    /// `E_q[R(x)]` under `q = N(μ, Σ)` (see [`ObservationNoise::expected_variances`];
+    /// the constant `R` itself for a constant sensor).
+    pub fn expected_at(&self, mean: &DVector<f64>, cov: &DMatrix<f64>) -> DMatrix<f64> {
+        match (self, self.expected_variances(mean, cov)) {
+            (Self::Constant { r, .. }, _) => r.clone(),
+            (_, v) => DMatrix::from_diagonal(&v.expect("diagonal sensor")),
+        }
+    }
+
     /// Whether `R` does not depend on the state.
     pub fn is_constant(&self) -> bool {
         matches!(self, Self::Constant { .. })
