@@ -164,3 +164,72 @@ fn nan_entries_are_missing_and_never_poison_the_belief() {
         Err(Error::Shape { .. })
     ));
 }
+
+#[test]
+fn expected_noise_kalman_equals_kalman_for_a_constant_sensor() {
+    let m = model();
+    let o = dvector![0.7, -0.2];
+    let a = Kalman.infer(&m, &m.prior(), &o).unwrap();
+    let b = ExpectedNoiseKalman.infer(&m, &m.prior(), &o).unwrap();
+    assert_eq!(a.belief, b.belief);
+    assert_eq!(a.free_energy, b.free_energy);
+}
+
+/// `E_q[R(x)]` of both beacon sensors against a seeded Monte-Carlo average
+/// (within 4 standard errors), and the Kalman update that uses it.
+#[test]
+fn expected_sensor_noise_matches_monte_carlo() {
+    use crate::generative::gaussian::ObservationNoise;
+    use rand::distr::Distribution;
+    let q = Gaussian::new(dvector![1.2, 0.4], dmatrix![0.5, 0.15; 0.15, 0.3]).unwrap();
+    let sensors = [
+        ObservationNoise::beacon_saturating_diag(
+            dvector![0.01, 0.02],
+            dvector![1.0, 2.0],
+            dvector![2.0, 1.5],
+            0.7,
+            2,
+            2,
+        )
+        .unwrap(),
+        ObservationNoise::beacon_quadratic_diag(
+            dvector![0.01, 0.02],
+            dvector![0.5, 0.1],
+            dvector![2.0, 1.5],
+            2,
+            2,
+        )
+        .unwrap(),
+    ];
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let xs: Vec<DVector<f64>> = (0..200_000).map(|_| q.sample(&mut rng)).collect();
+    for s in &sensors {
+        let want = s.expected_variances(q.mean(), q.cov()).unwrap();
+        for i in 0..2 {
+            let v: Vec<f64> = xs.iter().map(|x| s.variances_at(x).unwrap()[i]).collect();
+            let (mean, se) = crate::math::mean_and_std_error(&v);
+            assert!(
+                (mean - want[i]).abs() < 4.0 * se,
+                "{s:?} [{i}]: closed form {} vs MC {mean} ± {se}",
+                want[i]
+            );
+        }
+        assert_eq!(s.expected_at(q.mean(), q.cov()), DMatrix::from_diagonal(&want));
+    }
+    // The moment-matched update is less confident than the plug-in one when the
+    // prior mean sits at the sharp spot but the prior is broad.
+    let m = LinearGaussian::with_noise(
+        DMatrix::identity(2, 2),
+        DMatrix::identity(2, 2),
+        DMatrix::identity(2, 2),
+        DMatrix::identity(2, 2) * 1e-3,
+        sensors[0].clone(),
+        Gaussian::new(dvector![2.0, 1.5], DMatrix::identity(2, 2)).unwrap(),
+    )
+    .unwrap();
+    let o = dvector![2.5, 1.0];
+    let plug = Kalman.infer(&m, &m.prior(), &o).unwrap();
+    let mm = ExpectedNoiseKalman.infer(&m, &m.prior(), &o).unwrap();
+    assert!(mm.belief.cov().trace() > 10.0 * plug.belief.cov().trace());
+    assert!(mm.free_energy.total().is_finite());
+}
