@@ -8,7 +8,10 @@
 //! assert!((ln_sum_exp(&[0.0, 0.0]) - 2f64.ln()).abs() < 1e-15);
 //! ```
 
+mod ln;
 mod special;
+
+pub use ln::ln_normal;
 
 pub use special::{digamma, ln_beta, ln_gamma};
 

@@ -1,6 +1,7 @@
 //! Multi-factor categorical POMDPs (the pymdp / SPM world).
 //!
 //! - [`Tensor`]: a dense row-major N-d array (numpy layout);
+//! - [`leading::LeadingOp`]: leading-axis contractions, dense or sparse by density;
 //! - [`DiscreteModel`]: `A`, `B`, `C`, `D`, `E`, Dirichlet parameters and sparse
 //!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]).
 //!
@@ -19,6 +20,7 @@
 //! ```
 
 pub mod json;
+pub mod leading;
 pub mod model;
 pub mod tensor;
 pub mod traits;

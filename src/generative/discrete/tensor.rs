@@ -300,7 +300,8 @@ unsafe fn matvec_avx2(m: &[f64], x: &[f64], out: &mut [f64]) {
 
 /// Contraction over a leading axis: `out[r] = Σ_j x[j] · t[j · R + r]` with
 /// `R = out.len()` and `j < x.len()` (a sequence of vectorisable `axpy`s; sums run over
-/// `j` in order). `out` is overwritten.
+/// `j` in order). `out` is overwritten. Terms with `x[j] = 0` are skipped (exactly what
+/// adding them would give for finite `t`), so sparse beliefs cost less.
 pub fn contract_leading(t: &[f64], x: &[f64], out: &mut [f64]) {
     debug_assert!(t.len() >= x.len() * out.len());
     #[cfg(target_arch = "x86_64")]
@@ -322,6 +323,9 @@ fn contract_leading_generic(t: &[f64], x: &[f64], out: &mut [f64]) {
     let r = out.len();
     out.iter_mut().for_each(|o| *o = 0.0);
     for (row, &w) in t.chunks_exact(r).zip(x) {
+        if w == 0.0 {
+            continue;
+        }
         for (o, &v) in out.iter_mut().zip(row) {
             *o += w * v;
         }
@@ -342,6 +346,9 @@ unsafe fn contract_leading_avx2(t: &[f64], x: &[f64], out: &mut [f64]) {
         let mut a0 = _mm256_setzero_pd();
         let mut a1 = _mm256_setzero_pd();
         for (j, &xj) in x[..nj].iter().enumerate() {
+            if xj == 0.0 {
+                continue;
+            }
             let w = _mm256_set1_pd(xj);
             // SAFETY: j < nj ≤ t.len() / r and k + 8 ≤ r, so j·r + k + 8 ≤ t.len().
             unsafe {
@@ -359,6 +366,9 @@ unsafe fn contract_leading_avx2(t: &[f64], x: &[f64], out: &mut [f64]) {
     while k + 4 <= r {
         let mut a0 = _mm256_setzero_pd();
         for (j, &xj) in x[..nj].iter().enumerate() {
+            if xj == 0.0 {
+                continue;
+            }
             // SAFETY: as above with k + 4 ≤ r.
             unsafe {
                 a0 = _mm256_fmadd_pd(_mm256_set1_pd(xj), _mm256_loadu_pd(pt.add(j * r + k)), a0);
@@ -371,6 +381,9 @@ unsafe fn contract_leading_avx2(t: &[f64], x: &[f64], out: &mut [f64]) {
     for kk in k..r {
         let mut acc = 0.0;
         for (j, &xj) in x[..nj].iter().enumerate() {
+            if xj == 0.0 {
+                continue;
+            }
             acc += xj * t[j * r + kk];
         }
         out[kk] = acc;

@@ -13,7 +13,7 @@
 use super::StatePosterior;
 use super::Vfe;
 use super::likelihood::{
-    accuracy, all_marginal_ll, cross_entropy, ln_stable, log_likelihoods, neg_entropy,
+    accuracy, all_marginal_ll_into, cross_entropy, ln_stable, log_likelihoods, neg_entropy,
     softmax_in_place, validate_observation,
 };
 use crate::error::{Error, Result};
@@ -126,19 +126,19 @@ pub fn fpi(
             iterations: 1,
         });
     }
+    // all buffers allocated once; each sweep only reads `ln_q` into `q` and writes `ln_q`
     let mut ln_q: Vec<Vec<f64>> = model.num_states.iter().map(|&n| vec![0.0; n]).collect();
+    let mut q = ln_q.clone();
+    let mut mll = ln_q.clone();
+    let mut buf = Vec::new();
     let mut prev_f: Option<f64> = None;
     let mut iterations = 0;
     for _ in 0..opts.num_iter {
-        let q: Vec<Vec<f64>> = ln_q
-            .iter()
-            .map(|l| {
-                let mut v = l.clone();
-                softmax_in_place(&mut v);
-                v
-            })
-            .collect();
-        let mll = all_marginal_ll(model, &lls, &q);
+        for (qf, lf) in q.iter_mut().zip(&ln_q) {
+            qf.copy_from_slice(lf);
+            softmax_in_place(qf);
+        }
+        all_marginal_ll_into(model, &lls, &q, &mut mll, &mut buf);
         for (f, lq) in ln_q.iter_mut().enumerate() {
             for ((l, m), p) in lq.iter_mut().zip(&mll[f]).zip(&ln_prior[f]) {
                 *l = m + p;

@@ -192,21 +192,57 @@ pub fn ll_dims(model: &DiscreteModel, m: usize) -> Vec<usize> {
 /// `all_marginal_log_likelihood`); factors in no modality get zeros.
 pub fn all_marginal_ll(model: &DiscreteModel, lls: &[Vec<f64>], qs: &[Vec<f64>]) -> Vec<Vec<f64>> {
     let mut out: Vec<Vec<f64>> = model.num_states.iter().map(|&n| vec![0.0; n]).collect();
-    let mut buf = Vec::new();
+    all_marginal_ll_into(model, lls, qs, &mut out, &mut Vec::new());
+    out
+}
+
+/// [`all_marginal_ll`] into preallocated `out` (one vector of length `num_states[f]` per
+/// factor, overwritten), with `buf` as scratch: no allocation for modalities with one or
+/// two dependencies (the FPI hot loop). Same arithmetic, hence the same numbers.
+pub fn all_marginal_ll_into(
+    model: &DiscreteModel,
+    lls: &[Vec<f64>],
+    qs: &[Vec<f64>],
+    out: &mut [Vec<f64>],
+    buf: &mut Vec<f64>,
+) {
+    out.iter_mut()
+        .for_each(|o| o.iter_mut().for_each(|x| *x = 0.0));
     for (m, ll) in lls.iter().enumerate() {
         let deps = &model.a_dependencies[m];
-        let dims = ll_dims(model, m);
-        let q: Vec<&[f64]> = deps.iter().map(|&f| qs[f].as_slice()).collect();
-        for (pos, &f) in deps.iter().enumerate() {
-            buf.clear();
-            buf.resize(dims[pos], 0.0);
-            marginal_keep(ll, &dims, &q, pos, &mut buf);
-            for (o, b) in out[f].iter_mut().zip(&buf) {
-                *o += b;
+        match deps.len() {
+            1 => {
+                for (o, l) in out[deps[0]].iter_mut().zip(ll) {
+                    *o += l;
+                }
+            }
+            2 => {
+                let (d0, d1) = (deps[0], deps[1]);
+                let dims = [model.num_states[d0], model.num_states[d1]];
+                let q: [&[f64]; 2] = [&qs[d0], &qs[d1]];
+                for (pos, &f) in deps.iter().enumerate() {
+                    buf.clear();
+                    buf.resize(dims[pos], 0.0);
+                    marginal_keep(ll, &dims, &q, pos, buf);
+                    for (o, b) in out[f].iter_mut().zip(buf.iter()) {
+                        *o += b;
+                    }
+                }
+            }
+            _ => {
+                let dims = ll_dims(model, m);
+                let q: Vec<&[f64]> = deps.iter().map(|&f| qs[f].as_slice()).collect();
+                for (pos, &f) in deps.iter().enumerate() {
+                    buf.clear();
+                    buf.resize(dims[pos], 0.0);
+                    marginal_keep(ll, &dims, &q, pos, buf);
+                    for (o, b) in out[f].iter_mut().zip(buf.iter()) {
+                        *o += b;
+                    }
+                }
             }
         }
     }
-    out
 }
 
 /// Accuracy `Σ_m E_q[ll_m]`.

@@ -12,7 +12,11 @@
 //! observation and `D`; `infer_policies` is
 //! [`infer_policies`] (EFE of every policy, including the per-call
 //! precomputation, and `q_π`), i.e. what pymdp's `Agent.infer_states` /
-//! `Agent.infer_policies` compute. Before timing, both results are checked against the
+//! `Agent.infer_policies` compute. It is timed twice: `infer_policies` with the
+//! [`EfeEvaluator`] built once per model (what an agent holding the evaluator pays per
+//! step; its first-call column includes the build) and `infer_policies_cold` with the
+//! evaluator built inside every call (the model-dependent precomputation, e.g. `H[A]`,
+//! redone each time as pymdp does). Before timing, both results are checked against the
 //! pymdp values stored in the file; the largest deviation is reported.
 //!
 //! Our timings are the median over `runs` calls, plus the very first call (no warm-up is
@@ -21,7 +25,7 @@
 //! each row carries pymdp's median and the ratio `pymdp / ours`.
 
 use super::policies::Policies;
-use super::{EfeOptions, infer_policies};
+use super::{EfeEvaluator, EfeOptions, infer_policies};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 use crate::inference::discrete::{FpiOptions, fpi, one_hot};
@@ -147,12 +151,34 @@ impl BenchCase {
         Ok(fpi(&self.model, &self.obs, &self.model.d, &self.fpi)?.qs)
     }
 
-    /// pymdp's `infer_policies` at `qs`: `(neg_efe, q_pi)`.
+    /// pymdp's `infer_policies` at `qs`: `(neg_efe, q_pi)`, building the
+    /// [`EfeEvaluator`] inside the call (the "cold" row of the report).
     ///
     /// # Errors
     /// As [`infer_policies`].
     pub fn infer_policies(&self, qs: &[Vec<f64>]) -> Result<(Vec<f64>, Vec<f64>)> {
         let p = infer_policies(&self.model, qs, &self.policies, self.efe, self.gamma)?;
+        Ok((p.neg_efe, p.q_pi))
+    }
+
+    /// The evaluator an agent builds once per model (and rebuilds after learning).
+    ///
+    /// # Errors
+    /// As [`EfeEvaluator::new`].
+    pub fn evaluator(&self) -> Result<EfeEvaluator<'_>> {
+        EfeEvaluator::new(&self.model, self.efe)
+    }
+
+    /// pymdp's `infer_policies` at `qs` with a prebuilt evaluator: `(neg_efe, q_pi)`.
+    ///
+    /// # Errors
+    /// As [`EfeEvaluator::infer`].
+    pub fn infer_policies_with(
+        &self,
+        ev: &EfeEvaluator<'_>,
+        qs: &[Vec<f64>],
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let p = ev.infer(qs, &self.policies, self.gamma)?;
         Ok((p.neg_efe, p.q_pi))
     }
 
@@ -163,6 +189,10 @@ impl BenchCase {
     pub fn max_deviation(&self) -> Result<f64> {
         let qs = self.infer_states()?;
         let (g, q) = self.infer_policies(&qs)?;
+        let (g2, q2) = self.infer_policies_with(&self.evaluator()?, &qs)?;
+        if g2 != g || q2 != q {
+            return Ok(f64::INFINITY);
+        }
         let mut worst: f64 = 0.0;
         for (a, b) in qs.iter().flatten().zip(self.expected_qs.iter().flatten()) {
             worst = worst.max((a - b).abs());
@@ -187,7 +217,9 @@ impl BenchCase {
 pub struct BenchRow {
     /// Model name.
     pub model: String,
-    /// `infer_states` or `infer_policies`.
+    /// `infer_states`, `infer_policies` (evaluator built once per model, as an agent
+    /// holds it) or `infer_policies_cold` (evaluator built inside every call); pymdp's
+    /// time for both policy rows is its `infer_policies`.
     pub call: String,
     /// Number of policies of the model.
     pub num_policies: usize,
@@ -221,7 +253,7 @@ impl std::fmt::Display for BenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "{:<12} {:<15} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9}",
+            "{:<12} {:<20} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9}",
             "model", "call", "policies", "ours", "ours_first", "pymdp", "ratio", "max_dev"
         )?;
         let fmt_t = |s: f64| {
@@ -234,7 +266,7 @@ impl std::fmt::Display for BenchReport {
         for r in &self.rows {
             writeln!(
                 f,
-                "{:<12} {:<15} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9.1e}",
+                "{:<12} {:<20} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9.1e}",
                 r.model,
                 r.call,
                 r.num_policies,
@@ -362,10 +394,25 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport> {
             pymdp: None,
             max_deviation: dev,
         });
-        let (med, first) = time_calls(opts.runs, || case.infer_policies(&qs));
+        // first call of the cached row includes building the evaluator
+        let t0 = Instant::now();
+        let ev = case.evaluator()?;
+        std::hint::black_box(case.infer_policies_with(&ev, &qs)?);
+        let first = t0.elapsed().as_secs_f64();
+        let (med, _) = time_calls(opts.runs, || case.infer_policies_with(&ev, &qs));
         rows.push(BenchRow {
             model: name.clone(),
             call: "infer_policies".into(),
+            num_policies: case.policies.len(),
+            ours: med,
+            ours_first: first,
+            pymdp: None,
+            max_deviation: dev,
+        });
+        let (med, first) = time_calls(opts.runs, || case.infer_policies(&qs));
+        rows.push(BenchRow {
+            model: name.clone(),
+            call: "infer_policies_cold".into(),
             num_policies: case.policies.len(),
             ours: med,
             ours_first: first,
@@ -380,7 +427,7 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport> {
                 for r in &mut rows {
                     r.pymdp = t
                         .iter()
-                        .find(|(m, c, _)| *m == r.model && *c == r.call)
+                        .find(|(m, c, _)| *m == r.model && c == r.call.trim_end_matches("_cold"))
                         .map(|x| x.2);
                 }
             }
@@ -413,7 +460,7 @@ mod tests {
             ..BenchOptions::default()
         })
         .unwrap();
-        assert_eq!(r.rows.len(), 6);
+        assert_eq!(r.rows.len(), 9);
         assert!(r.to_string().contains("random_2x20"));
         assert!(BenchCase::load(Path::new("/nonexistent"), "tmaze").is_err());
     }

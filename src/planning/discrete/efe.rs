@@ -44,8 +44,10 @@ use super::dirichlet::kl_weights;
 use super::policies::Policies;
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
+use crate::generative::discrete::leading::LeadingOp;
 use crate::generative::discrete::tensor::{contract_leading, contract_trailing, dot};
 use crate::inference::discrete::{EPS, ln_stable};
+use crate::math::ln_normal;
 use std::collections::HashMap;
 
 /// How expected utility is computed from `C`.
@@ -152,15 +154,20 @@ pub struct EfeEvaluator<'m> {
     /// per modality: rows `[A (o); H(A) (1); W (o); Σ_o A⊙W (1)]` over the state axes,
     /// stored with axes permuted to `[last dep, other deps…, row]` so that every
     /// contraction is over the leading axis (vectorised axpys)
-    aug_a: Vec<Vec<f64>>,
+    aug_a: Vec<LeadingOp>,
     rows_a: Vec<usize>,
     has_pa: bool,
     /// per modality, per C row: raw C, ln softmax C, logsumexp C
     c_raw: Vec<Vec<Vec<f64>>>,
     c_ls: Vec<Vec<Vec<f64>>>,
     c_lse: Vec<Vec<f64>>,
-    /// per factor, per action: rows `[B (n); W (n); Σ_{s'} B⊙W (1)]` over the dependency axes
+    /// per factor, per action: rows `[B (n); W (n); Σ_{s'} B⊙W (1)]` over the dependency
+    /// axes (factors with other dependencies than their own state; contracted from the
+    /// trailing axes)
     aug_b: Vec<Vec<Vec<f64>>>,
+    /// per factor whose transition depends on its own state only, per action: the same
+    /// rows transposed to `[s, row]` (padded to a multiple of 4), dense or sparse
+    b_ops: Vec<Vec<LeadingOp>>,
     rows_b: Vec<usize>,
     has_pb: bool,
 }
@@ -222,7 +229,7 @@ impl<'m> EfeEvaluator<'m> {
                     }
                 }
             }
-            aug_a.push(perm);
+            aug_a.push(LeadingOp::new(perm, rows * n_other));
             rows_a.push(rows);
         }
         let mut c_raw = Vec::new();
@@ -242,11 +249,14 @@ impl<'m> EfeEvaluator<'m> {
             c_lse.push(lse);
         }
         let mut aug_b = Vec::new();
+        let mut b_ops = Vec::new();
         let mut rows_b = Vec::new();
         for (f, b) in model.b.iter().enumerate() {
             let n = model.num_states[f];
             let rows = if has_pb { 2 * n + 1 } else { n };
+            let own_only = model.b_dependencies[f] == [f];
             let mut per_u = Vec::new();
+            let mut ops = Vec::new();
             for u in 0..model.num_controls[f] {
                 let bu = b.slice_last(u).expect("u in range");
                 let inner = bu.len() / n;
@@ -262,9 +272,22 @@ impl<'m> EfeEvaluator<'m> {
                             .sum();
                     }
                 }
-                per_u.push(t);
+                if own_only {
+                    // [row, s] → [s, row], rows padded to a multiple of 4 (zeros)
+                    let width = rows.div_ceil(4) * 4;
+                    let mut tr = vec![0.0; width * inner];
+                    for r in 0..rows {
+                        for j in 0..inner {
+                            tr[j * width + r] = t[r * inner + j];
+                        }
+                    }
+                    ops.push(LeadingOp::new(tr, width));
+                } else {
+                    per_u.push(t);
+                }
             }
             aug_b.push(per_u);
+            b_ops.push(ops);
             rows_b.push(rows);
         }
         Ok(Self {
@@ -277,6 +300,7 @@ impl<'m> EfeEvaluator<'m> {
             c_ls,
             c_lse,
             aug_b,
+            b_ops,
             rows_b,
             has_pb,
         })
@@ -318,29 +342,32 @@ impl<'m> EfeEvaluator<'m> {
             }
         }
         let horizon = policies.horizon();
-        // belief arenas
+        // belief arenas: beliefs[f][id·n..(id+1)·n] is predicted belief `id` of factor f
         let mut beliefs: Vec<Vec<f64>> = qs.to_vec();
         let mut pb_vals: Vec<Vec<[f64; 2]>> = vec![vec![[0.0, 0.0]]; nf];
         let own_only: Vec<bool> = (0..nf).map(|f| model.b_dependencies[f] == [f]).collect();
+        // own-only factors: child of (parent id, u) at children[f][id · num_controls + u]
         let mut children: Vec<Vec<u32>> =
             (0..nf).map(|f| vec![NONE; model.num_controls[f]]).collect();
-        let mut child_map: Vec<HashMap<(Vec<u32>, usize), u32>> = vec![HashMap::new(); nf];
+        // other factors: keyed by [parent ids of the dependencies…, u]
+        let mut child_map: Vec<HashMap<Vec<u32>, u32>> = vec![HashMap::new(); nf];
+        let mut key: Vec<u32> = Vec::new();
         // partial contractions of A over its last dependency, per modality, keyed by belief id
         let mut partial_idx: Vec<Vec<u32>> = vec![Vec::new(); nm];
         let mut partial_data: Vec<Vec<f64>> = vec![Vec::new(); nm];
-        let partial_len: Vec<usize> = (0..nm)
-            .map(|m| {
-                let deps = &model.a_dependencies[m];
-                self.rows_a[m]
-                    * deps[..deps.len() - 1]
-                        .iter()
-                        .map(|&d| model.num_states[d])
-                        .product::<usize>()
-            })
-            .collect();
+        let partial_len: Vec<usize> = self.aug_a.iter().map(LeadingOp::width).collect();
+        let max_rows = self
+            .rows_a
+            .iter()
+            .chain(&self.rows_b)
+            .map(|r| r.div_ceil(4) * 4)
+            .max()
+            .unwrap_or(0);
         let mut scratch = Vec::new();
-        let mut vals = Vec::new();
+        let mut next = Vec::new();
+        let mut vals = vec![0.0; max_rows];
         let mut parent_buf: Vec<f64> = Vec::new();
+        let mut shape: Vec<usize> = Vec::new();
         let mut ids = vec![vec![0u32; nf]; horizon + 1];
         let mut prefix = vec![EfeLedger::default(); horizon + 1];
         let mut out = Vec::with_capacity(policies.len());
@@ -361,42 +388,52 @@ impl<'m> EfeEvaluator<'m> {
                 let mut pb_e = 0.0;
                 for f in 0..nf {
                     let n = model.num_states[f];
+                    let nc = model.num_controls[f];
                     let deps = &model.b_dependencies[f];
                     let existing = if own_only[f] {
-                        let slot = ids[t][f] as usize * model.num_controls[f] + u[f];
-                        children[f][slot]
+                        children[f][ids[t][f] as usize * nc + u[f]]
                     } else {
-                        let key: Vec<u32> = deps.iter().map(|&d| ids[t][d]).collect();
-                        child_map[f].get(&(key, u[f])).copied().unwrap_or(NONE)
+                        key.clear();
+                        key.extend(deps.iter().map(|&d| ids[t][d]));
+                        key.push(u[f] as u32);
+                        child_map[f].get(key.as_slice()).copied().unwrap_or(NONE)
                     };
                     let id = if existing != NONE {
                         existing
                     } else {
-                        // contract the augmented B[f][..., u] with the parents' beliefs
-                        parent_buf.clear();
-                        let mut offs = Vec::with_capacity(deps.len());
-                        for &d in deps {
-                            let nd = model.num_states[d];
-                            let start = ids[t][d] as usize * nd;
-                            offs.push(parent_buf.len());
-                            parent_buf.extend_from_slice(&beliefs[d][start..start + nd]);
+                        let rows = self.rows_b[f];
+                        if own_only[f] {
+                            // leading-axis contraction of the transposed B[f][…, u]
+                            let op = &self.b_ops[f][u[f]];
+                            let pid = ids[t][f] as usize;
+                            let v = &mut vals[..op.width()];
+                            op.apply(&beliefs[f][pid * n..(pid + 1) * n], v);
+                        } else {
+                            // contract the augmented B[f][…, u] with the parents' beliefs
+                            parent_buf.clear();
+                            for &d in deps {
+                                let nd = model.num_states[d];
+                                let start = ids[t][d] as usize * nd;
+                                parent_buf.extend_from_slice(&beliefs[d][start..start + nd]);
+                            }
+                            let mut xs: Vec<&[f64]> = Vec::with_capacity(deps.len());
+                            let mut rest = parent_buf.as_slice();
+                            for &d in deps {
+                                let (head, tail) = rest.split_at(model.num_states[d]);
+                                xs.push(head);
+                                rest = tail;
+                            }
+                            shape.clear();
+                            shape.push(rows);
+                            shape.extend(deps.iter().map(|&d| model.num_states[d]));
+                            contract_trailing(
+                                &self.aug_b[f][u[f]],
+                                &shape,
+                                &xs,
+                                &mut vals[..rows],
+                                &mut scratch,
+                            );
                         }
-                        let xs: Vec<&[f64]> = deps
-                            .iter()
-                            .zip(&offs)
-                            .map(|(&d, &o)| &parent_buf[o..o + model.num_states[d]])
-                            .collect();
-                        let mut shape = vec![self.rows_b[f]];
-                        shape.extend(deps.iter().map(|&d| model.num_states[d]));
-                        vals.clear();
-                        vals.resize(self.rows_b[f], 0.0);
-                        contract_trailing(
-                            &self.aug_b[f][u[f]],
-                            &shape,
-                            &xs,
-                            &mut vals,
-                            &mut scratch,
-                        );
                         let new_id = (beliefs[f].len() / n) as u32;
                         beliefs[f].extend_from_slice(&vals[..n]);
                         let pv = if self.has_pb {
@@ -406,14 +443,11 @@ impl<'m> EfeEvaluator<'m> {
                         };
                         pb_vals[f].push(pv);
                         if own_only[f] {
-                            let slot = ids[t][f] as usize * model.num_controls[f] + u[f];
-                            children[f][slot] = new_id;
-                            children[f].extend(std::iter::repeat_n(NONE, model.num_controls[f]));
+                            children[f][ids[t][f] as usize * nc + u[f]] = new_id;
                         } else {
-                            let key: Vec<u32> = deps.iter().map(|&d| ids[t][d]).collect();
-                            child_map[f].insert((key, u[f]), new_id);
-                            children[f].extend(std::iter::repeat_n(NONE, model.num_controls[f]));
+                            child_map[f].insert(key.clone(), new_id);
                         }
+                        children[f].extend(std::iter::repeat_n(NONE, nc));
                         new_id
                     };
                     ids[t + 1][f] = id;
@@ -429,6 +463,7 @@ impl<'m> EfeEvaluator<'m> {
                 for m in 0..nm {
                     let deps = &model.a_dependencies[m];
                     let no = model.num_obs[m];
+                    let rows = self.rows_a[m];
                     let last = *deps.last().expect("non-empty deps");
                     let lid = ids[t + 1][last] as usize;
                     let plen = partial_len[m];
@@ -440,35 +475,36 @@ impl<'m> EfeEvaluator<'m> {
                         let q = &beliefs[last][lid * nl..(lid + 1) * nl];
                         let off = partial_data[m].len();
                         partial_data[m].resize(off + plen, 0.0);
-                        let dst = &mut partial_data[m][off..off + plen];
-                        contract_leading(&self.aug_a[m], q, dst);
+                        self.aug_a[m].apply(q, &mut partial_data[m][off..off + plen]);
                         partial_idx[m][lid] = (off / plen) as u32;
                     }
                     let off = partial_idx[m][lid] as usize * plen;
                     let part = &partial_data[m][off..off + plen];
-                    vals.clear();
-                    vals.resize(self.rows_a[m], 0.0);
-                    if deps.len() == 1 {
-                        vals.copy_from_slice(part);
+                    let res: &[f64] = if deps.len() == 1 {
+                        part
                     } else if deps.len() == 2 {
                         let d = deps[0];
                         let nd = model.num_states[d];
                         let i = ids[t + 1][d] as usize;
-                        contract_leading(part, &beliefs[d][i * nd..(i + 1) * nd], &mut vals);
+                        contract_leading(
+                            part,
+                            &beliefs[d][i * nd..(i + 1) * nd],
+                            &mut vals[..rows],
+                        );
+                        &vals[..rows]
                     } else {
                         // `part` is [d_0, …, d_{k−2}, row]: contract the leading axes in turn
                         let others = &deps[..deps.len() - 1];
                         let mut len = plen;
                         scratch.clear();
                         scratch.extend_from_slice(part);
-                        let mut next = Vec::new();
                         for &d in others {
                             let nd = model.num_states[d];
                             let i = ids[t + 1][d] as usize;
                             let q = &beliefs[d][i * nd..(i + 1) * nd];
                             len /= nd;
-                            if len == self.rows_a[m] {
-                                contract_leading(&scratch, q, &mut vals);
+                            if len == rows {
+                                contract_leading(&scratch, q, &mut vals[..rows]);
                             } else {
                                 next.clear();
                                 next.resize(len, 0.0);
@@ -476,17 +512,19 @@ impl<'m> EfeEvaluator<'m> {
                                 std::mem::swap(&mut scratch, &mut next);
                             }
                         }
-                    }
-                    let qo = &vals[..no];
-                    let amb = vals[no];
+                        &vals[..rows]
+                    };
+                    let qo = &res[..no];
+                    let amb = res[no];
                     let crow = t.min(self.c_raw[m].len() - 1);
-                    // one pass: entropy −Σ q ln max(q, ε) (0 ln 0 = 0) and both utilities
+                    // one pass: entropy −Σ q ln max(q, ε) (0 ln 0 = 0) and both utilities;
+                    // the inlined fdlibm log (≤ 1 ulp from libm's) keeps the loop in registers
                     let (mut h, mut u_raw, mut u_ls) = (0.0, 0.0, 0.0);
                     for ((&q, &c), &cl) in
                         qo.iter().zip(&self.c_raw[m][crow]).zip(&self.c_ls[m][crow])
                     {
                         if q != 0.0 {
-                            h -= q * q.max(EPS).ln();
+                            h -= q * ln_normal(q.max(EPS));
                         }
                         u_raw += q * c;
                         u_ls += q * cl;
@@ -502,8 +540,8 @@ impl<'m> EfeEvaluator<'m> {
                     step.risk += -h - u_ls;
                     step.log_partition += self.c_lse[m][crow];
                     if self.has_pa {
-                        pa_p += dot(qo, &vals[no + 1..2 * no + 1]);
-                        pa_e += vals[2 * no + 1];
+                        pa_p += dot(qo, &res[no + 1..2 * no + 1]);
+                        pa_e += res[2 * no + 1];
                     }
                 }
                 let (pa, pb) = match self.opts.param_info_gain {
