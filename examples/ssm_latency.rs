@@ -3,7 +3,7 @@
 //! samples × 3 policies × horizon 10), for a configuration given on the command line or
 //! the shipped warehouse model.
 //!
-//! `cargo run --example ssm_latency -- bundle models/warehouse_ssm.safetensors`
+//! `cargo run --example ssm_latency -- shipped` (or `bundle <file.safetensors>`)
 //! `cargo run --example ssm_latency -- W H f1,f2,.. hidden lstm`
 
 use actinf::generative::neural::ssm::planning::{GLow, StatePreference};
@@ -14,7 +14,9 @@ use std::time::Instant;
 
 fn main() -> actinf::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let model = if args.first().map(String::as_str) == Some("bundle") {
+    let model = if args.first().map(String::as_str) == Some("shipped") {
+        actinf::generative::neural::ssm::shipped::warehouse()?
+    } else if args.first().map(String::as_str) == Some("bundle") {
         let p = args.get(1).map(std::path::PathBuf::from).ok_or_else(|| {
             actinf::Error::Config("usage: ssm_latency bundle <file.safetensors>".into())
         })?;

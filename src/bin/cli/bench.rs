@@ -42,6 +42,25 @@ pub enum BenchCommand {
         #[arg(long, default_value = "python3")]
         python: String,
     },
+    /// Deep state-space model (shipped warehouse configuration): training frames/s against
+    /// PyTorch where importable, posterior-step and G_low latency.
+    Ssm {
+        /// Timed training steps per round.
+        #[arg(long, default_value_t = 5)]
+        steps: usize,
+        /// Rounds (ours then PyTorch's; best of the rounds is reported).
+        #[arg(long, default_value_t = 2)]
+        rounds: usize,
+        /// Threads for both sides.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Skip the PyTorch side.
+        #[arg(long)]
+        no_torch: bool,
+        /// Python interpreter for the PyTorch side.
+        #[arg(long, default_value = "python3")]
+        python: String,
+    },
 }
 
 /// Runs the benchmark and returns its report (one line per workload).
@@ -74,6 +93,13 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
             no_torch,
             python,
         } => neural(reps, rounds, threads, no_torch, python),
+        BenchCommand::Ssm {
+            steps,
+            rounds,
+            threads,
+            no_torch,
+            python,
+        } => ssm(steps, rounds, threads, no_torch, python),
     }
 }
 
@@ -106,6 +132,31 @@ fn neural(
 
 #[cfg(not(feature = "neural"))]
 fn neural(_: usize, _: usize, _: usize, _: bool, _: String) -> actinf::Result<String> {
+    Err(actinf::Error::Config(
+        "built without the `neural` feature".into(),
+    ))
+}
+
+#[cfg(feature = "neural")]
+fn ssm(
+    steps: usize,
+    rounds: usize,
+    threads: usize,
+    no_torch: bool,
+    python: String,
+) -> actinf::Result<String> {
+    use actinf::generative::neural::ssm::bench::{SsmBenchOptions, bench_ssm};
+    bench_ssm(&SsmBenchOptions {
+        steps,
+        rounds,
+        threads,
+        python: (!no_torch).then_some(python),
+        ..SsmBenchOptions::default()
+    })
+}
+
+#[cfg(not(feature = "neural"))]
+fn ssm(_: usize, _: usize, _: usize, _: bool, _: String) -> actinf::Result<String> {
     Err(actinf::Error::Config(
         "built without the `neural` feature".into(),
     ))

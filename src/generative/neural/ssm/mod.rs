@@ -21,6 +21,7 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+pub mod bench;
 pub mod bundle;
 pub mod cli;
 mod config;

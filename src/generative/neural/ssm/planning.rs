@@ -443,26 +443,13 @@ fn moments(rows: &[Vec<f64>], skip: Option<usize>) -> (Vec<f64>, Vec<f64>) {
     (m, v)
 }
 
-impl PolicyEvaluator<DeepSsm> for GLow {
-    type Policy = ActionPlan<[f64; 2]>;
-
-    /// Risk = Σ_τ KL of the moment-matched `q(s_τ|π)` to the preference, ambiguity =
-    /// `H · horizon`; the ledger's epistemic split is not estimated here (`state_info_gain =
-    /// 0`, `utility = −(risk + ambiguity)`), so `G` is exactly eq. (12)'s estimate. The
-    /// standard error of `G` (and of the risk) is the leave-one-out jackknife over the `N`
-    /// trajectories.
-    fn evaluate(
-        &self,
-        model: &DeepSsm,
-        belief: &SsmBelief,
-        policy: &Self::Policy,
-        stream: u64,
-    ) -> Result<Efe> {
+impl GLow {
+    fn check(&self, model: &DeepSsm, policies: &[&ActionPlan<[f64; 2]>]) -> Result<()> {
         let d = model.config().state_dim;
-        let n = self.samples;
-        if n < 2 {
+        if self.samples < 2 {
             return Err(Error::Config(format!(
-                "G_low needs at least 2 samples, got {n}"
+                "G_low needs at least 2 samples, got {}",
+                self.samples
             )));
         }
         if self.preference.mean.len() != d || self.preference.var.len() != d {
@@ -489,29 +476,70 @@ impl PolicyEvaluator<DeepSsm> for GLow {
                 reason: "must be finite and > 0".into(),
             });
         }
-        for a in policy.actions() {
-            check_twist(a)?;
+        for p in policies {
+            for a in p.actions() {
+                check_twist(a)?;
+            }
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
-        rng.set_stream(stream);
+        Ok(())
+    }
+
+    /// Batched prior rollouts of equal-length policies: `N` trajectories per policy, all
+    /// policies stacked in one `(P·N, d)` batch so each step is one LSTM call. Policy `i`
+    /// draws its noise from ChaCha stream `streams[i]` in the same order as a rollout of it
+    /// alone, so batching does not change the estimate. Returns `[policy][step][sample]`.
+    fn rollouts(
+        &self,
+        model: &DeepSsm,
+        belief: &SsmBelief,
+        policies: &[&ActionPlan<[f64; 2]>],
+        streams: &[u64],
+    ) -> Result<Vec<Vec<Vec<Vec<f64>>>>> {
+        let d = model.config().state_dim;
+        let (n, np) = (self.samples, policies.len());
+        let horizon = policies[0].len();
+        let mut rngs: Vec<ChaCha8Rng> = streams
+            .iter()
+            .map(|&st| {
+                let mut r = ChaCha8Rng::seed_from_u64(self.seed);
+                r.set_stream(st);
+                r
+            })
+            .collect();
         let _g = crate::generative::neural::ops::no_grad();
         let e = terr("G_low rollout");
+        let noise = |rngs: &mut [ChaCha8Rng]| -> candle_core::Result<Tensor> {
+            let parts = rngs
+                .iter_mut()
+                .map(|r| standard_normal(&[n, d], DType::F32, r))
+                .collect::<candle_core::Result<Vec<_>>>()?;
+            Tensor::cat(&parts, 0)
+        };
         let mean = vec_tensor(&belief.mean, 1).map_err(&e)?;
         let std = vec_tensor(&belief.log_var, 1)
             .and_then(|t| (t * 0.5)?.exp())
             .map_err(&e)?;
-        let eps = standard_normal(&[n, d], DType::F32, &mut rng).map_err(&e)?;
-        let mut s = eps
-            .broadcast_mul(&std)
-            .and_then(|t| t.broadcast_add(&mean))
+        let mut s = noise(&mut rngs)
+            .and_then(|eps| eps.broadcast_mul(&std)?.broadcast_add(&mean))
             .map_err(&e)?;
-        let h: Vec<f32> = (0..n).flat_map(|_| belief.h.iter().copied()).collect();
-        let c: Vec<f32> = (0..n).flat_map(|_| belief.c.iter().copied()).collect();
-        let mut mem = DeepSsm::mem_of(&h, &c, n).map_err(&e)?;
-        let mut per_step: Vec<Vec<Vec<f64>>> = Vec::with_capacity(policy.len());
-        for a in policy.actions() {
-            let (p, m) = model.prior_step(&s, a, &mem).map_err(&e)?;
-            s = p.rsample(&mut rng).map_err(&e)?;
+        let rows = np * n;
+        let h: Vec<f32> = (0..rows).flat_map(|_| belief.h.iter().copied()).collect();
+        let c: Vec<f32> = (0..rows).flat_map(|_| belief.c.iter().copied()).collect();
+        let mut mem = DeepSsm::mem_of(&h, &c, rows).map_err(&e)?;
+        let mut out = vec![Vec::with_capacity(horizon); np];
+        for k in 0..horizon {
+            let act: Vec<f32> = policies
+                .iter()
+                .flat_map(|p| {
+                    let a = p.actions()[k];
+                    (0..n).flat_map(move |_| [a[0] as f32, a[1] as f32])
+                })
+                .collect();
+            let a = Tensor::from_vec(act, (rows, 2), &Device::Cpu).map_err(&e)?;
+            let (p, m) = model.transition(&s, &a, &mem).map_err(&e)?;
+            s = noise(&mut rngs)
+                .and_then(|eps| p.mean.add(&(&p.log_var * 0.5)?.exp()?.mul(&eps)?))
+                .map_err(&e)?;
             mem = m;
             let v = s
                 .to_dtype(DType::F64)
@@ -522,8 +550,16 @@ impl PolicyEvaluator<DeepSsm> for GLow {
                     "non-finite sampled state in G_low rollout".into(),
                 ));
             }
-            per_step.push(v);
+            for (i, chunk) in v.chunks(n).enumerate() {
+                out[i].push(chunk.to_vec());
+            }
         }
+        Ok(out)
+    }
+
+    /// The ledger of one policy from its sampled states `[step][sample]`.
+    fn ledger(&self, model: &DeepSsm, per_step: &[Vec<Vec<f64>>]) -> Efe {
+        let n = self.samples;
         let pref = &self.preference;
         let risk_of = |skip: Option<usize>| -> f64 {
             per_step
@@ -539,7 +575,7 @@ impl PolicyEvaluator<DeepSsm> for GLow {
         let rm = reps.iter().sum::<f64>() / n as f64;
         let se = ((n as f64 - 1.0) / n as f64 * reps.iter().map(|r| (r - rm).powi(2)).sum::<f64>())
             .sqrt();
-        let ambiguity = DeepSsm::likelihood_entropy(model) * policy.len() as f64;
+        let ambiguity = DeepSsm::likelihood_entropy(model) * per_step.len() as f64;
         let mut efe = Efe::from_terms(-(risk + ambiguity), 0.0, 0.0, ambiguity);
         efe.std_error = Some(EfeStdError {
             total: se,
@@ -548,7 +584,56 @@ impl PolicyEvaluator<DeepSsm> for GLow {
             risk: se,
             ambiguity: 0.0,
         });
-        Ok(efe)
+        efe
+    }
+}
+
+impl PolicyEvaluator<DeepSsm> for GLow {
+    type Policy = ActionPlan<[f64; 2]>;
+
+    /// Risk = Σ_τ KL of the moment-matched `q(s_τ|π)` to the preference, ambiguity =
+    /// `H · horizon`. Eq. (12) has exactly these two terms (no separate epistemic term:
+    /// its preference is over states, and the ambiguity of a fixed-σ Gaussian likelihood
+    /// is the same for every state), so the ledger's epistemic split is not estimated
+    /// (`state_info_gain = 0`, `utility = −(risk + ambiguity)`) and `G` is eq. (12)'s
+    /// estimate. The standard error of `G` (and of the risk) is the leave-one-out
+    /// jackknife over the `N` trajectories.
+    fn evaluate(
+        &self,
+        model: &DeepSsm,
+        belief: &SsmBelief,
+        policy: &Self::Policy,
+        stream: u64,
+    ) -> Result<Efe> {
+        self.check(model, &[policy])?;
+        let r = self.rollouts(model, belief, &[policy], &[stream])?;
+        Ok(self.ledger(model, &r[0]))
+    }
+
+    /// All policies in one batched rollout when they have the same length (else one by
+    /// one); element `i` uses stream `i`, as the default, and equals `evaluate(.., i)` up
+    /// to floating-point summation order in the batched matrix products.
+    fn evaluate_all(
+        &self,
+        model: &DeepSsm,
+        belief: &SsmBelief,
+        policies: &[Self::Policy],
+    ) -> Result<Vec<Efe>> {
+        if policies.is_empty() {
+            return Ok(Vec::new());
+        }
+        let refs: Vec<&ActionPlan<[f64; 2]>> = policies.iter().collect();
+        self.check(model, &refs)?;
+        if policies.iter().any(|p| p.len() != policies[0].len()) {
+            return policies
+                .iter()
+                .enumerate()
+                .map(|(i, p)| self.evaluate(model, belief, p, i as u64))
+                .collect();
+        }
+        let streams: Vec<u64> = (0..policies.len() as u64).collect();
+        let r = self.rollouts(model, belief, &refs, &streams)?;
+        Ok(r.iter().map(|ps| self.ledger(model, ps)).collect())
     }
 }
 

@@ -164,6 +164,16 @@ fn g_low_scores_three_policies_with_standard_errors() {
     };
     let g = ev.evaluate_all(&m, &b, &policies).unwrap();
     assert_eq!(g, ev.evaluate_all(&m, &b, &policies).unwrap());
+    // The batched evaluation equals the policy-by-policy one (same noise streams).
+    for (i, (p, e)) in policies.iter().zip(&g).enumerate() {
+        let one = ev.evaluate(&m, &b, p, i as u64).unwrap();
+        assert!(
+            (one.total() - e.total()).abs() <= 1e-4 * one.total().abs().max(1.0),
+            "policy {i}: {} vs {}",
+            one.total(),
+            e.total()
+        );
+    }
     for e in &g {
         e.check_consistency(1e-9).unwrap();
         assert!(e.risk > 0.0 && e.std_error.unwrap().total > 0.0);
