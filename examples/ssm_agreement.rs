@@ -4,10 +4,14 @@
 //! view, takes the goal image's posterior as the preferred state, scores the three
 //! lower-level policies (turn left, straight, turn right; 10 steps of 0.2 s, N = 10 samples)
 //! and picks the lowest G_low. Reports how often that agrees with the shortest-path
-//! expert's first action (src/world/expert.rs), against the "always straight" baseline.
+//! expert's first action (src/world/expert.rs), against uniform chance and the "always straight" baseline.
 //!
-//! `cargo run --example ssm_agreement -- [situations] [seed] [model.safetensors|shipped] [pref_var]`
-//! (defaults 100, 1000, shipped).
+//! `cargo run --example ssm_agreement -- [situations] [seed] [model|shipped] [pref_var|-] [mode]`
+//! (defaults 100, 1000, shipped, the goal posterior's own variance, `settle`). The goal's
+//! preferred state is its posterior after filtering the goal view six times in place
+//! (`settle`: the state a stored experience would carry), from a fresh start (`fresh`), or
+//! with the current belief as the previous state (`cond`). Also reports a self-consistency
+//! check: the goal is the true outcome of executing one of the three policies.
 
 use actinf::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
@@ -48,10 +52,7 @@ fn main() -> actinf::Result<()> {
                     q
                 }
             };
-            Ok(StatePreference {
-                mean: q.mean.iter().map(|&v| v as f64).collect(),
-                var: q.log_var.iter().map(|&v| (v as f64).exp()).collect(),
-            })
+            Ok(StatePreference::from_belief(&q))
         };
     let (w, h, hfov, ch) = shipped::WAREHOUSE_CAMERA;
     let scene = scenes::warehouse();

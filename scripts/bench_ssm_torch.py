@@ -6,7 +6,8 @@ Linear(hidden) -> LeakyReLU -> Linear(2d) Gaussian head (log-variance b*tanh(v/b
 LSTMCell(d+2, lstm) -> Linear(2d) prior head; decoder Linear(d -> C*h*w) -> LeakyReLU ->
 [nearest upsample x stride, conv 3x3 + LeakyReLU] mirrored -> conv to 3 channels -> sigmoid.
 Loss: sum_t KL[q||p] - ln N(o; dec(s), sigma^2 I) per frame, reparameterised samples,
-Adam. Prints JSON {"torch", "threads", "frames_per_s", "step_ms"}.
+Adam. (PyTorch's LSTMCell carries two bias vectors where ours has one: 4*lstm more
+parameters, negligible work.) Prints JSON {"torch", "threads", "frames_per_s", "step_ms"}.
 
 Used by `actinf bench ssm`; run alone:
   python3 scripts/bench_ssm_torch.py --config models/warehouse_ssm.config.json --steps 10
@@ -107,7 +108,7 @@ def main():
         l = model.loss(obs, act)
         l.backward()
         opt.step()
-        return float(l)
+        return float(l.detach())
 
     for _ in range(2):
         step()

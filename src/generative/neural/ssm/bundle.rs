@@ -191,5 +191,25 @@ mod tests {
             DeepSsm::load_bundle(&tmp.path().join("missing"), None),
             Err(Error::Io { .. })
         ));
+        // Non-finite weights: a numerical error naming the tensor.
+        let bad = DeepSsm::new(SsmConfig::tiny(), 3).unwrap();
+        let (name, var) = bad.store().named_vars().remove(0);
+        let nan = (var.as_tensor().ones_like().unwrap() * f64::NAN).unwrap();
+        var.set(&nan).unwrap();
+        let pb = tmp.path().join("nan.safetensors");
+        bad.save_bundle(&pb).unwrap();
+        match DeepSsm::load_bundle(&pb, None) {
+            Err(Error::Numerical(m)) => assert!(m.contains(&name), "{m}"),
+            other => panic!("expected a numerical error, got {other:?}"),
+        }
+        // A bundle missing one parameter tensor: a parse error.
+        let mut map = candle_core::safetensors::load(&p, &Device::Cpu).unwrap();
+        map.remove(&format!("param/{name}"));
+        let pm = tmp.path().join("missing_param.safetensors");
+        candle_core::safetensors::save(&map, &pm).unwrap();
+        assert!(matches!(
+            DeepSsm::load_bundle(&pm, None),
+            Err(Error::Parse { .. })
+        ));
     }
 }

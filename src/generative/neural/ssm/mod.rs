@@ -13,6 +13,11 @@
 //! Monte-Carlo evaluators run on it, and [`planning`] scores repeated-twist policies
 //! by eq. (12) with batched rollouts.
 //!
+//! Trained models travel as parameters-only [`bundle`]s with the configuration embedded;
+//! [`shipped::warehouse`] loads the pre-trained warehouse model compiled into the crate.
+//! [`places`] measures how well posterior means recognise places; [`bench`] times
+//! training against PyTorch and the perception/planning latency.
+//!
 //! ```
 //! use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
 //! let m = DeepSsm::new(SsmConfig::tiny(), 0)?;

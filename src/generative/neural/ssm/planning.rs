@@ -381,16 +381,25 @@ pub struct StatePreference {
 }
 
 impl StatePreference {
+    /// The preference `N(μ, diag(exp(log σ²)))` of a belief, e.g. a posterior stored at a
+    /// map node or filtered from a goal view (eq. 12's `Q(s_{T+1} | l_T, m_T)`).
+    pub fn from_belief(b: &SsmBelief) -> Self {
+        Self {
+            mean: b.mean.iter().map(|&v| v as f64).collect(),
+            var: b.log_var.iter().map(|&v| (v as f64).exp()).collect(),
+        }
+    }
+
     /// The posterior of a goal image seen from a fresh start (`s_{−1} = 0`, `a = 0`).
     ///
     /// # Errors
     /// As [`DeepSsm::filter`].
     pub fn from_goal(model: &DeepSsm, goal: &SsmImage) -> Result<Self> {
-        let (b, _) = model.filter(None, &[0.0, 0.0], goal)?;
-        Ok(Self {
-            mean: b.mean.iter().map(|&v| v as f64).collect(),
-            var: b.log_var.iter().map(|&v| (v as f64).exp()).collect(),
-        })
+        Ok(Self::from_belief(&model.filter_posterior(
+            None,
+            &[0.0, 0.0],
+            goal,
+        )?))
     }
 }
 
