@@ -11,7 +11,7 @@
 mod ln;
 mod special;
 
-pub use ln::ln_normal;
+pub use ln::{axpy_ln_floor, entropy_and_dots, ln_normal};
 
 pub use special::{digamma, ln_beta, ln_gamma};
 

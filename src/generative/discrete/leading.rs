@@ -121,14 +121,22 @@ impl LeadingOp {
         match &self.repr {
             Repr::Dense(t) => contract_leading(t, x, out),
             Repr::Sparse { ptr, idx, val } => {
-                out.iter_mut().for_each(|o| *o = 0.0);
-                for (j, &w) in x.iter().enumerate() {
+                // the unchecked accesses below rely on these (and on `sparse`'s construction:
+                // ptr non-decreasing, ptr[lead] = idx.len() = val.len(), every idx < width)
+                assert!(out.len() >= self.width && ptr.len() == self.lead + 1);
+                out.fill(0.0);
+                for (j, &w) in x.iter().enumerate().take(self.lead) {
                     if w == 0.0 {
                         continue;
                     }
                     let (a, b) = (ptr[j] as usize, ptr[j + 1] as usize);
-                    for (&r, &v) in idx[a..b].iter().zip(&val[a..b]) {
-                        out[r as usize] += w * v;
+                    for k in a..b {
+                        // SAFETY: a ≤ k < b ≤ idx.len() = val.len() and idx[k] < width ≤
+                        // out.len() (see above).
+                        unsafe {
+                            let r = *idx.get_unchecked(k) as usize;
+                            *out.get_unchecked_mut(r) += w * *val.get_unchecked(k);
+                        }
                     }
                 }
             }

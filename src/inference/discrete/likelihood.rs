@@ -106,9 +106,8 @@ pub fn log_likelihoods(model: &DiscreteModel, obs: &[Vec<f64>]) -> Vec<Vec<f64>>
                     continue;
                 }
                 let row = &a.data()[k * inner..(k + 1) * inner];
-                for (l, &p) in ll.iter_mut().zip(row) {
-                    *l += w * ln_stable(p);
-                }
+                // ll += w · ln max(row, ε), vectorised (fdlibm log, ≤ 1 ulp from libm's)
+                crate::math::axpy_ln_floor(w, row, EPS, &mut ll);
             }
             ll
         })
@@ -249,6 +248,17 @@ pub fn all_marginal_ll_into(
 pub fn accuracy(model: &DiscreteModel, lls: &[Vec<f64>], qs: &[Vec<f64>]) -> f64 {
     let mut acc = 0.0;
     for (m, ll) in lls.iter().enumerate() {
+        let deps = &model.a_dependencies[m];
+        if deps.len() == 2 {
+            // Σ_i q0[i] (ll[i, :] · q1), allocation-free
+            let (q0, q1) = (&qs[deps[0]], &qs[deps[1]]);
+            acc += ll
+                .chunks_exact(q1.len())
+                .zip(q0)
+                .map(|(row, &w)| w * crate::generative::discrete::tensor::dot(row, q1))
+                .sum::<f64>();
+            continue;
+        }
         let dims = ll_dims(model, m);
         let q: Vec<&[f64]> = model.a_dependencies[m]
             .iter()

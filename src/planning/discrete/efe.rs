@@ -47,7 +47,7 @@ use crate::generative::discrete::DiscreteModel;
 use crate::generative::discrete::leading::LeadingOp;
 use crate::generative::discrete::tensor::{contract_leading, contract_trailing, dot};
 use crate::inference::discrete::{EPS, ln_stable};
-use crate::math::ln_normal;
+use crate::math::entropy_and_dots;
 use std::collections::HashMap;
 
 /// How expected utility is computed from `C`.
@@ -517,18 +517,10 @@ impl<'m> EfeEvaluator<'m> {
                     let qo = &res[..no];
                     let amb = res[no];
                     let crow = t.min(self.c_raw[m].len() - 1);
-                    // one pass: entropy −Σ q ln max(q, ε) (0 ln 0 = 0) and both utilities;
-                    // the inlined fdlibm log (≤ 1 ulp from libm's) keeps the loop in registers
-                    let (mut h, mut u_raw, mut u_ls) = (0.0, 0.0, 0.0);
-                    for ((&q, &c), &cl) in
-                        qo.iter().zip(&self.c_raw[m][crow]).zip(&self.c_ls[m][crow])
-                    {
-                        if q != 0.0 {
-                            h -= q * ln_normal(q.max(EPS));
-                        }
-                        u_raw += q * c;
-                        u_ls += q * cl;
-                    }
+                    // one pass: entropy −Σ q ln max(q, ε) (0 ln 0 = 0) and both utilities
+                    // (vectorised fdlibm log, ≤ 1 ulp from libm's)
+                    let (h, u_raw, u_ls) =
+                        entropy_and_dots(qo, &self.c_raw[m][crow], &self.c_ls[m][crow], EPS);
                     let ig = h - amb;
                     info_gain += ig;
                     let u_m = match self.opts.utility {
