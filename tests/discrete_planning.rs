@@ -456,8 +456,8 @@ fn posterior_marginals_and_selection() {
     let pols = Policies::enumerate(&m.num_controls, 1).unwrap();
     let post = infer_policies(&m, &q0, &pols, EfeOptions::default(), 2.5).unwrap();
     // q_pi = softmax(gamma * neg_efe + ln(1/N))
-    let z: f64 = post.neg_efe.iter().map(|g| (2.5 * g).exp()).sum();
-    for (q, g) in post.q_pi.iter().zip(&post.neg_efe) {
+    let z: f64 = post.neg_efe().iter().map(|g| (2.5 * g).exp()).sum();
+    for (q, g) in post.q_pi.iter().zip(&post.neg_efe()) {
         assert!((q - (2.5 * g).exp() / z).abs() < 1e-14);
     }
     let marg = action_marginals(&post.q_pi, &pols, &m.num_controls);

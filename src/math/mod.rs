@@ -46,11 +46,22 @@ pub fn softmax_in_place(x: &mut [f64]) {
     }
 }
 
+/// The floor of every logarithm of a probability that may be zero: pymdp 1.x's
+/// `MINVAL = jnp.finfo(float64).eps` (= `f64::EPSILON`, ≈ 2.2e-16), used by its
+/// `log_stable`.
+///
+/// One floor for the whole crate — the discrete engine's `ln_stable`, the habits `ln E`
+/// and the stochastic action selection of the generic [`Planner`](crate::planning::Planner)
+/// — so that the generic planner and the pymdp-conformant discrete engine give the same
+/// `q(π)` and the same action probabilities. (pymdp 0.x's numpy `spm_log_single` added
+/// `1e-16` instead; pymdp 1.x, which the conformance fixtures come from, clamps at ε.)
+pub const LN_FLOOR: f64 = f64::EPSILON;
+
 /// Natural log clamped from below at `ln(eps)`: `ln(max(x, eps))`.
 ///
-/// This is how zero probabilities enter log-space without producing `-inf`
-/// (pymdp 1.0.4's `log_stable` uses `eps = f64::EPSILON`, see
-/// `inference::discrete::ln_stable`).
+/// This is how zero probabilities enter log-space without producing `-inf`; with
+/// `eps = `[`LN_FLOOR`] it is pymdp 1.0.4's `log_stable`
+/// (`inference::discrete::ln_stable`).
 pub fn ln_eps(x: f64, eps: f64) -> f64 {
     x.max(eps).ln()
 }

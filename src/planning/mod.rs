@@ -31,6 +31,8 @@ pub mod policies;
 
 pub use efe::{Efe, EfeStdError};
 pub use evaluator::{Policy, PolicyEvaluator};
-pub use planner::{ActionSelection, Planner, PolicyPosterior, policy_posterior, select_policy};
+pub use planner::{
+    ActionSelection, Planner, PolicyPosterior, policy_posterior, policy_posterior_g, select_policy,
+};
 pub mod discrete;
 pub mod route;

@@ -7,10 +7,16 @@ use rand::Rng;
 use serde::{Deserialize, Serialize};
 
 /// The policy posterior `q(π) = σ(−γ G + ln E)` together with what produced it.
+///
+/// `L` is the per-policy ledger: the generic [`Efe`] (from [`Planner::plan`]), or the
+/// discrete engine's pymdp ledger
+/// [`EfeLedger`](crate::planning::discrete::EfeLedger) (from
+/// [`infer_policies`](crate::planning::discrete::infer_policies)), which also carries
+/// pymdp's flag-weighted `neg_efe = −G`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct PolicyPosterior {
+pub struct PolicyPosterior<L = Efe> {
     /// The EFE ledger of each policy (same order as the policies given).
-    pub efe: Vec<Efe>,
+    pub efe: Vec<L>,
     /// The posterior probability of each policy.
     pub q_pi: Vec<f64>,
     /// The precision `γ` that was used.
@@ -22,6 +28,17 @@ pub struct PolicyPosterior {
 /// `ln_habits` is `ln E`; `None` means a flat policy prior. Errors if the
 /// lengths differ, `γ` is negative or not finite, or a `G` is NaN.
 pub fn policy_posterior(efe: &[Efe], ln_habits: Option<&[f64]>, gamma: f64) -> Result<Vec<f64>> {
+    let g: Vec<f64> = efe.iter().map(Efe::total).collect();
+    policy_posterior_g(&g, ln_habits, gamma)
+}
+
+/// [`policy_posterior`] from the EFE values `G(π)` themselves:
+/// `q(π) = σ(−γ G(π) + ln E(π))` (softmax over policies).
+///
+/// # Errors
+/// [`Error::InvalidValue`] for a negative or non-finite `γ` or a NaN `G`,
+/// [`Error::Config`] for no policies, [`Error::Shape`] when `ln_habits` has another length.
+pub fn policy_posterior_g(g: &[f64], ln_habits: Option<&[f64]>, gamma: f64) -> Result<Vec<f64>> {
     if !gamma.is_finite() || gamma < 0.0 {
         return Err(Error::InvalidValue {
             what: "policy precision gamma".into(),
@@ -30,21 +47,20 @@ pub fn policy_posterior(efe: &[Efe], ln_habits: Option<&[f64]>, gamma: f64) -> R
             reason: "gamma must be finite and ≥ 0".into(),
         });
     }
-    if efe.is_empty() {
+    if g.is_empty() {
         return Err(Error::Config("no policies to evaluate".into()));
     }
     if let Some(e) = ln_habits
-        && e.len() != efe.len()
+        && e.len() != g.len()
     {
         return Err(Error::Shape {
             what: "habits E".into(),
-            expected: format!("{} policies", efe.len()),
+            expected: format!("{} policies", g.len()),
             found: e.len().to_string(),
         });
     }
-    let mut logits = Vec::with_capacity(efe.len());
-    for (i, g) in efe.iter().enumerate() {
-        let t = g.total();
+    let mut logits = Vec::with_capacity(g.len());
+    for (i, &t) in g.iter().enumerate() {
         if t.is_nan() {
             return Err(Error::InvalidValue {
                 what: "expected free energy".into(),
@@ -55,7 +71,8 @@ pub fn policy_posterior(efe: &[Efe], ln_habits: Option<&[f64]>, gamma: f64) -> R
         }
         logits.push(-gamma * t + ln_habits.map_or(0.0, |e| e[i]));
     }
-    Ok(crate::math::softmax(&logits))
+    crate::math::softmax_in_place(&mut logits);
+    Ok(logits)
 }
 
 /// How an action is chosen from the policy posterior.
@@ -64,7 +81,8 @@ pub enum ActionSelection {
     /// The first action of the most probable policy (first arg-max on ties,
     /// as pymdp's JAX engine).
     Deterministic,
-    /// Sample a policy from `σ(α ln q(π))` and take its first action
+    /// Sample a policy from `σ(α ln max(q(π), ε))` ([`LN_FLOOR`](crate::math::LN_FLOOR))
+    /// and take its first action
     /// (pymdp's "full" sampling mode; `α` is the action precision).
     Stochastic {
         /// Action precision `α`.
@@ -84,7 +102,7 @@ pub fn select_policy<R: Rng + ?Sized>(
         ActionSelection::Stochastic { alpha } => {
             let logits: Vec<f64> = q_pi
                 .iter()
-                .map(|p| alpha * crate::math::ln_eps(*p, 1e-16))
+                .map(|p| alpha * crate::math::ln_eps(*p, crate::math::LN_FLOOR))
                 .collect();
             let p = crate::belief::Categorical::from_logits(&logits)?;
             Ok(rand::distr::Distribution::sample(&p, rng))
@@ -130,12 +148,13 @@ impl<V> Planner<V> {
         self
     }
 
-    /// Sets the habits `E(π)` (probabilities, stored as logs with pymdp's 1e-16 floor).
+    /// Sets the habits `E(π)` (probabilities, stored as `ln max(E, ε)` with the crate-wide
+    /// floor [`LN_FLOOR`](crate::math::LN_FLOOR), pymdp 1.x's).
     pub fn with_habits(mut self, habits: &[f64]) -> Self {
         self.ln_habits = Some(
             habits
                 .iter()
-                .map(|e| crate::math::ln_eps(*e, 1e-16))
+                .map(|e| crate::math::ln_eps(*e, crate::math::LN_FLOOR))
                 .collect(),
         );
         self

@@ -15,12 +15,12 @@
 //!
 //! ```
 //! use actinf::generative::discrete::leading::LeadingOp;
-//! // T = [[1, 0, 0], [0, 0, 2]] (lead 2, width 3): sparse (2 of 6 entries non-zero)
-//! let op = LeadingOp::new(vec![1.0, 0.0, 0.0, 0.0, 0.0, 2.0], 3);
+//! // T = [[1, 0, 0, 0], [0, 0, 0, 2]] (lead 2, width 4): sparse (2 of 8 entries non-zero)
+//! let op = LeadingOp::new(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0], 4);
 //! assert!(op.is_sparse());
-//! let mut out = [0.0; 3];
+//! let mut out = [0.0; 4];
 //! op.apply(&[0.5, 0.25], &mut out);
-//! assert_eq!(out, [0.5, 0.0, 0.5]);
+//! assert_eq!(out, [0.5, 0.0, 0.0, 0.5]);
 //! ```
 
 use super::tensor::contract_leading;

@@ -4,13 +4,14 @@
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 
-/// pymdp's `MINVAL = jnp.finfo(float).eps` (float64 machine epsilon).
-pub const EPS: f64 = f64::EPSILON;
+/// pymdp's `MINVAL = jnp.finfo(float).eps`: the crate-wide probability floor
+/// [`crate::math::LN_FLOOR`] under the name the discrete engine's formulas use.
+pub const EPS: f64 = crate::math::LN_FLOOR;
 
-/// `ln max(x, ε)` (pymdp's `log_stable`).
+/// `ln max(x, ε)` (pymdp's `log_stable`): [`crate::math::ln_eps`] at [`EPS`].
 #[inline]
 pub fn ln_stable(x: f64) -> f64 {
-    x.max(EPS).ln()
+    crate::math::ln_eps(x, EPS)
 }
 
 /// `x · ln max(y, ε)` with `0 · (anything) = 0` (jax `xlogy` on a clipped argument).

@@ -158,7 +158,7 @@ impl BenchCase {
     /// As [`infer_policies`].
     pub fn infer_policies(&self, qs: &[Vec<f64>]) -> Result<(Vec<f64>, Vec<f64>)> {
         let p = infer_policies(&self.model, qs, &self.policies, self.efe, self.gamma)?;
-        Ok((p.neg_efe, p.q_pi))
+        Ok((p.neg_efe(), p.q_pi))
     }
 
     /// The evaluator an agent builds once per model (and rebuilds after learning).
@@ -179,7 +179,7 @@ impl BenchCase {
         qs: &[Vec<f64>],
     ) -> Result<(Vec<f64>, Vec<f64>)> {
         let p = ev.infer(qs, &self.policies, self.gamma)?;
-        Ok((p.neg_efe, p.q_pi))
+        Ok((p.neg_efe(), p.q_pi))
     }
 
     /// Largest absolute deviation of our `qs`, `neg_efe`, `q_pi` from pymdp's.

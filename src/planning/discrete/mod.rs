@@ -4,8 +4,9 @@
 //! - [`Policies`]: enumeration in pymdp's order, explicit lists;
 //! - [`EfeEvaluator`]: every policy's [`EfeLedger`] (utility, state and parameter
 //!   information gain, risk, ambiguity; pymdp's `neg_efe` = −G);
-//! - [`infer_policies`] / [`policy_posterior`]: `q_π = softmax(γ·neg_efe + ln E)`
-//!   (= `softmax(−γ G + ln E)`);
+//! - [`infer_policies`]: the generic [`PolicyPosterior`] over [`EfeLedger`]s with
+//!   `q_π = softmax(γ·neg_efe + ln E)` (= `softmax(−γ G + ln E)`, the generic
+//!   [`policy_posterior_g`](crate::planning::policy_posterior_g));
 //! - [`select_action`]: deterministic / stochastic, full / marginal;
 //! - [`replay`]: the `actinf pomdp replay` protocol ([`replay::run_replay`]).
 //!
@@ -19,9 +20,9 @@
 //!   "C": [[0.0, 2.0]]}"#).unwrap();
 //! let pol = Policies::enumerate(&m.num_controls, 1).unwrap();
 //! let post = infer_policies(&m, &[vec![1.0, 0.0]], &pol, EfeOptions::default(), 1.0).unwrap();
-//! assert!((post.neg_efe[1] - 2.0).abs() < 1e-12); // utility qo·C, no ambiguity
+//! assert!((post.neg_efe()[1] - 2.0).abs() < 1e-12); // utility qo·C, no ambiguity
 //! assert!(post.q_pi[1] > post.q_pi[0]);
-//! assert!((post.ledgers[1].efe() + 2.0).abs() < 1e-12); // G = -neg_efe
+//! assert!((post.efe[1].efe() + 2.0).abs() < 1e-12); // G = -neg_efe
 //! ```
 
 pub mod adapter;
@@ -33,9 +34,11 @@ pub mod posterior;
 pub mod replay;
 pub mod sophisticated;
 
+/// The generic planner's types, shared by the discrete engine (one concept, one name).
+pub use crate::planning::{ActionSelection, PolicyPosterior};
 pub use efe::{EfeEvaluator, EfeLedger, EfeOptions, ParamInfoGainForm, UtilityForm};
 pub use policies::Policies;
 pub use posterior::{
-    ActionSelection, PolicyPosterior, SamplingMode, action_marginals, first_argmax, infer_policies,
-    policy_posterior, precision_weighted, select_action,
+    SamplingMode, action_marginals, first_argmax, infer_policies, ln_policy_prior,
+    precision_weighted, select_action,
 };

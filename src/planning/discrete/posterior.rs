@@ -1,7 +1,9 @@
 //! Policy posterior and action selection (pymdp 1.0.4 `control.py`, `Agent.sample_action`).
 //!
 //! * `q_π = softmax(γ · neg_efe + ln max(E, ε))` — with actinf's `G = −neg_efe` this is
-//!   the usual `softmax(−γ G + ln E)`; `E` defaults to uniform.
+//!   the usual `softmax(−γ G + ln E)`; `E` defaults to uniform. The posterior is the
+//!   generic [`PolicyPosterior`] over pymdp ledgers ([`EfeLedger`]) and is computed by the
+//!   generic [`policy_posterior_g`]; [`ActionSelection`] is the generic planner's.
 //! * Action marginals `P(u_f) = Σ_{π: π[0][f] = u} q_π`.
 //! * Deterministic selection takes the **first** maximum (`jnp.argmax`): of `q_π` in
 //!   [`SamplingMode::Full`] (then the first action of that policy), of each marginal in
@@ -15,71 +17,64 @@ use super::policies::Policies;
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 use crate::inference::discrete::{ln_stable, softmax_in_place};
+pub use crate::planning::ActionSelection;
+use crate::planning::{PolicyPosterior, policy_posterior_g};
 use rand::Rng;
 
-/// The posterior over a policy set with every policy's EFE ledger.
-#[derive(Debug, Clone, PartialEq)]
-pub struct PolicyPosterior {
-    /// pymdp's `neg_efe` per policy (= −G).
-    pub neg_efe: Vec<f64>,
-    /// `q(π)`.
-    pub q_pi: Vec<f64>,
-    /// Per-policy ledger of every EFE term.
-    pub ledgers: Vec<EfeLedger>,
-}
-
-/// `softmax(γ · neg_efe + ln max(E, ε))`; `e = None` means uniform `1/N`.
+/// pymdp's log policy prior `ln max(E, ε)`; `e = None` means uniform, `ln(1/N)` for all
+/// `N` policies (pymdp adds it even when flat, so we do too: same rounding as pymdp).
 ///
 /// # Errors
-/// [`Error::Shape`] when `E` does not have one entry per policy, [`Error::InvalidValue`]
-/// for a non-finite γ.
-pub fn policy_posterior(neg_efe: &[f64], gamma: f64, e: Option<&[f64]>) -> Result<Vec<f64>> {
-    if !gamma.is_finite() {
-        return Err(Error::InvalidValue {
-            what: "gamma".into(),
-            index: "-".into(),
-            value: format!("{gamma}"),
-            reason: "must be finite".into(),
-        });
+/// [`Error::Shape`] when `E` does not have one entry per policy.
+pub fn ln_policy_prior(e: Option<&[f64]>, num_policies: usize) -> Result<Vec<f64>> {
+    match e {
+        Some(e) if e.len() != num_policies => Err(Error::Shape {
+            what: "E".into(),
+            expected: format!("{num_policies} entries (one per policy)"),
+            found: format!("{}", e.len()),
+        }),
+        Some(e) => Ok(e.iter().map(|&x| ln_stable(x)).collect()),
+        None => Ok(vec![ln_stable(1.0 / num_policies as f64); num_policies]),
     }
-    let n = neg_efe.len();
-    let uniform = 1.0 / n as f64;
-    if let Some(e) = e {
-        if e.len() != n {
-            return Err(Error::Shape {
-                what: "E".into(),
-                expected: format!("{n} entries (one per policy)"),
-                found: format!("{}", e.len()),
-            });
-        }
+}
+
+impl PolicyPosterior<EfeLedger> {
+    /// pymdp's `neg_efe` per policy (`= −G`).
+    pub fn neg_efe(&self) -> Vec<f64> {
+        self.efe.iter().map(|l| l.neg_efe).collect()
     }
-    let mut x: Vec<f64> = (0..n)
-        .map(|i| gamma * neg_efe[i] + ln_stable(e.map_or(uniform, |e| e[i])))
-        .collect();
-    softmax_in_place(&mut x);
-    Ok(x)
+}
+
+/// `q_π = softmax(γ · neg_efe + ln max(E, ε)) = σ(−γ G + ln E)` from the ledgers
+/// (the generic [`policy_posterior_g`] with `G = −neg_efe` and [`ln_policy_prior`]).
+fn posterior_of(
+    ledgers: Vec<EfeLedger>,
+    gamma: f64,
+    e: Option<&[f64]>,
+) -> Result<PolicyPosterior<EfeLedger>> {
+    let g: Vec<f64> = ledgers.iter().map(EfeLedger::efe).collect();
+    let ln_e = ln_policy_prior(e, g.len())?;
+    let q_pi = policy_posterior_g(&g, Some(&ln_e), gamma)?;
+    Ok(PolicyPosterior {
+        efe: ledgers,
+        q_pi,
+        gamma,
+    })
 }
 
 /// Evaluates all policies at `qs` and forms the posterior (pymdp's `infer_policies`).
 ///
 /// # Errors
-/// As [`EfeEvaluator::new`], [`EfeEvaluator::evaluate`] and [`policy_posterior`].
+/// As [`EfeEvaluator::new`], [`EfeEvaluator::evaluate`] and [`policy_posterior_g`]
+/// (γ must be finite and ≥ 0), [`Error::Shape`] for an `E` of the wrong length.
 pub fn infer_policies(
     model: &DiscreteModel,
     qs: &[Vec<f64>],
     policies: &Policies,
     opts: EfeOptions,
     gamma: f64,
-) -> Result<PolicyPosterior> {
-    let ev = EfeEvaluator::new(model, opts)?;
-    let ledgers = ev.evaluate(qs, policies)?;
-    let neg_efe: Vec<f64> = ledgers.iter().map(|l| l.neg_efe).collect();
-    let q_pi = policy_posterior(&neg_efe, gamma, model.e.as_deref())?;
-    Ok(PolicyPosterior {
-        neg_efe,
-        q_pi,
-        ledgers,
-    })
+) -> Result<PolicyPosterior<EfeLedger>> {
+    EfeEvaluator::new(model, opts)?.infer(qs, policies, gamma)
 }
 
 impl EfeEvaluator<'_> {
@@ -87,21 +82,18 @@ impl EfeEvaluator<'_> {
     /// precomputed tensors (build the evaluator once per model; rebuild after learning).
     ///
     /// # Errors
-    /// As [`EfeEvaluator::evaluate`] and [`policy_posterior`].
+    /// As [`infer_policies`].
     pub fn infer(
         &self,
         qs: &[Vec<f64>],
         policies: &Policies,
         gamma: f64,
-    ) -> Result<PolicyPosterior> {
-        let ledgers = self.evaluate(qs, policies)?;
-        let neg_efe: Vec<f64> = ledgers.iter().map(|l| l.neg_efe).collect();
-        let q_pi = policy_posterior(&neg_efe, gamma, self.model().e.as_deref())?;
-        Ok(PolicyPosterior {
-            neg_efe,
-            q_pi,
-            ledgers,
-        })
+    ) -> Result<PolicyPosterior<EfeLedger>> {
+        posterior_of(
+            self.evaluate(qs, policies)?,
+            gamma,
+            self.model().e.as_deref(),
+        )
     }
 }
 
@@ -130,15 +122,14 @@ pub fn precision_weighted(p: &[f64], alpha: f64) -> Vec<f64> {
     x
 }
 
-/// Index of the first maximum (`jnp.argmax`).
-pub fn first_argmax(x: &[f64]) -> usize {
-    let mut best = 0;
-    for (i, &v) in x.iter().enumerate() {
-        if v > x[best] {
-            best = i;
-        }
-    }
-    best
+/// Index of the first maximum (`jnp.argmax`): [`crate::math::argmax_first`], with a typed
+/// error for an empty or NaN distribution.
+///
+/// # Errors
+/// [`Error::Numerical`] when `x` is empty or holds a NaN.
+pub fn first_argmax(x: &[f64]) -> Result<usize> {
+    crate::math::argmax_first(x)
+        .ok_or_else(|| Error::Numerical("arg-max of an empty or NaN distribution".into()))
 }
 
 /// Whether actions come from the policy posterior or from per-factor marginals.
@@ -149,18 +140,6 @@ pub enum SamplingMode {
     Full,
     /// Select each factor's action from its marginal.
     Marginal,
-}
-
-/// Deterministic (arg-max) or stochastic (precision α) selection.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ActionSelection {
-    /// First arg-max (pymdp default).
-    Deterministic,
-    /// Sample from `softmax(α ln p)`.
-    Stochastic {
-        /// Action precision α.
-        alpha: f64,
-    },
 }
 
 fn sample_index<R: Rng + ?Sized>(p: &[f64], rng: &mut R) -> usize {
@@ -196,7 +175,7 @@ pub fn select_action<R: Rng + ?Sized>(
     }
     Ok(match (mode, selection) {
         (SamplingMode::Full, ActionSelection::Deterministic) => {
-            policies.action(first_argmax(q_pi), 0).to_vec()
+            policies.action(first_argmax(q_pi)?, 0).to_vec()
         }
         (SamplingMode::Full, ActionSelection::Stochastic { alpha }) => {
             let p = precision_weighted(q_pi, alpha);
@@ -206,7 +185,7 @@ pub fn select_action<R: Rng + ?Sized>(
             action_marginals(q_pi, policies, num_controls)
                 .iter()
                 .map(|m| first_argmax(m))
-                .collect()
+                .collect::<Result<_>>()?
         }
         (SamplingMode::Marginal, ActionSelection::Stochastic { alpha }) => {
             action_marginals(q_pi, policies, num_controls)

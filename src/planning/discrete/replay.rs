@@ -21,7 +21,7 @@
 
 use super::{
     EfeEvaluator, EfeLedger, EfeOptions, ParamInfoGainForm, Policies, UtilityForm,
-    action_marginals, first_argmax, policy_posterior, precision_weighted,
+    action_marginals, first_argmax, precision_weighted,
 };
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
@@ -383,9 +383,9 @@ pub fn replay_value(doc: &Value) -> Result<Value> {
                 post.qs.last().expect("non-empty window").clone()
             }
         };
-        let ledgers = evaluator.evaluate(&qs, &params.policies)?;
-        let neg_efe: Vec<f64> = ledgers.iter().map(|l| l.neg_efe).collect();
-        let q_pi = policy_posterior(&neg_efe, params.gamma, model.e.as_deref())?;
+        let post = evaluator.infer(&qs, &params.policies, params.gamma)?;
+        let neg_efe = post.neg_efe();
+        let (ledgers, q_pi) = (post.efe, post.q_pi);
         let marginals = action_marginals(&q_pi, &params.policies, &model.num_controls);
         step.insert("qs".into(), json!(qs));
         step.insert("neg_efe".into(), json!(neg_efe));
@@ -409,7 +409,7 @@ pub fn replay_value(doc: &Value) -> Result<Value> {
                 marginals
                     .iter()
                     .map(|m| first_argmax(m))
-                    .collect::<Vec<_>>()
+                    .collect::<Result<Vec<_>>>()?
             ),
         );
         step.insert("action_marginals".into(), json!(marginals));
@@ -419,7 +419,7 @@ pub fn replay_value(doc: &Value) -> Result<Value> {
         );
         step.insert(
             "selected_action_full".into(),
-            json!(params.policies.action(first_argmax(&q_pi), 0)),
+            json!(params.policies.action(first_argmax(&q_pi)?, 0)),
         );
         steps.push(Value::Object(step));
         if t + 1 < obs.len() && params.algo != Algo::Mmp {
