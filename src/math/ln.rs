@@ -14,14 +14,24 @@
 //! }
 //! ```
 
+// fdlibm's published decimal constants, kept digit for digit (they round to the same doubles)
+#[allow(clippy::excessive_precision)]
 const LN2_HI: f64 = 6.931_471_803_691_238_164_90e-01;
+#[allow(clippy::excessive_precision)]
 const LN2_LO: f64 = 1.908_214_929_270_587_700_02e-10;
+#[allow(clippy::excessive_precision)]
 const LG1: f64 = 6.666_666_666_666_735_130e-01;
+#[allow(clippy::excessive_precision)]
 const LG2: f64 = 3.999_999_999_940_941_908e-01;
+#[allow(clippy::excessive_precision)]
 const LG3: f64 = 2.857_142_874_366_239_149e-01;
+#[allow(clippy::excessive_precision)]
 const LG4: f64 = 2.222_219_843_214_978_396e-01;
+#[allow(clippy::excessive_precision)]
 const LG5: f64 = 1.818_357_216_161_805_012e-01;
+#[allow(clippy::excessive_precision)]
 const LG6: f64 = 1.531_383_769_920_937_332e-01;
+#[allow(clippy::excessive_precision)]
 const LG7: f64 = 1.479_819_860_511_658_591e-01;
 
 /// `ln x` for a finite, **normal, positive** `x` (`x ≥ f64::MIN_POSITIVE`), within 1 ulp
@@ -191,11 +201,10 @@ unsafe fn ln4(xc: std::arch::x86_64::__m256d) -> std::arch::x86_64::__m256d {
         _mm256_mul_pd(s, _mm256_add_pd(hfsq, r)),
         _mm256_mul_pd(dk, c(LN2_LO)),
     );
-    let ln = _mm256_sub_pd(
+    _mm256_sub_pd(
         _mm256_mul_pd(dk, c(LN2_HI)),
         _mm256_sub_pd(_mm256_sub_pd(hfsq, inner), f),
-    );
-    ln
+    )
 }
 
 /// `out[i] += w · ln max(x[i], ε)` (the log-likelihood of a soft observation, row by
