@@ -26,9 +26,11 @@
 use super::tensor::contract_leading;
 
 /// Largest fraction of non-zero entries for which [`LeadingOp::new`] chooses the sparse
-/// form. A sparse term costs an index load and a scattered update (≈ 4–6× a dense AVX2
-/// lane) but skips the zeros entirely, so it pays off below roughly one non-zero in four.
-pub const SPARSE_MAX_DENSITY: f64 = 0.25;
+/// form. Dense AVX2 does about eight multiply-adds per cycle, a sparse term (index load
+/// and scattered update) about one, and planning beliefs are rarely exactly sparse (pymdp's
+/// ε floor), so the sparse form pays off below roughly one non-zero in ten (a deterministic
+/// transition: one per column).
+pub const SPARSE_MAX_DENSITY: f64 = 0.1;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Repr {
