@@ -15,12 +15,19 @@
 //!
 //! ```
 //! use actinf::generative::discrete::leading::LeadingOp;
-//! // T = [[1, 0, 0, 0], [0, 0, 0, 2]] (lead 2, width 4): sparse (2 of 8 entries non-zero)
-//! let op = LeadingOp::new(vec![1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 2.0], 4);
+//! // T (lead 2, width 10): a deterministic map, one non-zero per row → sparse
+//! let mut t = vec![0.0; 20];
+//! t[0] = 1.0; // T[0, 0]
+//! t[10 + 9] = 2.0; // T[1, 9]
+//! let op = LeadingOp::new(t.clone(), 10);
 //! assert!(op.is_sparse());
-//! let mut out = [0.0; 4];
+//! let mut out = [0.0; 10];
 //! op.apply(&[0.5, 0.25], &mut out);
-//! assert_eq!(out, [0.5, 0.0, 0.0, 0.5]);
+//! assert_eq!((out[0], out[9], out[1..9].iter().sum::<f64>()), (0.5, 0.5, 0.0));
+//! // the dense form gives the same numbers
+//! let mut dense_out = [0.0; 10];
+//! LeadingOp::dense(t, 10).apply(&[0.5, 0.25], &mut dense_out);
+//! assert_eq!(out, dense_out);
 //! ```
 
 use super::tensor::contract_leading;
