@@ -15,20 +15,29 @@
 //!
 //! ```
 //! use actinf::generative::discrete::leading::LeadingOp;
-//! // T = [[1, 0, 0], [0, 0, 2]] (lead 2, width 3): sparse (2 of 6 entries non-zero)
-//! let op = LeadingOp::new(vec![1.0, 0.0, 0.0, 0.0, 0.0, 2.0], 3);
+//! // T (lead 2, width 10): a deterministic map, one non-zero per row → sparse
+//! let mut t = vec![0.0; 20];
+//! t[0] = 1.0; // T[0, 0]
+//! t[10 + 9] = 2.0; // T[1, 9]
+//! let op = LeadingOp::new(t.clone(), 10);
 //! assert!(op.is_sparse());
-//! let mut out = [0.0; 3];
+//! let mut out = [0.0; 10];
 //! op.apply(&[0.5, 0.25], &mut out);
-//! assert_eq!(out, [0.5, 0.0, 0.5]);
+//! assert_eq!((out[0], out[9], out[1..9].iter().sum::<f64>()), (0.5, 0.5, 0.0));
+//! // the dense form gives the same numbers
+//! let mut dense_out = [0.0; 10];
+//! LeadingOp::dense(t, 10).apply(&[0.5, 0.25], &mut dense_out);
+//! assert_eq!(out, dense_out);
 //! ```
 
 use super::tensor::contract_leading;
 
 /// Largest fraction of non-zero entries for which [`LeadingOp::new`] chooses the sparse
-/// form. A sparse term costs an index load and a scattered update (≈ 4–6× a dense AVX2
-/// lane) but skips the zeros entirely, so it pays off below roughly one non-zero in four.
-pub const SPARSE_MAX_DENSITY: f64 = 0.25;
+/// form. Dense AVX2 does about eight multiply-adds per cycle, a sparse term (index load
+/// and scattered update) about one, and planning beliefs are rarely exactly sparse (pymdp's
+/// ε floor), so the sparse form pays off below roughly one non-zero in ten (a deterministic
+/// transition: one per column).
+pub const SPARSE_MAX_DENSITY: f64 = 0.1;
 
 #[derive(Debug, Clone, PartialEq)]
 enum Repr {
@@ -121,14 +130,22 @@ impl LeadingOp {
         match &self.repr {
             Repr::Dense(t) => contract_leading(t, x, out),
             Repr::Sparse { ptr, idx, val } => {
-                out.iter_mut().for_each(|o| *o = 0.0);
-                for (j, &w) in x.iter().enumerate() {
+                // the unchecked accesses below rely on these (and on `sparse`'s construction:
+                // ptr non-decreasing, ptr[lead] = idx.len() = val.len(), every idx < width)
+                assert!(out.len() >= self.width && ptr.len() == self.lead + 1);
+                out.fill(0.0);
+                for (j, &w) in x.iter().enumerate().take(self.lead) {
                     if w == 0.0 {
                         continue;
                     }
                     let (a, b) = (ptr[j] as usize, ptr[j + 1] as usize);
-                    for (&r, &v) in idx[a..b].iter().zip(&val[a..b]) {
-                        out[r as usize] += w * v;
+                    for k in a..b {
+                        // SAFETY: a ≤ k < b ≤ idx.len() = val.len() and idx[k] < width ≤
+                        // out.len() (see above).
+                        unsafe {
+                            let r = *idx.get_unchecked(k) as usize;
+                            *out.get_unchecked_mut(r) += w * *val.get_unchecked(k);
+                        }
                     }
                 }
             }
