@@ -13,7 +13,7 @@
 
 use actinf::Result;
 use actinf::generative::location::{
-    ExperienceConfig, ExperienceMap, LocationModel, StatePose, relax_links,
+    ExperienceConfig, ExperienceMap, LocationModel, StatePose, relax_links, relax_links_reference,
 };
 use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist};
 use rand::SeedableRng;
@@ -105,9 +105,18 @@ fn main() -> Result<()> {
             t.elapsed().as_secs_f64()
         })
         .collect();
+    let relax_ref: Vec<f64> = (0..20)
+        .map(|_| {
+            let mut p = poses.clone();
+            let t = Instant::now();
+            relax_links_reference(&mut p, &links, 0.5, 20, 0.0).unwrap();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    let (r, rr) = (median_ms(relax), median_ms(relax_ref));
     println!(
-        "| relaxation, {m} links × 20 passes | {:.3} ms | – | – |",
-        median_ms(relax)
+        "| relaxation, {m} links × 20 passes | {r:.3} ms | {rr:.3} ms (reference kernel) | ×{:.1} |",
+        rr / r
     );
 
     // Localisation against 10⁴ nodes with 32-d states.

@@ -38,7 +38,7 @@ mod relax;
 
 pub use align::{Similarity2, align_similarity};
 pub use experience::{Experience, ExperienceConfig, ExperienceMap, Link, StatePose};
-pub use relax::relax_links;
+pub use relax::{relax_links, relax_links_reference};
 
 use crate::belief::Categorical;
 use crate::{Error, Result};

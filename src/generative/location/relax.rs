@@ -20,6 +20,14 @@ use crate::{Error, Result};
 ///
 /// Complexity: `O(loops · links)`. Errors when a link names a pose that does
 /// not exist.
+///
+/// This is the optimised kernel: node state in structure-of-arrays form
+/// (`x`, `y`, `θ`, `sin θ`, `cos θ` each contiguous, scalar loads and stores,
+/// so a pose written by one link is forwarded to the next without stalls) and
+/// links packed as `u32` endpoints plus the transform; `sin θ`, `cos θ` are
+/// carried through the heading corrections and recomputed every 8th pass
+/// instead of every pass. Agrees with [`relax_links_reference`] to
+/// 1e-12 (tested).
 pub fn relax_links(
     poses: &mut [Pose2],
     links: &[(usize, usize, Pose2)],
@@ -27,7 +35,103 @@ pub fn relax_links(
     loops: usize,
     tolerance: f64,
 ) -> Result<f64> {
-    let n = poses.len();
+    let n = check_links(poses.len(), links)?;
+    if n > u32::MAX as usize {
+        return relax_links_reference(poses, links, correction, loops, tolerance);
+    }
+    let packed: Vec<PackedLink> = links
+        .iter()
+        .map(|&(i, j, t)| PackedLink {
+            i: i as u32,
+            j: j as u32,
+            tx: t.x,
+            ty: t.y,
+            tt: t.theta,
+        })
+        .collect();
+    let mut x: Vec<f64> = poses.iter().map(|q| q.x).collect();
+    let mut y: Vec<f64> = poses.iter().map(|q| q.y).collect();
+    let mut th: Vec<f64> = poses.iter().map(|q| q.theta).collect();
+    // sin θ, cos θ are rotated with every heading correction (each rotation is
+    // exact to an ulp or two) and recomputed only every REFRESH passes (the
+    // reference recomputes them every pass), which keeps the drift < 1e-13.
+    const REFRESH: usize = 8;
+    let mut sn = vec![0.0; n];
+    let mut cs = vec![0.0; n];
+    let mut before = vec![[0.0f64; 3]; n];
+    let mut moved = 0.0;
+    for pass in 0..loops {
+        if pass % REFRESH == 0 {
+            for k in 0..n {
+                (sn[k], cs[k]) = th[k].sin_cos();
+            }
+        }
+        for k in 0..n {
+            before[k] = [x[k], y[k], th[k]];
+        }
+        for l in &packed {
+            let (i, j) = (l.i as usize, l.j as usize);
+            let (s, c) = (sn[i], cs[i]);
+            let (xi, yi, ti) = (x[i], y[i], th[i]);
+            let (xj, yj, tj) = (x[j], y[j], th[j]);
+            let (sj, cj) = (sn[j], cs[j]);
+            // off the dependency chain first (the node carried from the
+            // previous link enters last): ex = (xj − R(θi)·t) − xi
+            let ex = (xj - (c * l.tx - s * l.ty)) - xi;
+            let ey = (yj - (s * l.tx + c * l.ty)) - yi;
+            let et = wrap_near((tj - l.tt) - ti);
+            let d = correction * et;
+            x[i] = xi + correction * ex;
+            y[i] = yi + correction * ey;
+            x[j] = xj - correction * ex;
+            y[j] = yj - correction * ey;
+            if d != 0.0 {
+                // sin(−d) = −sin d, cos(−d) = cos d (the series is odd/even)
+                let (sd, cd) = small_sin_cos(d);
+                th[i] = wrap_near(ti + d);
+                sn[i] = s * cd + c * sd;
+                cs[i] = c * cd - s * sd;
+                // node j from the values read before node i's update (as the
+                // reference does, also when i == j)
+                th[j] = wrap_near(tj + -d);
+                sn[j] = sj * cd + cj * -sd;
+                cs[j] = cj * cd - sj * -sd;
+            }
+        }
+        // Largest movement; max is exact, so four accumulators give the same
+        // value as one and let the loop vectorise.
+        let mut acc = [0.0f64; 4];
+        for (k, b) in before.iter().enumerate() {
+            let (dx, dy) = (x[k] - b[0], y[k] - b[1]);
+            let dt = wrap_near(th[k] - b[2]);
+            let v = (dx * dx + dy * dy).max(dt * dt);
+            let a = &mut acc[k % 4];
+            if v > *a {
+                *a = v;
+            }
+        }
+        moved = acc.iter().fold(0.0f64, |m, v| m.max(*v)).sqrt();
+        if moved < tolerance {
+            break;
+        }
+    }
+    for (k, q) in poses.iter_mut().enumerate() {
+        *q = Pose2::new(x[k], y[k], th[k]);
+    }
+    Ok(moved)
+}
+
+/// One link in the packed layout of [`relax_links`].
+struct PackedLink {
+    i: u32,
+    j: u32,
+    tx: f64,
+    ty: f64,
+    tt: f64,
+}
+
+/// Validates link endpoints; returns the number of poses.
+fn check_links(n: usize, links: &[(usize, usize, Pose2)]) -> Result<usize> {
     for (k, &(i, j, _)) in links.iter().enumerate() {
         if i.max(j) >= n {
             return Err(Error::OutOfRange {
@@ -37,6 +141,20 @@ pub fn relax_links(
             });
         }
     }
+    Ok(n)
+}
+
+/// The direct implementation of [`relax_links`] (array-of-structures node
+/// state, link by link); kept as the reference the optimised kernel is
+/// tested against. Same arguments, results and errors.
+pub fn relax_links_reference(
+    poses: &mut [Pose2],
+    links: &[(usize, usize, Pose2)],
+    correction: f64,
+    loops: usize,
+    tolerance: f64,
+) -> Result<f64> {
+    let n = check_links(poses.len(), links)?;
     // Per node: x, y, θ and the cached sin θ, cos θ. Headings move by small
     // corrections, so the cache is rotated by each correction (a short series
     // for sin/cos of the small angle) and refreshed exactly every pass.
@@ -104,8 +222,19 @@ fn turn(mut a: [f64; 5], d: f64) -> [f64; 5] {
     if d == 0.0 {
         return a;
     }
-    let (sd, cd) = if d.abs() < 0.05 {
-        // |error| < |d|⁷/5040 < 2e-13
+    let (sd, cd) = small_sin_cos(d);
+    let (s, c) = (a[3], a[4]);
+    a[2] = wrap_near(a[2] + d);
+    a[3] = s * cd + c * sd;
+    a[4] = c * cd - s * sd;
+    a
+}
+
+/// `(sin d, cos d)`: a short series for the small corrections of relaxation
+/// (|error| < |d|⁷/5040 < 2e-13 for |d| < 0.05), the library call otherwise.
+#[inline]
+fn small_sin_cos(d: f64) -> (f64, f64) {
+    if d.abs() < 0.05 {
         let d2 = d * d;
         (
             d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
@@ -113,12 +242,7 @@ fn turn(mut a: [f64; 5], d: f64) -> [f64; 5] {
         )
     } else {
         d.sin_cos()
-    };
-    let (s, c) = (a[3], a[4]);
-    a[2] = wrap_near(a[2] + d);
-    a[3] = s * cd + c * sd;
-    a[4] = c * cd - s * sd;
-    a
+    }
 }
 
 /// Wraps an angle to `(−π, π]` by adding or subtracting 2π as needed; exact
@@ -143,6 +267,57 @@ fn wrap_near(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A ring with chords and a self-loop, noisy odometry, headings near ±π
+    /// (so wrapping happens) and a large first correction (library sin/cos path).
+    fn messy_graph(m: usize) -> (Vec<Pose2>, Vec<(usize, usize, Pose2)>) {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let step = std::f64::consts::TAU / m as f64;
+        let mut links: Vec<(usize, usize, Pose2)> = (0..m)
+            .map(|i| {
+                let t = Pose2::new(
+                    0.1 + 0.01 * rng.random::<f64>(),
+                    0.002 * (rng.random::<f64>() - 0.5),
+                    step + 0.01 * (rng.random::<f64>() - 0.5),
+                );
+                (i, (i + 1) % m, t)
+            })
+            .collect();
+        for k in 0..m / 10 {
+            let (i, j) = (rng.random_range(0..m), rng.random_range(0..m));
+            links.push((i, j, Pose2::new(0.3, -0.1, 0.2 * k as f64)));
+        }
+        links.push((3, 3, Pose2::new(0.01, 0.0, 0.02)));
+        let mut poses = vec![Pose2::new(0.0, 0.0, 3.1); m];
+        for i in 1..m {
+            poses[i] = poses[i - 1].compose(&links[i - 1].2);
+        }
+        (poses, links)
+    }
+
+    #[test]
+    fn the_optimised_kernel_equals_the_reference() {
+        let (poses, links) = messy_graph(400);
+        for (loops, tol) in [(1, 0.0), (20, 0.0), (200, 1e-9)] {
+            let (mut a, mut b) = (poses.clone(), poses.clone());
+            let ma = relax_links(&mut a, &links, 0.5, loops, tol).unwrap();
+            let mb = relax_links_reference(&mut b, &links, 0.5, loops, tol).unwrap();
+            assert!((ma - mb).abs() < 1e-12, "movement {ma} vs {mb}");
+            for (p, q) in a.iter().zip(&b) {
+                assert!(
+                    (p.x - q.x).abs() < 1e-12 && (p.y - q.y).abs() < 1e-12,
+                    "{p:?} {q:?}"
+                );
+                assert!(wrap_angle(p.theta - q.theta).abs() < 1e-12, "{p:?} {q:?}");
+            }
+        }
+        // same errors
+        let mut p = poses.clone();
+        assert!(relax_links(&mut p, &[(0, 400, Pose2::default())], 0.5, 1, 0.0).is_err());
+        assert_eq!(p, poses);
+        assert_eq!(relax_links(&mut p, &links, 0.5, 0, 0.0).unwrap(), 0.0);
+    }
 
     #[test]
     fn a_single_link_is_satisfied() {
