@@ -214,7 +214,10 @@ fn expected_sensor_noise_matches_monte_carlo() {
                 want[i]
             );
         }
-        assert_eq!(s.expected_at(q.mean(), q.cov()), DMatrix::from_diagonal(&want));
+        assert_eq!(
+            s.expected_at(q.mean(), q.cov()),
+            DMatrix::from_diagonal(&want)
+        );
     }
     // The moment-matched update is less confident than the plug-in one when the
     // prior mean sits at the sharp spot but the prior is broad.
