@@ -104,7 +104,10 @@ mod tests {
         // would (pixel MSE of the decoded posterior mean).
         let img = view(&r, Pose2::new(2.5, 1.6, 0.0));
         let q = m.filter_posterior(None, &[0.0, 0.0], &img).unwrap();
-        let rec = m.decode_states(std::slice::from_ref(&q.mean)).unwrap().remove(0);
+        let rec = m
+            .decode_states(std::slice::from_ref(&q.mean))
+            .unwrap()
+            .remove(0);
         let mse = |a: &[f32], b: &[f32]| {
             a.iter()
                 .zip(b)
