@@ -6,7 +6,7 @@
 //! ([`super::shipped`]).
 
 use super::{DeepSsm, SsmConfig};
-use crate::generative::neural::train::{AdamW, AdamWConfig};
+use crate::generative::neural::train::{AdamW, AdamWConfig, save_safetensors_atomic};
 use crate::{Error, Result};
 use candle_core::{DType, Device, Tensor};
 use std::collections::HashMap;
@@ -41,16 +41,7 @@ impl DeepSsm {
             CONFIG_TENSOR.into(),
             Tensor::from_vec(json, n, &Device::Cpu).map_err(conv)?,
         );
-        let file = path
-            .file_name()
-            .map(|f| f.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "ssm".into());
-        let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
-        candle_core::safetensors::save(&map, &tmp).map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            Error::io(&tmp, std::io::Error::other(e.to_string()))
-        })?;
-        std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+        save_safetensors_atomic(&map, path)
     }
 
     /// Reads a bundle written by [`Self::save_bundle`] from memory. `expected`, when given,

@@ -40,12 +40,18 @@ pub fn save_checkpoint(opt: &AdamW, path: &Path) -> Result<()> {
         "meta/step".into(),
         Tensor::new(opt.t as f64, &Device::Cpu).map_err(conv)?,
     );
+    save_safetensors_atomic(&map, path)
+}
+
+/// Writes named tensors as safetensors atomically: to a temporary file beside `path`, then
+/// renamed over it, so a crash never leaves a half-written file under the final name.
+pub(crate) fn save_safetensors_atomic(map: &HashMap<String, Tensor>, path: &Path) -> Result<()> {
     let file = path
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "checkpoint".into());
+        .unwrap_or_else(|| "tensors".into());
     let tmp = path.with_file_name(format!(".{file}.tmp{}", std::process::id()));
-    candle_core::safetensors::save(&map, &tmp).map_err(|e| {
+    candle_core::safetensors::save(map, &tmp).map_err(|e| {
         let _ = std::fs::remove_file(&tmp);
         Error::io(&tmp, std::io::Error::other(e.to_string()))
     })?;

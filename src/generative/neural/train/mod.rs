@@ -22,6 +22,7 @@ mod checkpoint;
 mod schedule;
 
 pub use adamw::{AdamW, AdamWConfig, StepStats};
+pub(crate) use checkpoint::save_safetensors_atomic;
 pub use checkpoint::{load_checkpoint, save_checkpoint};
 pub use schedule::LrSchedule;
 
