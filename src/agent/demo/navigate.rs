@@ -95,13 +95,13 @@ pub struct NavTimings {
 }
 
 /// The lower-level policies over `horizon` steps: straight on, and turning on
-/// the spot left or right for ¼, ½ or ¾ of the horizon before going straight
+/// the spot left or right for one step or ¼, ½ or ¾ of the horizon before going straight
 /// (turn-then-go sequences let `G_low` see what a turn is for).
 pub fn policies(horizon: usize) -> Result<Vec<ActionPlan<[f64; 2]>>> {
     let (go, left, right) = ([super::drive::SPEED, 0.0], [0.0, 1.5], [0.0, -1.5]);
     let mut out = vec![ActionPlan::repeat(go, horizon)?];
     for turn in [left, right] {
-        for k in [horizon / 4, horizon / 2, 3 * horizon / 4] {
+        for k in [1, horizon / 4, horizon / 2, 3 * horizon / 4] {
             let k = k.max(1).min(horizon);
             let mut a = vec![turn; k];
             a.extend(std::iter::repeat_n(go, horizon - k));
@@ -158,14 +158,22 @@ pub fn run(
     }
     let robot = robot_config();
     let pc = pose_cell_config();
-    let mut low = WithPose::new(
+    // Navigation runs in the relaxed map frame (metres, radians; see `MapFrame`),
+    // so eq. 14's pose model works in those units: unit "cells" of 1 m, a heading
+    // period of 2π and no wrap on x, y. The process noise is the pose cells'
+    // (0.02 cells² on x, y and 0.05 θ-cells² per step) converted to m² and rad².
+    let theta_cell = std::f64::consts::TAU / pc.dims[2] as f64;
+    let low = WithPose::new(
         model,
         s.dt,
-        pc.cell_size,
-        pc.dims[2] as f64,
-        [0.02, 0.02, 0.05],
+        1.0,
+        std::f64::consts::TAU,
+        [
+            0.02 * pc.cell_size * pc.cell_size,
+            0.02 * pc.cell_size * pc.cell_size,
+            0.05 * theta_cell * theta_cell,
+        ],
     );
-    low.xy_periods = [Some(pc.dims[0] as f64), Some(pc.dims[1] as f64)];
     let var = node_state_variance(&map)?;
     let d = var.len();
     let glow = GLow {

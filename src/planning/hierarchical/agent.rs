@@ -45,8 +45,12 @@ pub struct NavStep<A> {
     pub location: usize,
     /// Its probability.
     pub location_prob: f64,
-    /// The route (from `location` to the goal) in force after this step.
+    /// The route to the goal in force after this step (it starts where it
+    /// was last planned from, see `next`).
     pub route: Option<Route>,
+    /// The route location the lower level is heading for (its expected
+    /// evidence is the preference handed down); `None` at the goal.
+    pub next: Option<usize>,
     /// True when the route was re-planned this step.
     pub replanned: bool,
     /// True when this step ended a high-level step: the agent reached the
@@ -70,8 +74,11 @@ pub struct NavStep<A> {
 /// 1. **localise** — `Q(l_T) ∝ Q(l | s, p) · [(1 − ε) P(l_T | l_{T−1}) + ε/n]`
 ///    (eq. 9's accuracy and complexity), the location is its mode;
 /// 2. **plan the route** with `G_high` (eq. 11) when there is none, when the
-///    location changed (a high-level step ended, or the agent relocalised
-///    elsewhere) or every `replan_every` steps;
+///    agent localised off the current route (it relocalised elsewhere) or every
+///    `replan_every` steps; a location on the route advances the progress along
+///    it (a high-level step ends when the next location is reached) and one
+///    behind the furthest reached is ignored, so flickering between
+///    neighbouring locations does not turn the agent back;
 /// 3. **hand down the goal** — the next location's expected evidence
 ///    `Q(s_{T+1,0}, p_{T+1,0} | l_T, m_T)` becomes the lower level's preference
 ///    ([`GoalConditioned`]);
@@ -93,6 +100,8 @@ pub struct HierarchicalAgent<M: GenerativeModel, L, V: PolicyEvaluator<M>> {
     q_location: Option<Categorical>,
     route: Option<Route>,
     since_plan: usize,
+    /// Index on the current route of the furthest location reached.
+    progress: usize,
 }
 
 impl<M, L, V> HierarchicalAgent<M, L, V>
@@ -136,6 +145,7 @@ where
             q_location: None,
             route: None,
             since_plan: 0,
+            progress: 0,
         })
     }
 
@@ -246,8 +256,10 @@ where
         let q = self.localise(evidence)?;
         let location = argmax(q.probs());
         let location_prob = q.probs()[location];
-        let previous_next = self.route.as_ref().and_then(Route::next);
-        let previous_start = self.route.as_ref().map(|r| r.locations[0]);
+        let previous_next = self
+            .route
+            .as_ref()
+            .and_then(|r| r.locations.get(self.progress + 1).copied());
         self.q_location = Some(q);
         let reached_next = previous_next == Some(location);
         if location == goal {
@@ -256,6 +268,7 @@ where
                 location,
                 location_prob,
                 route: None,
+                next: None,
                 replanned: false,
                 reached_next,
                 at_goal: true,
@@ -265,14 +278,33 @@ where
             });
         }
         self.since_plan += 1;
-        let replan = previous_start != Some(location) || self.since_plan >= self.cfg.replan_every;
+        // Route progress with hysteresis: a location on the current route at or
+        // beyond the furthest one reached advances along it (the rest of a
+        // shortest route is a shortest route, so no re-plan is needed); one
+        // behind it (localisation flickering between neighbouring nodes) keeps
+        // the progress instead of turning the agent back. Off the route, the
+        // agent relocalised elsewhere and re-plans from where it is.
+        let on_route = self
+            .route
+            .as_ref()
+            .and_then(|r| r.locations.iter().position(|&l| l == location));
+        let anchor = match (&self.route, on_route) {
+            (Some(r), Some(i)) => {
+                self.progress = self.progress.max(i);
+                r.locations[self.progress]
+            }
+            _ => location,
+        };
+        let replan = on_route.is_none() || self.since_plan >= self.cfg.replan_every;
         if replan {
-            self.route = Some(plan_route(&self.high, location, goal, &self.cfg.route)?);
+            self.route = Some(plan_route(&self.high, anchor, goal, &self.cfg.route)?);
             self.since_plan = 0;
+            self.progress = 0;
         }
         let route = self.route.as_ref().expect("planned above");
-        let next = route
-            .next()
+        let next = *route
+            .locations
+            .get(self.progress + 1)
             .expect("a route away from the goal has a next location");
         let target = self.high.expected_evidence(next)?;
         self.planner.evaluator.set_goal(&target)?;
@@ -282,6 +314,7 @@ where
             location,
             location_prob,
             route: self.route.clone(),
+            next: Some(next),
             replanned: replan,
             reached_next,
             at_goal: false,

@@ -497,3 +497,50 @@ fn pose_kl_wraps_periodic_axes_and_state_weight_zero_skips_the_state_term() {
     eval.state_weight = f64::NAN;
     assert!(eval.evaluate(&m, &b, &pol, 0).is_err());
 }
+
+#[test]
+fn progress_along_the_route_ignores_flicker_back_to_an_earlier_location() {
+    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        corridor(),
+        Planner::new(eval),
+        arcs(3),
+        NavigatorConfig::default(),
+    )
+    .unwrap();
+    agent.set_goal(4).unwrap();
+    let at = |p: [f64; 3]| {
+        (
+            StatePoseBelief {
+                state: (),
+                pose: PoseGaussian::new(p, [0.01; 3]).unwrap(),
+            },
+            StatePose {
+                state: vec![1.0, 0.0],
+                pose: p,
+            },
+        )
+    };
+    let (b, e) = at([0.0, 0.0, 0.0]);
+    let s = agent.step(&b, &e).unwrap();
+    assert_eq!(s.route.unwrap().locations, vec![0, 1, 2, 3, 4]);
+    assert_eq!(s.next, Some(1));
+    // localised two places further on the route: progress advances, no re-plan
+    let (b, e) = at([4.0, 0.0, 0.0]);
+    let s = agent.step(&b, &e).unwrap();
+    assert_eq!(s.location, 2);
+    assert!(!s.replanned);
+    assert_eq!(s.next, Some(3));
+    // localisation flickers back to place 1: the agent keeps heading for 3
+    let (b, e) = at([2.0, 0.0, 0.0]);
+    let s = agent.step(&b, &e).unwrap();
+    assert_eq!(s.location, 1);
+    assert!(!s.replanned && !s.reached_next);
+    assert_eq!(s.next, Some(3));
+    // reaching place 3 ends that high-level step
+    let (b, e) = at([6.0, 0.0, 0.0]);
+    let s = agent.step(&b, &e).unwrap();
+    assert!(s.reached_next);
+    assert_eq!(s.next, Some(4));
+}
