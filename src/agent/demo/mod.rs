@@ -446,65 +446,34 @@ fn markdown(
         "| set-up (scene, geodesic fields) | {:.2} | |",
         t.setup_s
     );
-    let _ = writeln!(
-        s,
-        "| drive: rendering | {:.2} | {:.2} |",
-        t.render_s,
-        1e3 * t.render_s / f
-    );
-    let _ = writeln!(
-        s,
-        "| drive: state-space model (batched encoder, posterior, prior memory) | {:.2} | {:.2} |",
+    // one timing row: total seconds and milliseconds per frame or step
+    let mut row = |label: &str, total: f64, per: f64| {
+        let _ = writeln!(s, "| {label} | {total:.2} | {:.2} |", 1e3 * total / per);
+    };
+    row("drive: rendering", t.render_s, f);
+    row(
+        "drive: state-space model (batched encoder, posterior, prior memory)",
         t.ssm_s,
-        1e3 * t.ssm_s / f
+        f,
     );
-    let _ = writeln!(
-        s,
-        "| drive: expert and robot | {:.2} | {:.2} |",
-        t.drive_s,
-        1e3 * t.drive_s / f
-    );
+    row("drive: expert and robot", t.drive_s, f);
     for r in runs {
-        let _ = writeln!(
-            s,
-            "| map ({}): pose cells + views | {:.2} | {:.2} |",
-            r.stats.variant.label(),
+        let label = r.stats.variant.label();
+        row(
+            &format!("map ({label}): pose cells + views"),
             r.stats.pose_s,
-            1e3 * r.stats.pose_s / f
+            f,
         );
-        let _ = writeln!(
-            s,
-            "| map ({}): experience map | {:.2} | {:.2} |",
-            r.stats.variant.label(),
-            r.stats.map_s,
-            1e3 * r.stats.map_s / f
-        );
+        row(&format!("map ({label}): experience map"), r.stats.map_s, f);
     }
     let _ = writeln!(s, "| navigation: goal recognition | {:.2} | |", nav.goal_s);
-    let _ = writeln!(
-        s,
-        "| navigation: rendering | {:.2} | {:.2} |",
-        nav.render_s,
-        1e3 * nav.render_s / ns
-    );
-    let _ = writeln!(
-        s,
-        "| navigation: state-space model | {:.2} | {:.2} |",
-        nav.ssm_s,
-        1e3 * nav.ssm_s / ns
-    );
-    let _ = writeln!(
-        s,
-        "| navigation: pose cells + views | {:.2} | {:.2} |",
-        nav.pose_s,
-        1e3 * nav.pose_s / ns
-    );
-    let _ = writeln!(
-        s,
-        "| navigation: localise + G_high route + G_low | {:.2} | {:.2} |",
-        nav.plan_s,
-        1e3 * nav.plan_s / ns
-    );
+    let mut row = |label: &str, total: f64| {
+        let _ = writeln!(s, "| {label} | {total:.2} | {:.2} |", 1e3 * total / ns);
+    };
+    row("navigation: rendering", nav.render_s);
+    row("navigation: state-space model", nav.ssm_s);
+    row("navigation: pose cells + views", nav.pose_s);
+    row("navigation: localise + G_high route + G_low", nav.plan_s);
     let _ = writeln!(s, "| figures | {:.2} | |", t.fig_s);
     let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
     let _ = writeln!(

@@ -321,6 +321,20 @@ fn pose_term_ledger_is_the_closed_form_kl_and_stays_consistent() {
     ));
 }
 
+/// A pose-only belief and corridor evidence, both exactly at `p`.
+fn at(p: [f64; 3]) -> (StatePoseBelief<()>, StatePose) {
+    (
+        StatePoseBelief {
+            state: (),
+            pose: PoseGaussian::new(p, [0.01; 3]).unwrap(),
+        },
+        StatePose {
+            state: vec![1.0, 0.0],
+            pose: p,
+        },
+    )
+}
+
 #[test]
 fn relocalising_elsewhere_replans_from_there() {
     let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
@@ -348,18 +362,6 @@ fn relocalising_elsewhere_replans_from_there() {
         "no goal set"
     );
     agent.set_goal(4).unwrap();
-    let at = |p: [f64; 3]| {
-        (
-            StatePoseBelief {
-                state: (),
-                pose: PoseGaussian::new(p, [0.01; 3]).unwrap(),
-            },
-            StatePose {
-                state: vec![1.0, 0.0],
-                pose: p,
-            },
-        )
-    };
     let (b, e) = at([0.0, 0.0, 0.0]);
     let s = agent.step(&b, &e).unwrap();
     assert!(s.replanned && s.location == 0);
@@ -510,18 +512,6 @@ fn progress_along_the_route_ignores_flicker_back_to_an_earlier_location() {
     )
     .unwrap();
     agent.set_goal(4).unwrap();
-    let at = |p: [f64; 3]| {
-        (
-            StatePoseBelief {
-                state: (),
-                pose: PoseGaussian::new(p, [0.01; 3]).unwrap(),
-            },
-            StatePose {
-                state: vec![1.0, 0.0],
-                pose: p,
-            },
-        )
-    };
     let (b, e) = at([0.0, 0.0, 0.0]);
     let s = agent.step(&b, &e).unwrap();
     assert_eq!(s.route.unwrap().locations, vec![0, 1, 2, 3, 4]);
