@@ -213,7 +213,7 @@ where
         match prev {
             None => self.high.localise(evidence),
             Some(q) => {
-                let from = argmax(q.probs());
+                let from = mode(q)?;
                 let t = self.high.transition(from, None)?;
                 let eps = self.cfg.relocalise;
                 let prior = Categorical::new(
@@ -254,7 +254,7 @@ where
             .ok_or_else(|| Error::Config("navigator step without a goal: call set_goal".into()))?;
         self.high.check_location(goal)?;
         let q = self.localise(evidence)?;
-        let location = argmax(q.probs());
+        let location = mode(&q)?;
         let location_prob = q.probs()[location];
         let previous_next = self
             .route
@@ -325,13 +325,8 @@ where
     }
 }
 
-/// Index of the largest probability (the first on ties).
-fn argmax(p: &[f64]) -> usize {
-    p.iter()
-        .enumerate()
-        .fold(
-            (0, f64::NEG_INFINITY),
-            |b, (i, &v)| if v > b.1 { (i, v) } else { b },
-        )
-        .0
+/// The mode of a location belief (the first on ties), via [`crate::math::argmax_first`].
+fn mode(q: &Categorical) -> Result<usize> {
+    crate::math::argmax_first(q.probs())
+        .ok_or_else(|| Error::Numerical("location belief is empty or NaN".into()))
 }
