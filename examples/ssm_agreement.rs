@@ -1,17 +1,32 @@
 //! Image-goal navigation with the deep state-space model and G_low (paper 003, eq. 12):
-//! in held-out warehouse situations (random start poses; a goal 1.5–3 m away, seen as the
-//! image at the pose where the shortest-path expert arrives), the model filters the current
-//! view, takes the goal image's posterior as the preferred state, scores the three
-//! lower-level policies (turn left, straight, turn right; 10 steps of 0.2 s, N = 10 samples)
-//! and picks the lowest G_low. Reports how often that agrees with the shortest-path
-//! expert's first action (src/world/expert.rs), against uniform chance and the "always straight" baseline.
+//! in held-out warehouse situations (random start poses; a goal 1.5–3 m away), the model
+//! filters the current view, takes a goal image's posterior as the preferred state, scores
+//! the three lower-level policies (turn left, straight, turn right; 10 steps of 0.2 s,
+//! N = 10 samples) and picks the lowest G_low. Reports how often that agrees with the
+//! shortest-path expert's first action (src/world/expert.rs), against uniform chance and the
+//! "always straight" baseline.
 //!
-//! `cargo run --example ssm_agreement -- [situations] [seed] [model|shipped] [pref_var|-] [mode]`
-//! (defaults 100, 1000, shipped, the goal posterior's own variance, `settle`). The goal's
-//! preferred state is its posterior after filtering the goal view six times in place
-//! (`settle`: the state a stored experience would carry), from a fresh start (`fresh`), or
-//! with the current belief as the previous state (`cond`). Also reports a self-consistency
-//! check: the goal is the true outcome of executing one of the three policies.
+//! `cargo run --example ssm_agreement -- [situations] [seed] [model|shipped] [pref_var|-]
+//! [mode] [goal_steps]` (defaults 100, 1000, shipped, the goal posterior's own variance,
+//! `settle`, 100). The goal's preferred state is its posterior after filtering the goal view
+//! six times in place (`settle`: the state a stored experience would carry), from a fresh
+//! start (`fresh`), or with the current belief as the previous state (`cond`).
+//!
+//! Two protocols for the goal image (report both):
+//! * `goal_steps = 100` (the original one): the view where the expert's twist controller
+//!   arrives at the goal, within 100 steps of 0.2 s (20 s). That pose is usually far beyond
+//!   what any policy reaches in G_low's 10-step horizon (0.5 m straight or a 115° turn).
+//! * `goal_steps = 10` (the horizon protocol): the view after the expert has driven for
+//!   exactly G_low's horizon (10 steps of 0.2 s) toward the same goal. This is the situation
+//!   eq. 12 is made for: in paper 003 the preferred state is the next location's expected
+//!   state on the higher level's route, a short-term goal (§3.3, §4.4), not a far one. The label
+//!   is still the expert's first action from the start.
+//!
+//! Also reports a self-consistency check: the goal is the true outcome of executing one of
+//! the three policies for the horizon (independent of `goal_steps`).
+//!
+//! A model path may be a bundle (`--bundle` of `actinf train ssm`) or a training checkpoint
+//! with its `.config.json` sidecar.
 
 use actinf::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
@@ -34,11 +49,20 @@ fn main() -> actinf::Result<()> {
     let seed: u64 = a.get(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
     let model = match a.get(2).map(String::as_str) {
         None | Some("shipped") => shipped::warehouse()?,
-        Some(p) => DeepSsm::load_bundle(std::path::Path::new(p), None)?,
+        Some(p) => {
+            let p = std::path::Path::new(p);
+            let sidecar = std::path::PathBuf::from(format!("{}.config.json", p.display()));
+            if sidecar.exists() {
+                DeepSsm::load(p)?
+            } else {
+                DeepSsm::load_bundle(p, None)?
+            }
+        }
     };
     // Preference variance: the goal posterior's own (default) or a constant.
     let pref_var: Option<f64> = a.get(3).and_then(|s| s.parse().ok());
     let mode = a.get(4).cloned().unwrap_or("settle".into());
+    let goal_steps: usize = a.get(5).and_then(|s| s.parse().ok()).unwrap_or(100);
     let goal_pref =
         |m: &DeepSsm, b: &SsmBelief, goal: &SsmImage| -> actinf::Result<StatePreference> {
             let q = match mode.as_str() {
@@ -98,14 +122,20 @@ fn main() -> actinf::Result<()> {
             DiscreteAction::TurnRight => 2,
             DiscreteAction::Stop => continue,
         };
-        // The goal pose: where the expert arrives (its final heading) within 20 s.
-        let mut p = start;
-        for _ in 0..100 {
+        // The goal pose: where the expert is after `goal_steps` steps of 0.2 s (arriving,
+        // with its final heading, if that is sooner). The expert always drives its full
+        // 100 steps, so both protocols draw the same random numbers: same situations.
+        let (mut p, mut at) = (start, None);
+        for k in 0..100 {
+            if k == goal_steps {
+                at = Some(p);
+            }
             match ex.twist(&p, 0.2) {
                 Some(t) => p = robot::apply(&scene, &rc, &p, &Command::Twist(t), &mut rng).pose,
                 None => break,
             }
         }
+        let p = at.unwrap_or(p);
         let b = model.filter_posterior(None, &[0.0, 0.0], &view(&start)?)?;
         let mut pref = goal_pref(&model, &b, &view(&p)?)?;
         if let Some(v) = pref_var {
@@ -153,7 +183,11 @@ fn main() -> actinf::Result<()> {
     }
     let agree: usize = (0..3).map(|i| confusion[i][i]).sum();
     let straight: usize = confusion[1].iter().sum();
-    println!("{n} held-out situations (seed {seed}), goal 1.5–3 m away");
+    println!(
+        "{n} held-out situations (seed {seed}), goal 1.5–3 m away; goal view after at most \
+         {goal_steps} expert steps of 0.2 s; preferred state '{mode}'{}",
+        pref_var.map_or(String::new(), |v| format!(", variance {v}"))
+    );
     println!("expert \\ model   left  straight  right");
     for (i, row) in confusion.iter().enumerate() {
         println!("{:>14} {:>6} {:>9} {:>6}", names[i], row[0], row[1], row[2]);

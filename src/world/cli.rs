@@ -3,6 +3,7 @@
 //! subcommand; [`run`] executes it and returns a short report (no printing here).
 
 use super::camera::CameraConfig;
+use super::drive::MixedDriver;
 use super::episode::{Difficulty, sample_free_pose, sample_goal_from};
 use super::expert::ShortestPathExpert;
 use super::fmm::FmmOrder;
@@ -51,6 +52,9 @@ pub enum Policy {
     Loop,
     /// Random walk: forward 70 %, turns otherwise, turn after collisions.
     Random,
+    /// Action-diverse twist segments (turn in place, arcs, straight; turn after collisions):
+    /// [`super::drive::MixedDriver`], for training action-conditioned models.
+    Mixed,
 }
 
 /// Noise presets.
@@ -388,6 +392,7 @@ fn record(a: &RecordArgs) -> Result<String> {
     let mut traj = Vec::with_capacity(a.frames);
     let mut collided = false;
     let mut frame = renderer.render(&pose);
+    let mut mixed = MixedDriver::default();
     for k in 0..a.frames {
         renderer.render_into(&pose, &mut frame);
         traj.push(pose.position());
@@ -406,6 +411,7 @@ fn record(a: &RecordArgs) -> Result<String> {
                 };
                 Command::Discrete(act)
             }
+            Policy::Mixed => Command::Twist(mixed.next_twist(collided, a.dt, &mut rng)),
             Policy::Expert | Policy::Loop => {
                 let mut cmd = None;
                 for _ in 0..3 {
@@ -628,6 +634,7 @@ mod tests {
             ("expert", "twist"),
             ("random", "discrete"),
             ("expert", "discrete"),
+            ("mixed", "twist"),
         ]
         .iter()
         .enumerate()

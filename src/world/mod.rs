@@ -103,6 +103,7 @@
 
 pub mod camera;
 pub mod cli;
+pub mod drive;
 pub mod env;
 pub mod episode;
 pub mod expert;

@@ -130,6 +130,26 @@ impl DeepSsm {
         Self::from_bytes_named(&bytes, expected, &path.display().to_string())
     }
 
+    /// Loads the parameters to resume training from: a bundle ([`Self::save_bundle`], the
+    /// shipped models' format, recognised by its `meta/ssm_config` tensor) or a training
+    /// checkpoint ([`Self::save`]); either way the stored configuration must equal `cfg`.
+    ///
+    /// # Errors
+    /// [`Error::Io`] when the file cannot be read, [`Error::Parse`] when it is not a
+    /// safetensors file, [`Error::Config`] for another configuration; otherwise as
+    /// [`Self::from_bytes_named`] / [`Self::load_with_config`].
+    pub fn load_init(cfg: &SsmConfig, path: &Path) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let src = path.display().to_string();
+        let map = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu)
+            .map_err(|e| perr(&src, format!("not a safetensors file: {e}")))?;
+        if map.contains_key(CONFIG_TENSOR) {
+            Self::from_bytes_named(&bytes, Some(cfg), &src)
+        } else {
+            Self::load_with_config(cfg.clone(), path)
+        }
+    }
+
     /// A fresh optimiser over this model's parameters (for fine-tuning a loaded bundle).
     pub fn optimizer(&self, cfg: AdamWConfig) -> AdamW {
         AdamW::new(self.store().named_vars(), cfg)
@@ -149,10 +169,21 @@ mod tests {
         m.save_bundle(&p).unwrap();
         let bytes = std::fs::read(&p).unwrap();
         let back = DeepSsm::from_bytes(&bytes, Some(&SsmConfig::tiny())).unwrap();
+        // A bundle resumes training through `load_init` too (same parameters).
+        let init = DeepSsm::load_init(&SsmConfig::tiny(), &p).unwrap();
+        let other_cfg = SsmConfig {
+            state_dim: 5,
+            ..SsmConfig::tiny()
+        };
+        assert!(matches!(
+            DeepSsm::load_init(&other_cfg, &p),
+            Err(Error::Config(_))
+        ));
         let img = SsmImage::new(3, 16, 20, vec![0.3; 3 * 16 * 20]).unwrap();
         let (a, _) = m.filter(None, &[0.0, 0.0], &img).unwrap();
         let (b, _) = back.filter(None, &[0.0, 0.0], &img).unwrap();
         assert_eq!(a, b);
+        assert_eq!(init.filter(None, &[0.0, 0.0], &img).unwrap().0, a);
         // Another expected configuration: a typed configuration error.
         let other = SsmConfig {
             state_dim: 5,

@@ -74,7 +74,8 @@ pub struct TrainSsmArgs {
     /// Resize frames of another size (nearest neighbour) instead of failing.
     #[arg(long)]
     pub resize: bool,
-    /// Resume from this checkpoint's parameters (same configuration required).
+    /// Resume from these parameters: a training checkpoint or a bundle such as
+    /// `models/warehouse_ssm.safetensors` (same configuration required; fresh Adam moments).
     #[arg(long)]
     pub init: Option<PathBuf>,
     /// Seed (initialisation, minibatches, noise).
@@ -160,7 +161,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         )
     };
     let model = match &a.init {
-        Some(p) => DeepSsm::load_with_config(cfg.clone(), p)?,
+        Some(p) => DeepSsm::load_init(&cfg, p)?,
         None => DeepSsm::new(cfg.clone(), a.seed)?,
     };
     let tc = SsmTrainConfig {
