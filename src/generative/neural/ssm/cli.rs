@@ -1,7 +1,7 @@
 //! `actinf train ssm`: train the deep state-space model on TUM-layout sequences and report
 //! held-out reconstruction error, KL and free energy per frame.
 
-use super::training::{SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train};
+use super::training::{SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train, train_prior};
 use super::{DeepSsm, SsmConfig};
 use crate::{Error, Result};
 use clap::Args;
@@ -78,6 +78,11 @@ pub struct TrainSsmArgs {
     /// `models/warehouse_ssm.safetensors` (same configuration required; fresh Adam moments).
     #[arg(long)]
     pub init: Option<PathBuf>,
+    /// Train only the prior p_θ (LSTM + head) on eq. 13's KL term, with the encoder, posterior
+    /// and likelihood frozen (`training::train_prior`): the latent space, and everything built
+    /// on it, stays unchanged; steps are far cheaper. Use with `--init`.
+    #[arg(long)]
+    pub prior_only: bool,
     /// Seed (initialisation, minibatches, noise).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -91,6 +96,11 @@ pub struct TrainSsmArgs {
 /// # Errors
 /// Data, configuration, training and I/O errors.
 pub fn run(a: &TrainSsmArgs) -> Result<String> {
+    if a.prior_only && a.init.is_none() {
+        return Err(Error::Config(
+            "--prior-only trains the prior against a trained posterior: give --init".into(),
+        ));
+    }
     let dirs = sequence_dirs(&a.data)?;
     let first = crate::world::tum::TumSequence::open(&dirs[0], 0.02)?;
     let f0 = first.frame(0)?;
@@ -176,7 +186,11 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         checkpoint_every: a.checkpoint_every.max(1),
     };
     let before = evaluate(&model, &test_set, &tc, a.seed ^ 0x5eed)?;
-    let rep = train(&model, &train_set, &tc)?;
+    let rep = if a.prior_only {
+        train_prior(&model, &train_set, &tc)?
+    } else {
+        train(&model, &train_set, &tc)?
+    };
     let after = evaluate(&model, &test_set, &tc, a.seed ^ 0x5eed)?;
     if !after.free_energy.total().is_finite() {
         return Err(Error::Numerical(

@@ -247,6 +247,45 @@ impl DeepSsm {
         })
     }
 
+    /// Eq. (13)'s complexity term alone, as a loss for the prior `p_θ` only: with encoder
+    /// features `(B, T, F)` ([`Self::encode`], computed once and cached) and actions
+    /// `(B, T, A)` laid out as in [`Self::sequence_loss`], the posterior chain is run with
+    /// its outputs detached, and the loss is `(1/BT) Σ_{b,t} KL[q_φ(s_t) ‖ p_θ(s_t | s_{t−1},
+    /// a_{t−1})]` with gradients reaching only θ (LSTM and prior head). The likelihood term
+    /// of eq. (13) does not depend on θ, so minimising this over θ with φ, ξ fixed is an exact
+    /// block-coordinate step on eq. (13) (the latent space stays as it is).
+    ///
+    /// # Errors
+    /// Shape mismatches and backend errors.
+    pub fn prior_loss<R: Rng + ?Sized>(
+        &self,
+        feats: &Tensor,
+        actions: &Tensor,
+        rng: &mut R,
+    ) -> candle_core::Result<Tensor> {
+        let (b, t, _) = feats.dims3()?;
+        let feats = feats.detach();
+        let mut prev = Tensor::zeros((b, self.cfg.state_dim), DType::F32, &Device::Cpu)?;
+        let mut mem = self.zero_memory(b)?;
+        let mut kls = Vec::with_capacity(t);
+        for k in 0..t {
+            let a = actions.narrow(1, k, 1)?.squeeze(1)?;
+            let (p, m) = self.transition(&prev, &a, &mem)?;
+            let q = {
+                let _g = crate::generative::neural::ops::no_grad();
+                let q = self.posterior(&feats.narrow(1, k, 1)?.squeeze(1)?, &prev, &a)?;
+                GaussianParams {
+                    mean: q.mean.detach(),
+                    log_var: q.log_var.detach(),
+                }
+            };
+            kls.push(q.kl(&p)?);
+            prev = q.rsample(rng)?.detach();
+            mem = m;
+        }
+        Tensor::stack(&kls, 1)?.sum_all()? / (b * t) as f64
+    }
+
     /// Errors if any parameter holds a NaN or infinity (naming the tensor).
     ///
     /// # Errors

@@ -2,7 +2,7 @@
 //! sequence recorded with the world's recorder.
 
 use super::planning::{GLow, ImagePreference, StatePreference};
-use super::training::{SsmTrainConfig, evaluate, load_sequence, train};
+use super::training::{SsmTrainConfig, evaluate, load_sequence, train, train_prior};
 use super::{DeepSsm, SsmConfig, SsmImage};
 use crate::Error;
 use crate::generative::{GenerativeModel, SampleModel};
@@ -97,6 +97,51 @@ fn training_decreases_eq13_and_the_ledger_is_consistent() {
     assert!(fe.complexity >= 0.0 && fe.total().is_finite());
     let (_, fe2) = m.filter(Some(&b), &[0.5, 0.0], &seq.frames[1]).unwrap();
     assert!(fe2.complexity >= 0.0);
+}
+
+#[test]
+fn prior_only_training_lowers_the_kl_and_leaves_the_posterior_and_likelihood_untouched() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("seq");
+    record(&dir, 30, 4);
+    let seq = load_sequence(&dir, 20, 16, false).unwrap();
+    let m = DeepSsm::new(SsmConfig::tiny(), 0).unwrap();
+    let seqs = std::slice::from_ref(&seq);
+    // A briefly trained posterior first, then the prior alone.
+    train(&m, seqs, &short_cfg(10)).unwrap();
+    let snapshot = |m: &DeepSsm| -> Vec<(String, Vec<f32>)> {
+        m.store()
+            .named_vars()
+            .into_iter()
+            .map(|(n, v)| (n, v.as_tensor().flatten_all().unwrap().to_vec1().unwrap()))
+            .collect()
+    };
+    let w0 = snapshot(&m);
+    let cfg = short_cfg(60);
+    let before = evaluate(&m, seqs, &cfg, 9).unwrap();
+    let rep = train_prior(&m, seqs, &cfg).unwrap();
+    let after = evaluate(&m, seqs, &cfg, 9).unwrap();
+    let head: f64 = rep.losses[..5].iter().sum::<f64>() / 5.0;
+    let tail: f64 = rep.losses[55..].iter().sum::<f64>() / 5.0;
+    assert!(tail < 0.8 * head, "prior KL {head} -> {tail}");
+    assert!(after.free_energy.complexity < before.free_energy.complexity);
+    // Only the prior's parameters (LSTM `p.*`) moved; encoder, posterior (`q.*`) and
+    // likelihood (`lik.*`) are bit-for-bit unchanged, so the latent space is the same.
+    let w1 = snapshot(&m);
+    let mut moved = 0;
+    for ((n, a), (_, b)) in w0.iter().zip(&w1) {
+        if n.starts_with("p.") {
+            moved += usize::from(a != b);
+        } else {
+            assert_eq!(a, b, "{n} changed");
+        }
+    }
+    assert!(moved > 0);
+    // Seeded: the same run from the same start gives the same prior.
+    let m2 = DeepSsm::new(SsmConfig::tiny(), 0).unwrap();
+    train(&m2, seqs, &short_cfg(10)).unwrap();
+    train_prior(&m2, seqs, &cfg).unwrap();
+    assert_eq!(snapshot(&m2), w1);
 }
 
 #[test]

@@ -227,16 +227,29 @@ fn valid_starts(seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Result<Vec<usize>
     Ok(counts)
 }
 
-/// Trains `model` on `seqs` (Adam without weight decay, constant rate). Returns the
-/// trainer's report (loss = eq. (13) per frame at every step).
-///
-/// # Errors
-/// Configuration errors, sequences too short or of the wrong image size, a non-finite loss.
-pub fn train(model: &DeepSsm, seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Result<TrainReport> {
-    cfg.validate()?;
-    let counts = valid_starts(seqs, cfg)?;
-    let total: usize = counts.iter().sum();
-    let tc = TrainConfig {
+/// Uniform random subsequence starts `(sequence, frame)` over all valid starts.
+fn sample_starts<R: Rng + ?Sized>(
+    counts: &[usize],
+    total: usize,
+    batch: usize,
+    rng: &mut R,
+) -> Vec<(usize, usize)> {
+    (0..batch)
+        .map(|_| {
+            let mut r = rng.random_range(0..total);
+            let mut si = 0;
+            while r >= counts[si] {
+                r -= counts[si];
+                si += 1;
+            }
+            (si, r)
+        })
+        .collect()
+}
+
+/// Adam without weight decay at a constant rate, checkpointing as configured.
+fn trainer_config(cfg: &SsmTrainConfig) -> TrainConfig {
+    TrainConfig {
         steps: cfg.steps,
         lr: LrSchedule::Constant(cfg.lr),
         adamw: AdamWConfig {
@@ -247,7 +260,19 @@ pub fn train(model: &DeepSsm, seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Res
         checkpoint_every: cfg.checkpoint_every,
         checkpoint: cfg.checkpoint.clone(),
         progress: cfg.progress,
-    };
+    }
+}
+
+/// Trains `model` on `seqs` (Adam without weight decay, constant rate). Returns the
+/// trainer's report (loss = eq. (13) per frame at every step).
+///
+/// # Errors
+/// Configuration errors, sequences too short or of the wrong image size, a non-finite loss.
+pub fn train(model: &DeepSsm, seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Result<TrainReport> {
+    cfg.validate()?;
+    let counts = valid_starts(seqs, cfg)?;
+    let total: usize = counts.iter().sum();
+    let tc = trainer_config(cfg);
     if let Some(p) = &cfg.checkpoint {
         // Writes the configuration sidecar; the trainer then overwrites the parameters.
         model.save_params(p)?;
@@ -256,17 +281,7 @@ pub fn train(model: &DeepSsm, seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Res
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let mut batch_err: Option<Error> = None;
     let report = trainer.run(|step| {
-        let starts: Vec<(usize, usize)> = (0..cfg.batch)
-            .map(|_| {
-                let mut r = rng.random_range(0..total);
-                let mut si = 0;
-                while r >= counts[si] {
-                    r -= counts[si];
-                    si += 1;
-                }
-                (si, r)
-            })
-            .collect();
+        let starts = sample_starts(&counts, total, cfg.batch, &mut rng);
         let (o, a) = batch_tensors(model, seqs, &starts, cfg).map_err(|e| {
             let msg = e.to_string();
             batch_err = Some(e);
@@ -279,6 +294,87 @@ pub fn train(model: &DeepSsm, seqs: &[SsmSequence], cfg: &SsmTrainConfig) -> Res
         return Err(e);
     }
     let report = report?;
+    if let Some(p) = &cfg.checkpoint {
+        model.save(trainer.optimizer(), p)?;
+    }
+    Ok(report)
+}
+
+/// Trains only the prior `p_θ` (LSTM and its Gaussian head) on `seqs`, with the encoder,
+/// posterior and likelihood frozen: [`DeepSsm::prior_loss`], eq. (13)'s complexity term,
+/// the only part of eq. (13) that depends on θ, so this is an exact block-coordinate descent
+/// step on eq. (13) that leaves the latent space (posterior states, reconstructions, place
+/// recognition, maps built on them) unchanged and makes the prior track the posterior under
+/// each action. The encoder features of every frame are computed once (no gradients), so a
+/// step costs only the posterior head, the LSTM and the KL: orders of magnitude cheaper than
+/// a [`train`] step, and larger batches are affordable. Minibatches, actions and checkpoints
+/// as in [`train`] (the reported loss is the KL per frame).
+///
+/// # Errors
+/// As [`train`].
+pub fn train_prior(
+    model: &DeepSsm,
+    seqs: &[SsmSequence],
+    cfg: &SsmTrainConfig,
+) -> Result<TrainReport> {
+    cfg.validate()?;
+    let counts = valid_starts(seqs, cfg)?;
+    let total: usize = counts.iter().sum();
+    // Encoder features of every frame, (frames, F) per sequence.
+    let feats: Vec<Tensor> = {
+        let _g = crate::generative::neural::ops::no_grad();
+        seqs.iter()
+            .map(|s| {
+                let mut parts = Vec::new();
+                for (ci, chunk) in s.frames.chunks(64).enumerate() {
+                    for (j, im) in chunk.iter().enumerate() {
+                        model.check_image(im, &format!("{} frame {}", s.source, ci * 64 + j))?;
+                    }
+                    let refs: Vec<&SsmImage> = chunk.iter().collect();
+                    let o = model.images_tensor(&refs)?;
+                    parts.push(
+                        model
+                            .encode(&o)
+                            .and_then(|f| f.detach().contiguous())
+                            .map_err(terr("encoder features"))?,
+                    );
+                }
+                Tensor::cat(&parts, 0).map_err(terr("encoder features"))
+            })
+            .collect::<Result<_>>()?
+    };
+    let tc = trainer_config(cfg);
+    if let Some(p) = &cfg.checkpoint {
+        model.save_params(p)?;
+    }
+    let mut trainer = Trainer::new(model.store(), tc);
+    let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
+    let report = trainer.run(|_| {
+        let starts = sample_starts(&counts, total, cfg.batch, &mut rng);
+        let mut f = Vec::with_capacity(starts.len());
+        let mut act = Vec::with_capacity(starts.len() * cfg.seq_len * 2);
+        for &(si, st) in &starts {
+            let idx: Vec<u32> = (0..cfg.seq_len)
+                .map(|j| (st + j * cfg.skip) as u32)
+                .collect();
+            let idx = Tensor::from_vec(idx, cfg.seq_len, &Device::Cpu)?;
+            f.push(feats[si].index_select(&idx, 0)?);
+            for j in 0..cfg.seq_len {
+                if j == 0 {
+                    act.extend_from_slice(&[0.0, 0.0]);
+                } else {
+                    let k = st + j * cfg.skip;
+                    let prev = &seqs[si].actions[k - cfg.skip..k];
+                    for d in 0..2 {
+                        act.push(prev.iter().map(|a| a[d]).sum::<f32>() / cfg.skip as f32);
+                    }
+                }
+            }
+        }
+        let f = Tensor::stack(&f, 0)?;
+        let a = Tensor::from_vec(act, (starts.len(), cfg.seq_len, 2), &Device::Cpu)?;
+        Ok((model.prior_loss(&f, &a, &mut rng)?, cfg.batch * cfg.seq_len))
+    })?;
     if let Some(p) = &cfg.checkpoint {
         model.save(trainer.optimizer(), p)?;
     }
