@@ -4,16 +4,18 @@
 //! * one pose-cell update at 61 × 61 × 36 (`PoseCells::step`, the box-confined
 //!   separable path, vs `PoseCells::step_reference`, the full-grid 3-D-kernel
 //!   implementation); target ≤ 1 ms;
-//! * relaxation of 5000 links × 20 passes: the optimised kernel
-//!   (`relax_links`) vs `relax_links_reference`, and the experience map's
-//!   `relax`, which also gathers the poses and links out of petgraph;
-//!   target ≤ 0.5 ms;
+//! * relaxation of 5000 links × 20 passes: the optimised link-by-link kernel
+//!   (`relax_links`, Gauss–Seidel) vs `relax_links_reference`, the
+//!   all-at-once kernel (`relax_links_jacobi`), and the experience map's
+//!   `relax` with either schedule, which also gathers the poses and links out
+//!   of petgraph; target ≤ 0.5 ms;
 //! * localisation `Q(l | s, p)` against 10⁴ nodes with 32-d states; target ≤ 1 ms.
 //!
 //! Run: `cargo bench --bench navigation` (criterion prints the time per call).
 
 use actinf::generative::location::{
-    ExperienceConfig, ExperienceMap, LocationModel, StatePose, relax_links, relax_links_reference,
+    ExperienceConfig, ExperienceMap, LocationModel, RelaxationSchedule, StatePose, relax_links,
+    relax_links_jacobi, relax_links_reference,
 };
 use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -70,12 +72,13 @@ fn ring(m: usize) -> (Vec<Pose2>, Vec<(usize, usize, Pose2)>) {
 
 /// An experience map driven around a ring of `m` frames that closes its loop:
 /// `m` nodes and `m` links; tolerance 0 so `relax` always runs every pass.
-fn ring_map(m: usize) -> ExperienceMap {
+fn ring_map(m: usize, relax_schedule: RelaxationSchedule) -> ExperienceMap {
     let (_, links) = ring(m);
     let cfg = ExperienceConfig {
         pose_periods: [None; 3],
         relax_tolerance: 0.0,
         relax_loops: 0,
+        relax_schedule,
         ..ExperienceConfig::default()
     };
     let mut map = ExperienceMap::new(cfg).unwrap();
@@ -128,15 +131,27 @@ fn relaxation(c: &mut Criterion) {
             criterion::BatchSize::SmallInput,
         )
     });
-    let map = ring_map(m);
-    assert!(map.link_count() >= m - 1, "{} links", map.link_count());
-    g.bench_function("experience_map_relax", |b| {
+    g.bench_function("relax_links_jacobi", |b| {
         b.iter_batched_ref(
-            || map.clone(),
-            |mp| black_box(mp.relax(20)),
-            criterion::BatchSize::LargeInput,
+            || poses.clone(),
+            |p| black_box(relax_links_jacobi(p, &links, 0.5, 20, 0.0).unwrap()),
+            criterion::BatchSize::SmallInput,
         )
     });
+    for (name, schedule) in [
+        ("experience_map_relax", RelaxationSchedule::GaussSeidel),
+        ("experience_map_relax_jacobi", RelaxationSchedule::Jacobi),
+    ] {
+        let map = ring_map(m, schedule);
+        assert!(map.link_count() >= m - 1, "{} links", map.link_count());
+        g.bench_function(name, |b| {
+            b.iter_batched_ref(
+                || map.clone(),
+                |mp| black_box(mp.relax(20)),
+                criterion::BatchSize::LargeInput,
+            )
+        });
+    }
     g.finish();
 }
 

@@ -3,7 +3,9 @@
 //!
 //! * one pose-cell update at 61 × 61 × 36 (fast sparse/separable path vs the
 //!   full-grid 3-D-kernel reference, RatSLAM's direct implementation);
-//! * graph relaxation of a 5000-link loop, 20 passes;
+//! * graph relaxation of a 5000-link loop, 20 passes: the link-by-link
+//!   (Gauss–Seidel) kernel and the all-at-once (Jacobi) kernel, each against
+//!   the direct link-by-link reference;
 //! * localisation against 10⁴ experience-map nodes (32-d states).
 //!
 //! ```text
@@ -13,7 +15,8 @@
 
 use actinf::Result;
 use actinf::generative::location::{
-    ExperienceConfig, ExperienceMap, LocationModel, StatePose, relax_links, relax_links_reference,
+    ExperienceConfig, ExperienceMap, LocationModel, StatePose, relax_links, relax_links_jacobi,
+    relax_links_reference,
 };
 use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist};
 use rand::SeedableRng;
@@ -97,26 +100,26 @@ fn main() -> Result<()> {
     for i in 1..m {
         poses[i] = poses[i - 1].compose(&links[i - 1].2);
     }
-    let relax: Vec<f64> = (0..20)
-        .map(|_| {
+    // the three kernels interleaved, so that load on the machine hits all alike
+    type Kernel = fn(&mut [Pose2], &[(usize, usize, Pose2)], f64, usize, f64) -> Result<f64>;
+    let kernels: [Kernel; 3] = [relax_links, relax_links_jacobi, relax_links_reference];
+    let mut times = vec![Vec::new(); 3];
+    for _ in 0..41 {
+        for (k, f) in kernels.iter().enumerate() {
             let mut p = poses.clone();
             let t = Instant::now();
-            relax_links(&mut p, &links, 0.5, 20, 0.0).unwrap();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    let relax_ref: Vec<f64> = (0..20)
-        .map(|_| {
-            let mut p = poses.clone();
-            let t = Instant::now();
-            relax_links_reference(&mut p, &links, 0.5, 20, 0.0).unwrap();
-            t.elapsed().as_secs_f64()
-        })
-        .collect();
-    let (r, rr) = (median_ms(relax), median_ms(relax_ref));
+            f(&mut p, &links, 0.5, 20, 0.0)?;
+            times[k].push(t.elapsed().as_secs_f64());
+        }
+    }
+    let [gs, jac, rr] = [0, 1, 2].map(|k| median_ms(times[k].clone()));
     println!(
-        "| relaxation, {m} links × 20 passes | {r:.3} ms | {rr:.3} ms (reference kernel) | ×{:.1} |",
-        rr / r
+        "| relaxation, {m} links × 20 passes, link by link (Gauss–Seidel) | {gs:.3} ms | {rr:.3} ms (reference kernel) | ×{:.1} |",
+        rr / gs
+    );
+    println!(
+        "| relaxation, {m} links × 20 passes, all at once (Jacobi) | {jac:.3} ms | {rr:.3} ms (reference kernel) | ×{:.1} |",
+        rr / jac
     );
 
     // Localisation against 10⁴ nodes with 32-d states.

@@ -1,7 +1,7 @@
 //! The experience map: RatSLAM's topological-metric map as paper 003's
 //! higher-level location model (§4.3, eq. 16).
 
-use super::relax::relax_links;
+use super::relax::{RelaxationSchedule, relax_links_with};
 use super::{LocationModel, MapUpdate, Move};
 use crate::belief::Categorical;
 use crate::generative::pose::{Pose2, cosine_distance_with_norms, state_norm};
@@ -30,6 +30,11 @@ pub struct ExperienceConfig {
     /// Relaxation stops early, and the map counts as settled, once no pose
     /// moves by more than this in a pass.
     pub relax_tolerance: f64,
+    /// Order of the relaxation corrections (default link by link, RatSLAM's
+    /// Gauss–Seidel order; see [`RelaxationSchedule`]). Absent in older
+    /// saved maps, which load with the default.
+    #[serde(default)]
+    pub relax_schedule: RelaxationSchedule,
     /// `ε` in the localisation `Q(l) ∝ 1 / (D + ε)` (keeps an exact match finite).
     pub distance_floor: f64,
 }
@@ -43,6 +48,7 @@ impl Default for ExperienceConfig {
             correction: 0.5,
             relax_loops: 20,
             relax_tolerance: 1e-9,
+            relax_schedule: RelaxationSchedule::GaussSeidel,
             distance_floor: 1e-6,
         }
     }
@@ -152,8 +158,9 @@ pub struct Link {
 /// are not yet linked, a loop-closure link carrying the odometry since the
 /// current node is added; otherwise a new node is created at the odometric
 /// pose and linked to the current one. After every change, and on every
-/// frame until the map has settled, [`relax_links`] runs `relax_loops` passes
-/// (RatSLAM relaxes every frame; a settled map needs no more).
+/// frame until the map has settled, [`relax_links_with`] runs `relax_loops`
+/// passes of the configured schedule (RatSLAM relaxes every frame; a settled
+/// map needs no more).
 ///
 /// Localisation: `Q(l | s, p) ∝ 1 / (D_l + ε)`, with
 /// `D_l = d_cos(s, s_l)/δ_s + ‖p − p_l‖/δ_p`, each term in units of its threshold.
@@ -246,7 +253,8 @@ impl ExperienceMap {
             .map(|e| (e.source().index(), e.target().index(), e.weight().transform))
             .collect();
         // endpoints come from the graph itself, so they are always in range
-        let r = relax_links(
+        let r = relax_links_with(
+            self.cfg.relax_schedule,
             &mut poses,
             &links,
             self.cfg.correction,

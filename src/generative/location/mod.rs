@@ -35,10 +35,12 @@ mod align;
 mod experience;
 mod io;
 mod relax;
+mod relax_jacobi;
 
 pub use align::{Similarity2, align_similarity};
 pub use experience::{Experience, ExperienceConfig, ExperienceMap, Link, StatePose};
-pub use relax::{relax_links, relax_links_reference};
+pub use relax::{RelaxationSchedule, relax_links, relax_links_reference, relax_links_with};
+pub use relax_jacobi::relax_links_jacobi;
 
 use crate::belief::Categorical;
 use crate::{Error, Result};

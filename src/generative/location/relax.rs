@@ -1,7 +1,42 @@
 //! Graph relaxation of the experience map (paper 003 eq. 16; RatSLAM).
 
+use super::relax_jacobi::relax_links_jacobi;
 use crate::generative::pose::{Pose2, wrap_angle};
 use crate::{Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// Order in which a relaxation pass applies eq. 16's corrections.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum RelaxationSchedule {
+    /// Link by link, each correction seeing the ones before it in the same
+    /// pass (RatSLAM's order): [`relax_links`]. The default.
+    #[default]
+    GaussSeidel,
+    /// All nodes at once from the poses of the previous pass, each node moved
+    /// by `correction` times the mean of its links' residuals:
+    /// [`relax_links_jacobi`]. Independent of the link order, least-squares
+    /// fixed point, cheaper passes (they vectorise) but slower to spread a
+    /// correction along a chain.
+    Jacobi,
+}
+
+/// Relaxes map poses with the given schedule: [`relax_links`] or
+/// [`relax_links_jacobi`] (same arguments, returns and errors).
+pub fn relax_links_with(
+    schedule: RelaxationSchedule,
+    poses: &mut [Pose2],
+    links: &[(usize, usize, Pose2)],
+    correction: f64,
+    loops: usize,
+    tolerance: f64,
+) -> Result<f64> {
+    match schedule {
+        RelaxationSchedule::GaussSeidel => relax_links(poses, links, correction, loops, tolerance),
+        RelaxationSchedule::Jacobi => {
+            relax_links_jacobi(poses, links, correction, loops, tolerance)
+        }
+    }
+}
 
 /// Relaxes map poses so that they agree with the odometric link transforms.
 ///
@@ -27,7 +62,8 @@ use crate::{Error, Result};
 /// links packed as `u32` endpoints plus the transform; `sin θ`, `cos θ` are
 /// carried through the heading corrections and recomputed every 8th pass
 /// instead of every pass. Agrees with [`relax_links_reference`] to
-/// 1e-12 (tested).
+/// 1e-12 (tested). The all-at-once alternative is [`relax_links_jacobi`]
+/// (see [`RelaxationSchedule`]).
 pub fn relax_links(
     poses: &mut [Pose2],
     links: &[(usize, usize, Pose2)],
@@ -62,9 +98,7 @@ pub fn relax_links(
     let mut moved = 0.0;
     for pass in 0..loops {
         if pass % REFRESH == 0 {
-            for k in 0..n {
-                (sn[k], cs[k]) = th[k].sin_cos();
-            }
+            sin_cos_fill(&th, &mut sn, &mut cs);
         }
         for k in 0..n {
             before[k] = [x[k], y[k], th[k]];
@@ -116,7 +150,12 @@ pub fn relax_links(
         }
     }
     for (k, q) in poses.iter_mut().enumerate() {
-        *q = Pose2::new(x[k], y[k], th[k]);
+        // wrap_near instead of Pose2::new's general wrap (an fmod per pose)
+        *q = Pose2 {
+            x: x[k],
+            y: y[k],
+            theta: wrap_near(th[k]),
+        };
     }
     Ok(moved)
 }
@@ -131,7 +170,7 @@ struct PackedLink {
 }
 
 /// Validates link endpoints; returns the number of poses.
-fn check_links(n: usize, links: &[(usize, usize, Pose2)]) -> Result<usize> {
+pub(super) fn check_links(n: usize, links: &[(usize, usize, Pose2)]) -> Result<usize> {
     for (k, &(i, j, _)) in links.iter().enumerate() {
         if i.max(j) >= n {
             return Err(Error::OutOfRange {
@@ -216,6 +255,78 @@ pub fn relax_links_reference(
     Ok(moved)
 }
 
+/// Fills `sn[k], cs[k] = sin th[k], cos th[k]` (within 2 ulp of the library
+/// `sin_cos`; tested): for headings in `[−π, π]` a branch-free Cody–Waite
+/// reduction to `|r| ≤ π/4` and Taylor series to `r¹⁵` and `r¹⁶` (truncation
+/// < 1e-16), which vectorises (AVX2 where the CPU has it); the library call
+/// for any heading outside.
+pub(super) fn sin_cos_fill(th: &[f64], sn: &mut [f64], cs: &mut [f64]) {
+    use std::f64::consts::PI;
+    if !th.iter().all(|t| t.abs() <= PI) {
+        for ((s, c), t) in sn.iter_mut().zip(cs.iter_mut()).zip(th) {
+            (*s, *c) = t.sin_cos();
+        }
+        return;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        unsafe { sin_cos_fill_avx2(th, sn, cs) };
+        return;
+    }
+    sin_cos_fill_in_range(th, sn, cs);
+}
+
+/// [`sin_cos_fill_in_range`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sin_cos_fill_avx2(th: &[f64], sn: &mut [f64], cs: &mut [f64]) {
+    sin_cos_fill_in_range(th, sn, cs);
+}
+
+#[inline(always)]
+fn sin_cos_fill_in_range(th: &[f64], sn: &mut [f64], cs: &mut [f64]) {
+    for ((s, c), t) in sn.iter_mut().zip(cs.iter_mut()).zip(th) {
+        (*s, *c) = sin_cos_in_range(*t);
+    }
+}
+
+/// `(sin a, cos a)` for `|a| ≤ π` (see [`sin_cos_fill`]).
+#[inline(always)]
+fn sin_cos_in_range(a: f64) -> (f64, f64) {
+    // adding 1.5·2⁵² rounds to an integer (round to nearest, no SSE4.1 needed)
+    const MAGIC: f64 = 6_755_399_441_055_744.0;
+    // π/2 = P1 + P2 (P1 has trailing zeros, so q·P1 is exact for |q| ≤ 2)
+    const P1: f64 = std::f64::consts::FRAC_PI_2;
+    const P2: f64 = 6.123_233_995_736_766e-17;
+    let q = (a * std::f64::consts::FRAC_2_PI + MAGIC) - MAGIC;
+    let r = (a - q * P1) - q * P2;
+    let r2 = r * r;
+    let s = r + r
+        * r2
+        * (-1.0 / 6.0
+            + r2 * (1.0 / 120.0
+                + r2 * (-1.0 / 5040.0
+                    + r2 * (1.0 / 362_880.0
+                        + r2 * (-1.0 / 39_916_800.0
+                            + r2 * (1.0 / 6_227_020_800.0 + r2 * (-1.0 / 1_307_674_368_000.0)))))));
+    let c = 1.0
+        + r2 * (-0.5
+            + r2 * (1.0 / 24.0
+                + r2 * (-1.0 / 720.0
+                    + r2 * (1.0 / 40_320.0
+                        + r2 * (-1.0 / 3_628_800.0
+                            + r2 * (1.0 / 479_001_600.0
+                                + r2 * (-1.0 / 87_178_291_200.0
+                                    + r2 * (1.0 / 20_922_789_888_000.0))))))));
+    // quadrant q ∈ {−2, …, 2}: (s, c), (c, −s), (−c, s), (−s, −c)
+    let aq = q.abs();
+    let (s1, c1) = if aq == 1.0 { (c, s) } else { (s, c) };
+    let ns = if q == -1.0 || aq == 2.0 { -1.0 } else { 1.0 };
+    let nc = if q == 1.0 || aq == 2.0 { -1.0 } else { 1.0 };
+    (s1 * ns, c1 * nc)
+}
+
 /// Rotates a node's heading by `d`, keeping its cached `(sin θ, cos θ)` in step.
 #[inline]
 fn turn(mut a: [f64; 5], d: f64) -> [f64; 5] {
@@ -236,9 +347,11 @@ fn turn(mut a: [f64; 5], d: f64) -> [f64; 5] {
 fn small_sin_cos(d: f64) -> (f64, f64) {
     if d.abs() < 0.05 {
         let d2 = d * d;
+        // multiplications by the reciprocals, not divisions (the kernel's
+        // corrections are otherwise bound by the divider)
         (
-            d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0)),
-            1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0)),
+            d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0))),
+            1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0))),
         )
     } else {
         d.sin_cos()
@@ -249,7 +362,7 @@ fn small_sin_cos(d: f64) -> (f64, f64) {
 /// and cheap for the small excursions of relaxation (falls back to
 /// [`wrap_angle`] for large ones).
 #[inline]
-fn wrap_near(a: f64) -> f64 {
+pub(super) fn wrap_near(a: f64) -> f64 {
     use std::f64::consts::{PI, TAU};
     if a > PI {
         if a - TAU > PI { wrap_angle(a) } else { a - TAU }
