@@ -433,6 +433,37 @@ mod tests {
     }
 
     #[test]
+    fn the_vectorised_sin_cos_matches_the_library() {
+        use std::f64::consts::PI;
+        let mut th: Vec<f64> = (0..=20_000)
+            .map(|k| -PI + 2.0 * PI * k as f64 / 20_000.0)
+            .collect();
+        th.extend([
+            PI,
+            -PI,
+            0.0,
+            -0.0,
+            PI / 4.0,
+            -PI / 4.0,
+            3.0 * PI / 4.0,
+            1e-300,
+        ]);
+        let (mut s, mut c) = (vec![0.0; th.len()], vec![0.0; th.len()]);
+        sin_cos_fill(&th, &mut s, &mut c);
+        for (k, t) in th.iter().enumerate() {
+            let (s0, c0) = t.sin_cos();
+            assert!(
+                (s[k] - s0).abs() <= 2.3e-16 && (c[k] - c0).abs() <= 2.3e-16,
+                "{t}"
+            );
+        }
+        // a heading outside [−π, π] takes the library path for all
+        th[3] = 10.0;
+        sin_cos_fill(&th, &mut s, &mut c);
+        assert_eq!((s[3], c[3]), 10.0f64.sin_cos());
+    }
+
+    #[test]
     fn a_single_link_is_satisfied() {
         let mut p = vec![Pose2::new(0.0, 0.0, 0.0), Pose2::new(3.0, 1.0, 0.4)];
         let t = Pose2::new(2.0, 0.0, 0.0);

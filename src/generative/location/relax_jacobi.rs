@@ -325,7 +325,9 @@ mod tests {
     /// A ring of `m` nodes with two chords, headings near ±π, consistent
     /// odometry (ground truth `truth`), and initial poses off by up to 0.3 m
     /// and 0.1 rad.
-    fn consistent_graph(m: usize) -> (Vec<Pose2>, Vec<Pose2>, Vec<(usize, usize, Pose2)>) {
+    type Graph = (Vec<Pose2>, Vec<Pose2>, Vec<(usize, usize, Pose2)>);
+
+    fn consistent_graph(m: usize) -> Graph {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let truth: Vec<Pose2> = (0..m)
@@ -403,12 +405,14 @@ mod tests {
                 .unwrap();
             a.swap(c, p);
             b.swap(c, p);
-            for r in c + 1..n {
-                let f = a[r][c] / a[c][c];
-                for k in c..n {
-                    a[r][k] -= f * a[c][k];
+            let (top, rest) = a.split_at_mut(c + 1);
+            let pivot = &top[c];
+            for (r, row) in rest.iter_mut().enumerate() {
+                let f = row[c] / pivot[c];
+                for (v, pv) in row[c..].iter_mut().zip(&pivot[c..]) {
+                    *v -= f * pv;
                 }
-                b[r] -= f * b[c];
+                b[c + 1 + r] -= f * b[c];
             }
         }
         let mut x = vec![0.0; n];
