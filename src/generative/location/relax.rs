@@ -61,9 +61,14 @@ pub fn relax_links_with(
 /// so a pose written by one link is forwarded to the next without stalls) and
 /// links packed as `u32` endpoints plus the transform; `sin θ`, `cos θ` are
 /// carried through the heading corrections and recomputed every 8th pass
-/// instead of every pass. Agrees with [`relax_links_reference`] to
-/// 1e-12 (tested). The all-at-once alternative is [`relax_links_jacobi`]
-/// (see [`RelaxationSchedule`]).
+/// instead of every pass (by a vectorised sin/cos, not the library call). Agrees with
+/// [`relax_links_reference`] to 1e-12 (tested). Each link's correction
+/// depends on the one before it (on a chain, node `k + 1`'s pose is written by
+/// link `k` and read by link `k + 1`), so a pass is one long dependency chain
+/// and does not vectorise: about 2 ms for 5000 links × 20 passes on the
+/// loaded 2-core machine, ≈ 2–3× faster than the reference. The all-at-once
+/// alternative [`relax_links_jacobi`] (see [`RelaxationSchedule`]) runs the
+/// same work in ≈ 0.7 ms there (`examples/location_speed.rs`).
 pub fn relax_links(
     poses: &mut [Pose2],
     links: &[(usize, usize, Pose2)],

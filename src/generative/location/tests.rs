@@ -85,12 +85,21 @@ fn node_creation_follows_both_thresholds() {
 /// the map, the true node positions, and the node positions as first created
 /// (raw odometry).
 fn drive_square(laps: usize) -> (ExperienceMap, Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    drive_square_with(laps, RelaxationSchedule::GaussSeidel)
+}
+
+/// [`drive_square`] with the given relaxation schedule.
+fn drive_square_with(
+    laps: usize,
+    relax_schedule: RelaxationSchedule,
+) -> (ExperienceMap, Vec<[f64; 2]>, Vec<[f64; 2]>) {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let states: Vec<Vec<f64>> = (0..40)
         .map(|_| (0..16).map(|_| StandardNormal.sample(&mut rng)).collect())
         .collect();
     let cfg = ExperienceConfig {
         pose_periods: [None; 3],
+        relax_schedule,
         ..ExperienceConfig::default()
     };
     let mut map = ExperienceMap::new(cfg).unwrap();
@@ -164,6 +173,39 @@ fn relaxation_closes_a_drifted_square_loop() {
         map.link_residual() > 0.01,
         "the drifted links cannot all hold"
     );
+}
+
+#[test]
+fn all_at_once_relaxation_also_closes_the_drifted_square_loop() {
+    let (_, truth, raw) = drive_square(1);
+    let before = align_similarity(&raw, &truth, false).unwrap().rms;
+    let (map, _, _) = drive_square_with(3, RelaxationSchedule::Jacobi);
+    assert_eq!((map.len(), map.link_count()), (40, 40));
+    let relaxed: Vec<[f64; 2]> = (0..40)
+        .map(|k| {
+            let p = map.node(k).unwrap().map_pose;
+            [p.x, p.y]
+        })
+        .collect();
+    let after = align_similarity(&relaxed, &truth, false).unwrap().rms;
+    let sim = align_similarity(&relaxed, &truth, true).unwrap();
+    // measured: after 0.231 m (as Gauss–Seidel); the all-at-once passes
+    // spread a correction round the loop more slowly, so 3 laps leave it
+    // still settling (similarity rms 3.6e-5 m, movement 6e-7 per pass, where
+    // Gauss–Seidel has settled to 8e-15 m), but its worst link is half as far
+    // off (0.026 vs 0.052: the least-squares share of the disagreement)
+    assert!(
+        sim.rms < 1e-4 && (sim.scale - 1.0 / 1.04).abs() < 1e-4,
+        "{sim:?}"
+    );
+    let (gs, _, _) = drive_square(3);
+    assert!(
+        map.link_residual() < 0.6 * gs.link_residual(),
+        "{} vs {}",
+        map.link_residual(),
+        gs.link_residual()
+    );
+    assert!(after < 0.2 * before, "rms {before} → {after}");
 }
 
 #[test]
