@@ -134,6 +134,11 @@ struct Workspace {
     /// The other links: endpoints and transform.
     ends: Vec<[usize; 2]>,
     tr: Vec<[f64; 3]>,
+    /// Maximal runs `[a, b)` of interior nodes: a band link in and a band
+    /// link out and no other link, so `n_k = 2` and no scatter sum.
+    runs: Vec<[usize; 2]>,
+    /// `c / 2`, the weight of an interior node.
+    half: f64,
 }
 
 impl Workspace {
@@ -160,6 +165,8 @@ impl Workspace {
             at: zeros(n),
             ends: Vec::new(),
             tr: Vec::new(),
+            runs: Vec::new(),
+            half: 0.5 * correction,
         };
         for &(i, j, t) in links {
             if i == j {
@@ -173,6 +180,23 @@ impl Workspace {
             } else {
                 ws.ends.push([i, j]);
                 ws.tr.push([t.x, t.y, wrap_near(t.theta)]);
+            }
+        }
+        let mut general = vec![false; n];
+        for &[i, j] in &ws.ends {
+            (general[i], general[j]) = (true, true);
+        }
+        let interior = |k: usize| k > 0 && ws.bm[k] == 1.0 && ws.bm[k - 1] == 1.0 && !general[k];
+        let mut k = 0;
+        while k < n {
+            if interior(k) {
+                let a = k;
+                while k < n && interior(k) {
+                    k += 1;
+                }
+                ws.runs.push([a, k]);
+            } else {
+                k += 1;
             }
         }
         for v in &mut ws.w {
@@ -208,12 +232,12 @@ impl Workspace {
         #[cfg(target_arch = "x86_64")]
         let (large_turns, moved2) = if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked just above).
-            unsafe { update_nodes_avx2(self) }
+            unsafe { update_all_avx2(self) }
         } else {
-            update_nodes(self)
+            update_all(self)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let (large_turns, moved2) = update_nodes(self);
+        let (large_turns, moved2) = update_all(self);
         for &[i, j] in &self.ends {
             (self.ax[i], self.ay[i], self.at[i]) = (0.0, 0.0, 0.0);
             (self.ax[j], self.ay[j], self.at[j]) = (0.0, 0.0, 0.0);
@@ -225,48 +249,81 @@ impl Workspace {
     }
 }
 
-/// [`update_nodes`] compiled for AVX2.
+/// [`update_all`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn update_nodes_avx2(ws: &mut Workspace) -> (usize, f64) {
-    update_nodes(ws)
+fn update_all_avx2(ws: &mut Workspace) -> (usize, f64) {
+    update_all(ws)
 }
 
-/// Moves every node by `w_k` times its summed residuals and turns its cached
-/// `sin θ`, `cos θ`, in one loop: the residual of band link `k → k + 1` is
-/// computed from node `k` before its move and node `k + 1` before its own
-/// (the loop reaches it next), and carried to node `k + 1` in registers, so
-/// every residual sees the poses of the previous pass. Returns the number of
-/// nodes turned by 0.05 rad or more (whose cached `sin θ`, `cos θ` the series
-/// does not keep exact) and the largest squared movement (position² or
-/// heading²).
+/// [`update_nodes`] over all nodes in order: each run of interior nodes in
+/// one dense loop, the nodes between runs one by one. Returns the number of
+/// nodes turned by 0.05 rad or more and the largest squared movement.
 #[inline(always)]
-fn update_nodes(ws: &mut Workspace) -> (usize, f64) {
+fn update_all(ws: &mut Workspace) -> (usize, f64) {
     let n = ws.w.len();
-    let (w, x, y, th) = (
-        &ws.w[..n],
-        &mut ws.x[..=n],
-        &mut ws.y[..=n],
-        &mut ws.th[..=n],
-    );
-    let (sn, cs) = (&mut ws.sn[..n], &mut ws.cs[..n]);
-    let (ax, ay, at) = (&ws.ax[..n], &ws.ay[..n], &ws.at[..n]);
-    let (bm, tx, ty, tt) = (&ws.bm[..n], &ws.btx[..n], &ws.bty[..n], &ws.btt[..n]);
-    let mut large = 0usize;
-    // the largest movement as the bits of a non-negative f64, which order
-    // like the values: an integer max, which vectorises
-    let mut most = 0i64;
-    // residual of the band link into node k (none into node 0)
-    let (mut px, mut py, mut pt) = (0.0, 0.0, 0.0);
-    for k in 0..n {
+    let mut carry = Carry::default();
+    let mut k = 0;
+    for r in 0..ws.runs.len() {
+        let [a, b] = ws.runs[r];
+        if k < a {
+            update_nodes::<false>(ws, k, a, &mut carry);
+        }
+        update_nodes::<true>(ws, a, b, &mut carry);
+        k = b;
+    }
+    if k < n {
+        update_nodes::<false>(ws, k, n, &mut carry);
+    }
+    (carry.large, f64::from_bits(carry.most as u64))
+}
+
+/// What the node loop carries from one node (and one run) to the next.
+#[derive(Default)]
+struct Carry {
+    /// Residual of the band link into the next node (0 when it has none).
+    r: [f64; 3],
+    /// Nodes turned by 0.05 rad or more so far.
+    large: usize,
+    /// Largest squared movement so far, as the bits of a non-negative f64,
+    /// which order like the values: an integer max, which vectorises.
+    most: i64,
+}
+
+/// Moves nodes `a..b` by `w_k` times their summed residuals and turns their
+/// cached `sin θ`, `cos θ`, in one loop: the residual of band link `k → k + 1`
+/// is computed from node `k` before its move and node `k + 1` before its own
+/// (the loop reaches it next), and carried to node `k + 1` in registers, so
+/// every residual sees the poses of the previous pass. `INTERIOR`: all nodes
+/// of the range are interior (weight `c/2`, band links in and out, no scatter
+/// sum), which leaves out three loads and the band mask.
+#[inline(always)]
+fn update_nodes<const INTERIOR: bool>(ws: &mut Workspace, a: usize, b: usize, carry: &mut Carry) {
+    let (x, y, th) = (&mut ws.x[a..=b], &mut ws.y[a..=b], &mut ws.th[a..=b]);
+    let (sn, cs) = (&mut ws.sn[a..b], &mut ws.cs[a..b]);
+    let (w, bm) = (&ws.w[a..b], &ws.bm[a..b]);
+    let (ax, ay, at) = (&ws.ax[a..b], &ws.ay[a..b], &ws.at[a..b]);
+    let (tx, ty, tt) = (&ws.btx[a..b], &ws.bty[a..b], &ws.btt[a..b]);
+    let half = ws.half;
+    let [mut px, mut py, mut pt] = carry.r;
+    let (mut large, mut most) = (carry.large, carry.most);
+    for k in 0..b - a {
         let (s, c) = (sn[k], cs[k]);
-        let rx = bm[k] * (x[k + 1] - (x[k] + c * tx[k] - s * ty[k]));
-        let ry = bm[k] * (y[k + 1] - (y[k] + s * tx[k] + c * ty[k]));
-        let rt = bm[k] * wrap_once(th[k + 1] - (th[k] + tt[k]));
-        let wk = w[k];
-        let dx = wk * ((ax[k] + rx) - px);
-        let dy = wk * ((ay[k] + ry) - py);
-        let d = wk * ((at[k] + rt) - pt);
+        let mut rx = x[k + 1] - (x[k] + c * tx[k] - s * ty[k]);
+        let mut ry = y[k + 1] - (y[k] + s * tx[k] + c * ty[k]);
+        let mut rt = wrap_once(th[k + 1] - (th[k] + tt[k]));
+        let (dx, dy, d);
+        if INTERIOR {
+            dx = half * (rx - px);
+            dy = half * (ry - py);
+            d = half * (rt - pt);
+        } else {
+            (rx, ry, rt) = (bm[k] * rx, bm[k] * ry, bm[k] * rt);
+            let wk = w[k];
+            dx = wk * ((ax[k] + rx) - px);
+            dy = wk * ((ay[k] + ry) - py);
+            d = wk * ((at[k] + rt) - pt);
+        }
         (px, py, pt) = (rx, ry, rt);
         x[k] += dx;
         y[k] += dy;
@@ -282,7 +339,8 @@ fn update_nodes(ws: &mut Workspace) -> (usize, f64) {
         most = most.max(v.to_bits() as i64);
         large += usize::from(d2 >= 0.0025);
     }
-    (large, f64::from_bits(most as u64))
+    carry.r = [px, py, pt];
+    (carry.large, carry.most) = (large, most);
 }
 
 /// `a` wrapped into `(−π, π]` for `a ∈ (−3π, 3π]` (one turn added or
@@ -354,6 +412,81 @@ mod tests {
             })
             .collect();
         (truth, start, links)
+    }
+
+    /// The all-at-once update written directly (residuals from
+    /// `Pose2::compose`, sums per node, library sin/cos every pass).
+    fn jacobi_direct(p: &mut [Pose2], links: &[(usize, usize, Pose2)], c: f64, loops: usize) {
+        let n = p.len();
+        let mut deg = vec![0.0; n];
+        for &(i, j, _) in links.iter().filter(|l| l.0 != l.1) {
+            deg[i] += 1.0;
+            deg[j] += 1.0;
+        }
+        for _ in 0..loops {
+            let mut sum = vec![[0.0f64; 3]; n];
+            for &(i, j, t) in links.iter().filter(|l| l.0 != l.1) {
+                let q = p[i].compose(&t);
+                let r = [p[j].x - q.x, p[j].y - q.y, wrap_angle(p[j].theta - q.theta)];
+                for a in 0..3 {
+                    sum[i][a] += r[a];
+                    sum[j][a] -= r[a];
+                }
+            }
+            for k in 0..n {
+                if deg[k] > 0.0 {
+                    let w = c / deg[k];
+                    let [dx, dy, d] = sum[k].map(|v| w * v);
+                    p[k] = Pose2::new(p[k].x + dx, p[k].y + dy, p[k].theta + d);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_kernel_equals_the_direct_update() {
+        // ring with chords, a backward link, a duplicate band link, a
+        // self-link, a gap in the band, an isolated node, headings near ±π
+        // and a first pass with large turns (the exact sin/cos path)
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let m = 300;
+        let mut links: Vec<(usize, usize, Pose2)> = (0..m)
+            .filter(|&i| i != 150)
+            .map(|i| {
+                let t = Pose2::new(
+                    0.1 + 0.01 * rng.random::<f64>(),
+                    0.002 * (rng.random::<f64>() - 0.5),
+                    std::f64::consts::TAU / m as f64 + 0.01 * (rng.random::<f64>() - 0.5),
+                );
+                (i, (i + 1) % m, t)
+            })
+            .collect();
+        for k in 0..m / 10 {
+            let (i, j) = (rng.random_range(0..m), rng.random_range(0..m));
+            links.push((i, j, Pose2::new(0.3, -0.1, 0.2 * k as f64)));
+        }
+        links.push((40, 41, Pose2::new(0.12, 0.0, 0.03)));
+        links.push((77, 76, Pose2::new(-0.1, 0.0, -0.02)));
+        links.push((3, 3, Pose2::new(0.01, 0.0, 0.02)));
+        let mut poses = vec![Pose2::new(0.0, 0.0, 3.1); m + 1];
+        for i in 1..m {
+            poses[i] = poses[i - 1].compose(&links[i - 1].2);
+        }
+        poses[m] = Pose2::new(9.0, 9.0, -3.0); // no links
+        for loops in [1, 20, 200] {
+            let (mut a, mut b) = (poses.clone(), poses.clone());
+            relax_links_jacobi(&mut a, &links, 0.5, loops, 0.0).unwrap();
+            jacobi_direct(&mut b, &links, 0.5, loops);
+            for (p, q) in a.iter().zip(&b) {
+                assert!(
+                    (p.x - q.x).abs() < 1e-12 && (p.y - q.y).abs() < 1e-12,
+                    "{loops}: {p:?} {q:?}"
+                );
+                assert!(wrap_angle(p.theta - q.theta).abs() < 1e-12, "{p:?} {q:?}");
+            }
+            assert_eq!(a[m], poses[m]);
+        }
     }
 
     #[test]
