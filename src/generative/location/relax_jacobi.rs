@@ -49,11 +49,18 @@ const REFRESH: usize = 64;
 /// Complexity: `O(loops · (links + poses))`. Implementation: node state in
 /// structure-of-arrays form; links `k → k + 1` (the common case in an
 /// experience map, whose new nodes link to the previous one) are stored as a
-/// dense band indexed by `k`, so their residuals and their sums at the nodes
-/// are contiguous, branch-free loops that vectorise; the other links are
-/// scattered. `sin θ`, `cos θ` are carried through the heading corrections (a
-/// short series for the small angle) and recomputed exactly every 64 passes,
-/// and in any pass that turns a node by 0.05 rad or more.
+/// dense band indexed by `k`, and one loop over the nodes computes each band
+/// residual and moves each node (the residual of link `k → k + 1` is carried
+/// in registers to node `k + 1`); runs of interior nodes (a band link in and
+/// out, no other link, so `n_k = 2`) take a branch-free variant without
+/// masks or scatter sums that vectorises (AVX2 where the CPU has it, same
+/// numbers: no fused multiply–adds). The other links are scattered into sums
+/// first. `sin θ`, `cos θ` are carried through the heading corrections (a
+/// short series for the small angle) and recomputed every 64 passes, and in
+/// any pass that turns a node by 0.05 rad or more. Agrees with a direct
+/// implementation of the update to 1e-12 (tested). Measured on the loaded
+/// 2-core machine, 5000 links × 20 passes: 0.6–0.7 ms (median), about 3× less
+/// than [`relax_links`] in the same run (`examples/location_speed.rs`).
 ///
 /// Reference: `papers/hierarchical-active-inference.md` (eq. 16).
 ///
