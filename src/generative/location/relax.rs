@@ -65,11 +65,11 @@ pub fn relax_links_with(
 /// [`relax_links_reference`] to 1e-12 (tested). Each link's correction
 /// depends on the one before it (on a chain, node `k + 1`'s pose is written by
 /// link `k` and read by link `k + 1`), so a pass is one long dependency chain
-/// and does not vectorise: 1.7–2.1 ms (median) for 5000 links × 20 passes on
-/// the loaded 2-core machine, 1.7–1.9× faster than the reference in the same
-/// run. The all-at-once alternative [`relax_links_jacobi`] (see
-/// [`RelaxationSchedule`]) runs the same work in 0.6–0.7 ms there
-/// (`examples/location_speed.rs`).
+/// and does not vectorise: 1.1–1.3 ms (median) for 5000 links × 20 passes on
+/// the shared 2-core machine in a quiet spell (1.7–2.1 ms under load), about
+/// 2× faster than the reference in the same run. The all-at-once alternative
+/// [`relax_links_jacobi`] (see [`RelaxationSchedule`]) runs the same work in
+/// 0.40–0.49 ms there (0.6–0.7 ms under load; `examples/location_speed.rs`).
 pub fn relax_links(
     poses: &mut [Pose2],
     links: &[(usize, usize, Pose2)],
