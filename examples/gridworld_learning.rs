@@ -121,7 +121,7 @@ fn explore(
     };
     let model = naive_model(false)?;
     let policies = DiscretePolicy::enumerate(&model, 1)?;
-    let planner = Planner::new(ExactEfe { options: opts }).with_gamma(16.0);
+    let planner = Planner::new(ExactEfe::new(opts)).with_gamma(16.0);
     // the agent's model is learned in place between steps (B changes as it learns)
     let mut agent = Agent::new(model, Fpi::default(), planner, policies, seed);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);

@@ -332,55 +332,82 @@ fn contract_leading_generic(t: &[f64], x: &[f64], out: &mut [f64]) {
     }
 }
 
+/// One register block of [`contract_leading_avx2`]: outputs `k..k + 4N` accumulated in `N`
+/// registers over the whole `j` loop (one broadcast of `x[j]` feeds `N` independent FMAs,
+/// so the loop is throughput- rather than latency-bound once `N ≥ 4`).
+///
+/// # Safety
+/// AVX2 and FMA available; `k + 4N ≤ r`, `x.len() · r ≤` the length behind `pt` and
+/// `k + 4N ≤` the length behind `po`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+#[inline]
+unsafe fn leading_block<const N: usize>(
+    pt: *const f64,
+    x: &[f64],
+    r: usize,
+    k: usize,
+    po: *mut f64,
+) {
+    use std::arch::x86_64::*;
+    let mut acc = [_mm256_setzero_pd(); N];
+    for (j, &xj) in x.iter().enumerate() {
+        if xj == 0.0 {
+            continue;
+        }
+        let w = _mm256_set1_pd(xj);
+        // SAFETY: j < x.len() and k + 4N ≤ r, so j·r + k + 4N ≤ x.len()·r (caller).
+        let row = unsafe { pt.add(j * r + k) };
+        for (i, a) in acc.iter_mut().enumerate() {
+            // SAFETY: 4i + 4 ≤ 4N, inside the row block (see above).
+            *a = _mm256_fmadd_pd(w, unsafe { _mm256_loadu_pd(row.add(4 * i)) }, *a);
+        }
+    }
+    for (i, a) in acc.iter().enumerate() {
+        // SAFETY: k + 4N ≤ out.len() (caller).
+        unsafe { _mm256_storeu_pd(po.add(k + 4 * i), *a) };
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn contract_leading_avx2(t: &[f64], x: &[f64], out: &mut [f64]) {
-    use std::arch::x86_64::*;
     let r = out.len();
     let nj = x.len().min(t.len() / r.max(1));
+    let x = &x[..nj];
     let pt = t.as_ptr();
     let po = out.as_mut_ptr();
+    // Register blocks of up to 12 vectors (48 outputs): with 16 ymm registers that leaves
+    // room for the broadcast and a load. Each output is still the FMA chain over j in
+    // order, so the result does not depend on the blocking.
+    const MAX: usize = 12;
+    let nv = r / 4;
     let mut k = 0;
-    // blocks of 8 outputs kept in two registers across the whole j loop
-    while k + 8 <= r {
-        let mut a0 = _mm256_setzero_pd();
-        let mut a1 = _mm256_setzero_pd();
-        for (j, &xj) in x[..nj].iter().enumerate() {
-            if xj == 0.0 {
-                continue;
-            }
-            let w = _mm256_set1_pd(xj);
-            // SAFETY: j < nj ≤ t.len() / r and k + 8 ≤ r, so j·r + k + 8 ≤ t.len().
-            unsafe {
-                a0 = _mm256_fmadd_pd(w, _mm256_loadu_pd(pt.add(j * r + k)), a0);
-                a1 = _mm256_fmadd_pd(w, _mm256_loadu_pd(pt.add(j * r + k + 4)), a1);
-            }
+    // SAFETY (all calls): AVX2+FMA are enabled here; every block ends at k + 4N ≤ 4·nv ≤ r,
+    // x.len() = nj ≤ t.len() / r and out.len() = r.
+    unsafe {
+        while nv - k / 4 >= MAX {
+            leading_block::<MAX>(pt, x, r, k, po);
+            k += 4 * MAX;
         }
-        // SAFETY: k + 8 ≤ r = out.len().
-        unsafe {
-            _mm256_storeu_pd(po.add(k), a0);
-            _mm256_storeu_pd(po.add(k + 4), a1);
+        match nv - k / 4 {
+            0 => {}
+            1 => leading_block::<1>(pt, x, r, k, po),
+            2 => leading_block::<2>(pt, x, r, k, po),
+            3 => leading_block::<3>(pt, x, r, k, po),
+            4 => leading_block::<4>(pt, x, r, k, po),
+            5 => leading_block::<5>(pt, x, r, k, po),
+            6 => leading_block::<6>(pt, x, r, k, po),
+            7 => leading_block::<7>(pt, x, r, k, po),
+            8 => leading_block::<8>(pt, x, r, k, po),
+            9 => leading_block::<9>(pt, x, r, k, po),
+            10 => leading_block::<10>(pt, x, r, k, po),
+            _ => leading_block::<11>(pt, x, r, k, po),
         }
-        k += 8;
     }
-    while k + 4 <= r {
-        let mut a0 = _mm256_setzero_pd();
-        for (j, &xj) in x[..nj].iter().enumerate() {
-            if xj == 0.0 {
-                continue;
-            }
-            // SAFETY: as above with k + 4 ≤ r.
-            unsafe {
-                a0 = _mm256_fmadd_pd(_mm256_set1_pd(xj), _mm256_loadu_pd(pt.add(j * r + k)), a0);
-            }
-        }
-        // SAFETY: k + 4 ≤ r = out.len().
-        unsafe { _mm256_storeu_pd(po.add(k), a0) };
-        k += 4;
-    }
-    for kk in k..r {
+    for kk in 4 * nv..r {
         let mut acc = 0.0;
-        for (j, &xj) in x[..nj].iter().enumerate() {
+        for (j, &xj) in x.iter().enumerate() {
             if xj == 0.0 {
                 continue;
             }
@@ -486,7 +513,7 @@ mod tests {
 
     #[test]
     fn contract_leading_matches_naive() {
-        for r in [1usize, 3, 4, 5, 8, 11, 13, 220] {
+        for r in [1usize, 3, 4, 5, 8, 11, 13, 28, 40, 47, 48, 52, 220] {
             let x: Vec<f64> = (0..7).map(|j| 0.1 + j as f64 * 0.05).collect();
             let t: Vec<f64> = (0..7 * r).map(|i| ((i * 37 % 101) as f64) * 0.01).collect();
             let mut out = vec![0.0; r];

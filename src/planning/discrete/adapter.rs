@@ -25,11 +25,13 @@
 use super::efe::{EfeEvaluator, EfeOptions};
 use super::policies::Policies;
 use super::sophisticated::{SophisticatedOptions, ledger_to_efe, sophisticated_search};
+use super::tables::EfeTables;
 use crate::belief::{Categorical, MeanField};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 use crate::generative::discrete::traits::belief_to_vecs;
 use crate::planning::{Efe, Policy, PolicyEvaluator};
+use std::sync::{Arc, Mutex};
 
 /// A discrete policy: `[t][factor]` actions.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -69,12 +71,106 @@ fn policy_set(model: &DiscreteModel, policies: &[DiscretePolicy]) -> Result<Poli
     Policies::from_list(&nested, &model.num_controls)
 }
 
-/// pymdp's expected free energy of whole policies.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Whether two models give the same [`EfeEvaluator`] tables: equal shapes, dependencies,
+/// `A`, `B`, `C`, `pA` and `pB` (`D`, `E` and `pD` do not enter the EFE).
+fn same_efe_inputs(x: &DiscreteModel, y: &DiscreteModel) -> bool {
+    x.num_states == y.num_states
+        && x.num_obs == y.num_obs
+        && x.num_controls == y.num_controls
+        && x.a_dependencies == y.a_dependencies
+        && x.b_dependencies == y.b_dependencies
+        && x.a == y.a
+        && x.b == y.b
+        && x.c == y.c
+        && x.pa == y.pa
+        && x.pb == y.pb
+}
+
+/// What [`ExactEfe`] keeps between calls.
+#[derive(Debug, Clone, Default)]
+struct ExactEfeCache {
+    /// The model (its EFE inputs) and options the tables were built from, and the tables.
+    tables: Option<(DiscreteModel, EfeOptions, Arc<EfeTables>)>,
+    /// The last policy list, the `num_controls` it was checked against, and its set.
+    policies: Option<(Vec<DiscretePolicy>, Vec<usize>, Arc<Policies>)>,
+}
+
+/// pymdp's expected free energy of whole policies ([`EfeEvaluator`]), for the generic
+/// [`Planner`](crate::planning::Planner) and [`Agent`](crate::agent::Agent).
+///
+/// The evaluator's model-dependent tables (stacked likelihoods, `H[A]`, Dirichlet weights,
+/// preferences) and the converted policy set are **cached** between calls: a call whose
+/// model has the same shapes, dependencies, `A`, `B`, `C`, `pA` and `pB` as the cached one
+/// (compared exactly, `O(model size)`, far cheaper than a rebuild) and the same options
+/// reuses them; any difference (e.g. after Dirichlet learning updates `A` or `pA`, or a
+/// change of [`ExactEfe::options`]) rebuilds them. Results are identical with or without
+/// the cache. Clones start with a copy of the cache and then evolve independently.
+#[derive(Debug, Default)]
 pub struct ExactEfe {
     /// Terms and forms (pymdp defaults).
     pub options: EfeOptions,
+    cache: Mutex<ExactEfeCache>,
 }
+
+impl ExactEfe {
+    /// An evaluator with the given options (and an empty cache).
+    pub fn new(options: EfeOptions) -> Self {
+        Self {
+            options,
+            cache: Mutex::default(),
+        }
+    }
+
+    /// The tables for `model` (cached or rebuilt) and the policy set for `policies`.
+    fn prepared(
+        &self,
+        model: &DiscreteModel,
+        policies: &[DiscretePolicy],
+    ) -> Result<(Arc<EfeTables>, Arc<Policies>)> {
+        // a poisoned lock only means another thread panicked mid-update: start afresh
+        let mut cache = self.cache.lock().unwrap_or_else(|e| {
+            let mut g = e.into_inner();
+            *g = ExactEfeCache::default();
+            g
+        });
+        let tables = match &cache.tables {
+            Some((m, o, t)) if *o == self.options && same_efe_inputs(m, model) => t.clone(),
+            _ => {
+                let t = Arc::new(EfeTables::new(model, self.options)?);
+                cache.tables = Some((model.clone(), self.options, t.clone()));
+                t
+            }
+        };
+        let set = match &cache.policies {
+            Some((p, nc, s)) if *nc == model.num_controls && p.as_slice() == policies => s.clone(),
+            _ => {
+                let s = Arc::new(policy_set(model, policies)?);
+                cache.policies = Some((policies.to_vec(), model.num_controls.clone(), s.clone()));
+                s
+            }
+        };
+        Ok((tables, set))
+    }
+}
+
+impl Clone for ExactEfe {
+    fn clone(&self) -> Self {
+        let cache = self.cache.lock().map(|c| c.clone()).unwrap_or_default();
+        Self {
+            options: self.options,
+            cache: Mutex::new(cache),
+        }
+    }
+}
+
+impl PartialEq for ExactEfe {
+    /// Equal options (the cache is not part of the value).
+    fn eq(&self, other: &Self) -> bool {
+        self.options == other.options
+    }
+}
+
+impl Eq for ExactEfe {}
 
 impl PolicyEvaluator<DiscreteModel> for ExactEfe {
     type Policy = DiscretePolicy;
@@ -90,16 +186,17 @@ impl PolicyEvaluator<DiscreteModel> for ExactEfe {
         Ok(v.remove(0))
     }
 
-    /// One shared pass over the whole set (prefix and belief caching).
+    /// One shared pass over the whole set (prefix and belief caching), with the cached
+    /// model tables (see the type's docs).
     fn evaluate_all(
         &self,
         model: &DiscreteModel,
         belief: &MeanField<Categorical>,
         policies: &[DiscretePolicy],
     ) -> Result<Vec<Efe>> {
-        let set = policy_set(model, policies)?;
+        let (tables, set) = self.prepared(model, policies)?;
         let ledgers =
-            EfeEvaluator::new(model, self.options)?.evaluate(&belief_to_vecs(belief), &set)?;
+            EfeEvaluator::with_tables(model, tables).evaluate(&belief_to_vecs(belief), &set)?;
         Ok(ledgers
             .iter()
             .map(|l| ledger_to_efe(l, &self.options))
@@ -156,5 +253,68 @@ impl PolicyEvaluator<DiscreteModel> for SophisticatedEvaluator {
                     .ok_or_else(|| Error::Config(format!("policy {i}: action not in the tree")))
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::generative::GenerativeModel;
+    use crate::inference::discrete::learning::{Experience, LearningOptions, learn};
+    use crate::inference::discrete::one_hot;
+    use crate::planning::discrete::bench::BenchCase;
+    use std::path::Path;
+
+    #[test]
+    fn cached_tables_follow_model_option_and_policy_changes() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bench");
+        let mut m = BenchCase::load(&dir, "tmaze").unwrap().model;
+        m.pa = Some(m.a.iter().map(|a| a.map(|x| 2.0 * x + 0.5)).collect());
+        let opts = EfeOptions {
+            use_param_info_gain: true,
+            ..EfeOptions::default()
+        };
+        let pols = DiscretePolicy::enumerate(&m, 2).unwrap();
+        let belief = m.prior();
+        let fresh = |m: &DiscreteModel, o: EfeOptions, p: &[DiscretePolicy]| {
+            ExactEfe::new(o).evaluate_all(m, &belief, p).unwrap()
+        };
+        let mut cached = ExactEfe::new(opts);
+        let g0 = cached.evaluate_all(&m, &belief, &pols).unwrap();
+        assert_eq!(g0, fresh(&m, opts, &pols));
+        assert_eq!(cached.evaluate_all(&m, &belief, &pols).unwrap(), g0);
+        // one step of Dirichlet learning changes pA and A: the cache must follow
+        let qs = vec![belief_to_vecs(&belief)];
+        let obs = vec![one_hot(&m, &[1, 0, 1]).unwrap()];
+        let exp = Experience {
+            qs: &qs,
+            obs: &obs,
+            actions: &[],
+        };
+        learn(&mut m, exp, &LearningOptions::default()).unwrap();
+        let g1 = cached.evaluate_all(&m, &belief, &pols).unwrap();
+        assert_ne!(g1, g0);
+        assert_eq!(g1, fresh(&m, opts, &pols));
+        // only C changes
+        m.c[0].data_mut()[1] += 1.0;
+        let g2 = cached.evaluate_all(&m, &belief, &pols).unwrap();
+        assert_ne!(g2, g1);
+        assert_eq!(g2, fresh(&m, opts, &pols));
+        // options and the policy list
+        cached.options.use_states_info_gain = false;
+        let o2 = cached.options;
+        assert_eq!(
+            cached.evaluate_all(&m, &belief, &pols).unwrap(),
+            fresh(&m, o2, &pols)
+        );
+        let short = DiscretePolicy::enumerate(&m, 1).unwrap();
+        let g3 = cached.evaluate_all(&m, &belief, &short).unwrap();
+        assert_eq!(g3, fresh(&m, o2, &short));
+        // a clone starts from the cache and gives the same numbers
+        assert_eq!(
+            cached.clone().evaluate_all(&m, &belief, &short).unwrap(),
+            g3
+        );
+        assert_eq!(cached, ExactEfe::new(o2));
     }
 }

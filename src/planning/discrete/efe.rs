@@ -36,19 +36,25 @@
 //!   same policy posterior.
 //!
 //! Evaluation shares work between policies: predicted beliefs are cached per factor and
-//! action history (a tree), `A` is pre-contracted with the last dependency's belief, and
-//! consecutive policies reuse their common prefix. Cost is roughly the number of distinct
-//! action prefixes times the cost of one contraction, with no per-policy allocation.
+//! action history (the policy tree: policies in pymdp's mixed-radix order share prefixes,
+//! and `qs` after step `t` is computed once per distinct prefix), modalities with the same
+//! `A_dependencies` are stacked and contracted together, pre-contracted with the last
+//! dependency's belief once per belief (`tables.rs`), and consecutive policies reuse
+//! their common prefix's ledger. Cost is roughly the number of distinct action prefixes
+//! times one register-blocked contraction and one vectorised entropy per modality group,
+//! with no per-policy allocation. The model-dependent tables are built once per model
+//! ([`EfeEvaluator::new`]) and shared; [`ExactEfe`](super::adapter::ExactEfe) caches them
+//! across calls and rebuilds them when the model changes.
 
-use super::dirichlet::kl_weights;
 use super::policies::Policies;
+use super::tables::EfeTables;
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
-use crate::generative::discrete::leading::LeadingOp;
 use crate::generative::discrete::tensor::{contract_leading, contract_trailing, dot};
-use crate::inference::discrete::{EPS, ln_stable};
+use crate::inference::discrete::EPS;
 use crate::math::entropy_and_dots;
 use std::collections::HashMap;
+use std::sync::Arc;
 
 /// How expected utility is computed from `C`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -146,164 +152,35 @@ impl EfeLedger {
 
 const NONE: u32 = u32::MAX;
 
-/// Precomputed tensors for evaluating many policies against one model.
+/// Evaluates many policies against one model: a model reference plus the shared,
+/// model-dependent [`EfeTables`] (stacked likelihoods per modality group, preferences,
+/// augmented transitions; see `tables.rs`). Cloning is cheap (the tables are
+/// reference-counted).
 #[derive(Debug, Clone)]
 pub struct EfeEvaluator<'m> {
     model: &'m DiscreteModel,
-    opts: EfeOptions,
-    /// per modality: rows `[A (o); H(A) (1); W (o); Σ_o A⊙W (1)]` over the state axes,
-    /// stored with axes permuted to `[last dep, other deps…, row]` so that every
-    /// contraction is over the leading axis (vectorised axpys)
-    aug_a: Vec<LeadingOp>,
-    rows_a: Vec<usize>,
-    has_pa: bool,
-    /// per modality, per C row: raw C, ln softmax C, logsumexp C
-    c_raw: Vec<Vec<Vec<f64>>>,
-    c_ls: Vec<Vec<Vec<f64>>>,
-    c_lse: Vec<Vec<f64>>,
-    /// per factor, per action: rows `[B (n); W (n); Σ_{s'} B⊙W (1)]` over the dependency
-    /// axes (factors with other dependencies than their own state; contracted from the
-    /// trailing axes)
-    aug_b: Vec<Vec<Vec<f64>>>,
-    /// per factor whose transition depends on its own state only, per action: the same
-    /// rows transposed to `[s, row]` (padded to a multiple of 4), dense or sparse
-    b_ops: Vec<Vec<LeadingOp>>,
-    rows_b: Vec<usize>,
-    has_pb: bool,
-}
-
-fn logsumexp(x: &[f64]) -> f64 {
-    let mx = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    mx + x.iter().map(|v| (v - mx).exp()).sum::<f64>().ln()
+    tables: Arc<EfeTables>,
 }
 
 impl<'m> EfeEvaluator<'m> {
     /// Precomputes everything that does not depend on the current beliefs.
     ///
+    /// Complexity: `O(size of A and B)` (with `pA`/`pB`: digammas of their entries).
+    ///
     /// # Errors
     /// [`Error::Config`] when `use_param_info_gain` is set but the model has neither
     /// `pA` nor `pB` (as pymdp).
     pub fn new(model: &'m DiscreteModel, opts: EfeOptions) -> Result<Self> {
-        if opts.use_param_info_gain && model.pa.is_none() && model.pb.is_none() {
-            return Err(Error::Config(
-                "use_param_info_gain requires pA or pB in the model".into(),
-            ));
-        }
-        let has_pa = model.pa.is_some();
-        let has_pb = model.pb.is_some();
-        let mut aug_a = Vec::new();
-        let mut rows_a = Vec::new();
-        for (m, a) in model.a.iter().enumerate() {
-            let no = a.shape()[0];
-            let inner = a.len() / no;
-            // rows padded to a multiple of 4 (zero rows) so contractions run on whole vectors
-            let rows = (if has_pa { 2 * no + 2 } else { no + 1 }).div_ceil(4) * 4;
-            let mut t = vec![0.0; rows * inner];
-            t[..no * inner].copy_from_slice(a.data());
-            for j in 0..inner {
-                t[no * inner + j] = -(0..no)
-                    .map(|o| {
-                        let x = a.data()[o * inner + j];
-                        if x == 0.0 { 0.0 } else { x * ln_stable(x) }
-                    })
-                    .sum::<f64>();
-            }
-            if let Some(pa) = &model.pa {
-                let w = kl_weights(pa[m].data(), no);
-                t[(no + 1) * inner..(2 * no + 1) * inner].copy_from_slice(&w);
-                for j in 0..inner {
-                    t[(2 * no + 1) * inner + j] = (0..no)
-                        .map(|o| a.data()[o * inner + j] * w[o * inner + j])
-                        .sum();
-                }
-            }
-            // permute [row, d_0, …, d_{k−1}] → [d_{k−1}, d_0, …, d_{k−2}, row]
-            let deps = &model.a_dependencies[m];
-            let n_last = model.num_states[*deps.last().expect("non-empty deps")];
-            let n_other = inner / n_last;
-            let mut perm = vec![0.0; t.len()];
-            for r in 0..rows {
-                for o in 0..n_other {
-                    for l in 0..n_last {
-                        perm[(l * n_other + o) * rows + r] = t[r * inner + o * n_last + l];
-                    }
-                }
-            }
-            aug_a.push(LeadingOp::new(perm, rows * n_other));
-            rows_a.push(rows);
-        }
-        let mut c_raw = Vec::new();
-        let mut c_ls = Vec::new();
-        let mut c_lse = Vec::new();
-        for c in &model.c {
-            let no = *c.shape().last().unwrap_or(&1);
-            let raw: Vec<Vec<f64>> = c.data().chunks(no).map(<[f64]>::to_vec).collect();
-            let lse: Vec<f64> = raw.iter().map(|r| logsumexp(r)).collect();
-            let ls: Vec<Vec<f64>> = raw
-                .iter()
-                .zip(&lse)
-                .map(|(r, l)| r.iter().map(|x| x - l).collect())
-                .collect();
-            c_raw.push(raw);
-            c_ls.push(ls);
-            c_lse.push(lse);
-        }
-        let mut aug_b = Vec::new();
-        let mut b_ops = Vec::new();
-        let mut rows_b = Vec::new();
-        for (f, b) in model.b.iter().enumerate() {
-            let n = model.num_states[f];
-            let rows = if has_pb { 2 * n + 1 } else { n };
-            let own_only = model.b_dependencies[f] == [f];
-            let mut per_u = Vec::new();
-            let mut ops = Vec::new();
-            for u in 0..model.num_controls[f] {
-                let bu = b.slice_last(u).expect("u in range");
-                let inner = bu.len() / n;
-                let mut t = vec![0.0; rows * inner];
-                t[..n * inner].copy_from_slice(bu.data());
-                if let Some(pb) = &model.pb {
-                    let pbu = pb[f].slice_last(u).expect("u in range");
-                    let w = kl_weights(pbu.data(), n);
-                    t[n * inner..2 * n * inner].copy_from_slice(&w);
-                    for j in 0..inner {
-                        t[2 * n * inner + j] = (0..n)
-                            .map(|s| bu.data()[s * inner + j] * w[s * inner + j])
-                            .sum();
-                    }
-                }
-                if own_only {
-                    // [row, s] → [s, row], rows padded to a multiple of 4 (zeros)
-                    let width = rows.div_ceil(4) * 4;
-                    let mut tr = vec![0.0; width * inner];
-                    for r in 0..rows {
-                        for j in 0..inner {
-                            tr[j * width + r] = t[r * inner + j];
-                        }
-                    }
-                    ops.push(LeadingOp::new(tr, width));
-                } else {
-                    per_u.push(t);
-                }
-            }
-            aug_b.push(per_u);
-            b_ops.push(ops);
-            rows_b.push(rows);
-        }
         Ok(Self {
             model,
-            opts,
-            aug_a,
-            rows_a,
-            has_pa,
-            c_raw,
-            c_ls,
-            c_lse,
-            aug_b,
-            b_ops,
-            rows_b,
-            has_pb,
+            tables: Arc::new(EfeTables::new(model, opts)?),
         })
+    }
+
+    /// An evaluator over tables built for a model equal to `model` (the caller's
+    /// invariant; [`ExactEfe`](super::adapter::ExactEfe) checks it).
+    pub(crate) fn with_tables(model: &'m DiscreteModel, tables: Arc<EfeTables>) -> Self {
+        Self { model, tables }
     }
 
     /// The model this evaluator was built for.
@@ -313,7 +190,7 @@ impl<'m> EfeEvaluator<'m> {
 
     /// The options in use.
     pub fn options(&self) -> &EfeOptions {
-        &self.opts
+        &self.tables.opts
     }
 
     /// Evaluates every policy at the current marginals `qs`.
@@ -324,7 +201,6 @@ impl<'m> EfeEvaluator<'m> {
     pub fn evaluate(&self, qs: &[Vec<f64>], policies: &Policies) -> Result<Vec<EfeLedger>> {
         let model = self.model;
         let nf = model.num_factors();
-        let nm = model.num_modalities();
         crate::inference::discrete::fpi::validate_prior(model, qs)?;
         if policies.num_factors() != nf {
             return Err(Error::Shape {
@@ -341,7 +217,9 @@ impl<'m> EfeEvaluator<'m> {
                 }
             }
         }
+        let tab = &*self.tables;
         let horizon = policies.horizon();
+        let ng = tab.groups.len();
         // belief arenas: beliefs[f][id·n..(id+1)·n] is predicted belief `id` of factor f
         let mut beliefs: Vec<Vec<f64>> = qs.to_vec();
         let mut pb_vals: Vec<Vec<[f64; 2]>> = vec![vec![[0.0, 0.0]]; nf];
@@ -352,17 +230,24 @@ impl<'m> EfeEvaluator<'m> {
         // other factors: keyed by [parent ids of the dependencies…, u]
         let mut child_map: Vec<HashMap<Vec<u32>, u32>> = vec![HashMap::new(); nf];
         let mut key: Vec<u32> = Vec::new();
-        // partial contractions of A over its last dependency, per modality, keyed by belief id
-        let mut partial_idx: Vec<Vec<u32>> = vec![Vec::new(); nm];
-        let mut partial_data: Vec<Vec<f64>> = vec![Vec::new(); nm];
-        let partial_len: Vec<usize> = self.aug_a.iter().map(LeadingOp::width).collect();
-        let max_rows = self
-            .rows_a
-            .iter()
-            .chain(&self.rows_b)
-            .map(|r| r.div_ceil(4) * 4)
-            .max()
-            .unwrap_or(0);
+        // arena capacity hint: at most min(P, Π controls) new beliefs per step and factor
+        for f in 0..nf {
+            let nc = model.num_controls[f];
+            let (mut width, mut nodes) = (1usize, 0usize);
+            for _ in 0..horizon {
+                width = width.saturating_mul(nc).min(policies.len());
+                nodes += width;
+            }
+            beliefs[f].reserve(nodes * model.num_states[f]);
+            children[f].reserve(nodes * nc);
+            pb_vals[f].reserve(nodes);
+        }
+        // partial contractions of each group's stacked A over its last dependency, keyed
+        // by belief id
+        let mut partial_idx: Vec<Vec<u32>> = vec![Vec::new(); ng];
+        let mut partial_data: Vec<Vec<f64>> = vec![Vec::new(); ng];
+        let partial_len: Vec<usize> = tab.groups.iter().map(|g| g.op.width()).collect();
+        let max_rows = tab.max_rows();
         let mut scratch = Vec::new();
         let mut next = Vec::new();
         let mut vals = vec![0.0; max_rows];
@@ -401,10 +286,10 @@ impl<'m> EfeEvaluator<'m> {
                     let id = if existing != NONE {
                         existing
                     } else {
-                        let rows = self.rows_b[f];
+                        let rows = tab.rows_b[f];
                         if own_only[f] {
                             // leading-axis contraction of the transposed B[f][…, u]
-                            let op = &self.b_ops[f][u[f]];
+                            let op = &tab.b_ops[f][u[f]];
                             let pid = ids[t][f] as usize;
                             let v = &mut vals[..op.width()];
                             op.apply(&beliefs[f][pid * n..(pid + 1) * n], v);
@@ -427,7 +312,7 @@ impl<'m> EfeEvaluator<'m> {
                             shape.push(rows);
                             shape.extend(deps.iter().map(|&d| model.num_states[d]));
                             contract_trailing(
-                                &self.aug_b[f][u[f]],
+                                &tab.aug_b[f][u[f]],
                                 &shape,
                                 &xs,
                                 &mut vals[..rows],
@@ -436,7 +321,7 @@ impl<'m> EfeEvaluator<'m> {
                         }
                         let new_id = (beliefs[f].len() / n) as u32;
                         beliefs[f].extend_from_slice(&vals[..n]);
-                        let pv = if self.has_pb {
+                        let pv = if tab.has_pb {
                             [dot(&vals[..n], &vals[n..2 * n]), vals[2 * n]]
                         } else {
                             [0.0, 0.0]
@@ -460,26 +345,25 @@ impl<'m> EfeEvaluator<'m> {
                 let mut utility = 0.0;
                 let mut pa_p = 0.0;
                 let mut pa_e = 0.0;
-                for m in 0..nm {
-                    let deps = &model.a_dependencies[m];
-                    let no = model.num_obs[m];
-                    let rows = self.rows_a[m];
+                for (gi, g) in tab.groups.iter().enumerate() {
+                    let deps = &g.deps;
+                    let rows = g.rows;
                     let last = *deps.last().expect("non-empty deps");
                     let lid = ids[t + 1][last] as usize;
-                    let plen = partial_len[m];
-                    if partial_idx[m].len() <= lid {
-                        partial_idx[m].resize(lid + 1, NONE);
+                    let plen = partial_len[gi];
+                    if partial_idx[gi].len() <= lid {
+                        partial_idx[gi].resize(lid + 1, NONE);
                     }
-                    if partial_idx[m][lid] == NONE {
+                    if partial_idx[gi][lid] == NONE {
                         let nl = model.num_states[last];
                         let q = &beliefs[last][lid * nl..(lid + 1) * nl];
-                        let off = partial_data[m].len();
-                        partial_data[m].resize(off + plen, 0.0);
-                        self.aug_a[m].apply(q, &mut partial_data[m][off..off + plen]);
-                        partial_idx[m][lid] = (off / plen) as u32;
+                        let off = partial_data[gi].len();
+                        partial_data[gi].resize(off + plen, 0.0);
+                        g.op.apply(q, &mut partial_data[gi][off..off + plen]);
+                        partial_idx[gi][lid] = (off / plen) as u32;
                     }
-                    let off = partial_idx[m][lid] as usize * plen;
-                    let part = &partial_data[m][off..off + plen];
+                    let off = partial_idx[gi][lid] as usize * plen;
+                    let part = &partial_data[gi][off..off + plen];
                     let res: &[f64] = if deps.len() == 1 {
                         part
                     } else if deps.len() == 2 {
@@ -514,49 +398,47 @@ impl<'m> EfeEvaluator<'m> {
                         }
                         &vals[..rows]
                     };
-                    let qo = &res[..no];
-                    let amb = res[no];
-                    let crow = t.min(self.c_raw[m].len() - 1);
-                    // one pass: entropy −Σ q ln max(q, ε) (0 ln 0 = 0) and both utilities
-                    // (vectorised fdlibm log, ≤ 1 ulp from libm's)
-                    let (h, u_raw, u_ls) =
-                        entropy_and_dots(qo, &self.c_raw[m][crow], &self.c_ls[m][crow], EPS);
-                    let ig = h - amb;
-                    info_gain += ig;
-                    let u_m = match self.opts.utility {
+                    // the group's stacked outcomes (zero-padded blocks, see `tables`)
+                    let qo = &res[..g.qo_len];
+                    let amb: f64 = res[g.amb_off..g.amb_off + g.len].iter().sum();
+                    let crow = g.c_row(t);
+                    // one pass: Σ_m H[qo_m] (−Σ q ln max(q, ε), 0 ln 0 = 0) and both
+                    // utilities (vectorised fdlibm log, ≤ 1 ulp from libm's)
+                    let (h, u_raw, u_ls) = entropy_and_dots(qo, &g.c_raw[crow], &g.c_ls[crow], EPS);
+                    info_gain += h - amb;
+                    utility += match tab.opts.utility {
                         UtilityForm::Raw => u_raw,
                         UtilityForm::LogSoftmax => u_ls,
                     };
-                    utility += u_m;
                     step.ambiguity += amb;
                     step.risk += -h - u_ls;
-                    step.log_partition += self.c_lse[m][crow];
-                    if self.has_pa {
-                        pa_p += dot(qo, &res[no + 1..2 * no + 1]);
-                        pa_e += res[2 * no + 1];
+                    step.log_partition += g.c_lse[crow];
+                    if tab.has_pa {
+                        pa_p += dot(qo, &res[g.w_off..g.w_off + g.qo_len]);
+                        pa_e += res[g.aw_off..g.aw_off + g.len].iter().sum::<f64>();
                     }
                 }
-                let (pa, pb) = match self.opts.param_info_gain {
+                let (pa, pb) = match tab.opts.param_info_gain {
                     ParamInfoGainForm::Pymdp => (pa_p, pb_p),
                     ParamInfoGainForm::Exact => (pa_e, pb_e),
                 };
-                if self.has_pa {
+                if tab.has_pa {
                     neg_pig += -pa;
                 }
-                if self.has_pb {
+                if tab.has_pb {
                     neg_pig += -pb;
                 }
                 step.utility = utility;
                 step.state_info_gain = info_gain;
                 step.param_info_gain_a = pa;
                 step.param_info_gain_b = pb;
-                let ig_term = if self.opts.use_states_info_gain {
+                let ig_term = if tab.opts.use_states_info_gain {
                     info_gain
                 } else {
                     0.0
                 };
-                let u_term = if self.opts.use_utility { utility } else { 0.0 };
-                let p_term = if self.opts.use_param_info_gain {
+                let u_term = if tab.opts.use_utility { utility } else { 0.0 };
+                let p_term = if tab.opts.use_param_info_gain {
                     neg_pig
                 } else {
                     0.0

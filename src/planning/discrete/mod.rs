@@ -33,6 +33,7 @@ pub mod policies;
 pub mod posterior;
 pub mod replay;
 pub mod sophisticated;
+mod tables;
 
 /// The generic planner's types, shared by the discrete engine (one concept, one name).
 pub use crate::planning::{ActionSelection, PolicyPosterior};
