@@ -2,6 +2,7 @@
 //! `infer_policies`) on the bench models of `tests/fixtures/bench`; the same code backs
 //! `actinf bench pomdp`, which also runs pymdp side by side.
 
+use actinf::generative::discrete::traits::vecs_to_belief;
 use actinf::planning::discrete::bench::{BENCH_MODELS, BenchCase};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -15,8 +16,17 @@ fn bench(c: &mut Criterion) {
         c.bench_function(&format!("{name}/infer_states"), |b| {
             b.iter(|| black_box(case.infer_states().unwrap()))
         });
-        c.bench_function(&format!("{name}/infer_policies"), |b| {
+        c.bench_function(&format!("{name}/infer_policies_cold"), |b| {
             b.iter(|| black_box(case.infer_policies(&qs).unwrap()))
+        });
+        let ev = case.evaluator().expect("evaluator");
+        c.bench_function(&format!("{name}/infer_policies"), |b| {
+            b.iter(|| black_box(case.infer_policies_with(&ev, &qs).unwrap()))
+        });
+        let planner = case.planner();
+        let belief = vecs_to_belief(&qs).expect("belief");
+        c.bench_function(&format!("{name}/infer_policies_planner"), |b| {
+            b.iter(|| black_box(case.infer_policies_planner(&planner, &belief).unwrap()))
         });
     }
 }

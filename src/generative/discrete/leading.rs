@@ -4,9 +4,10 @@
 //! computes `out[r] = Σ_j x[j] · T[j, r]` — the contraction of a likelihood or transition
 //! tensor with a belief over its leading axis. Tabular POMDPs often have very sparse
 //! `A` and `B` (a deterministic move has one non-zero per column), so the operator keeps
-//! `T` in compressed-row form (non-zeros of each `j`) when at most
-//! [`SPARSE_MAX_DENSITY`] of its entries are non-zero, and as a dense array (AVX2 axpys
-//! of [`contract_leading`]) otherwise. Either way rows with `x[j] = 0` are skipped, which
+//! `T` in compressed-row form (non-zeros of each `j`; a plain `(index, value)` per `j`
+//! when no row has more than one, as for a deterministic transition) when at most
+//! [`SPARSE_MAX_DENSITY`] of its entries are non-zero, and as a dense array
+//! (register-blocked AVX2 axpys of [`contract_leading`]) otherwise. Either way rows with `x[j] = 0` are skipped, which
 //! matters for the (often one-hot) beliefs of planning rollouts.
 //!
 //! Both forms add the terms of each `out[r]` in increasing `j`; the sparse form skips exact
@@ -48,6 +49,12 @@ enum Repr {
         idx: Vec<u32>,
         val: Vec<f64>,
     },
+    /// At most one non-zero per row (a deterministic map): `T[j, idx[j]] = val[j]`
+    /// (`val[j] = 0` for an empty row).
+    OnePerRow {
+        idx: Vec<u32>,
+        val: Vec<f64>,
+    },
 }
 
 /// `out[r] = Σ_j x[j] · T[j, r]` with `T` dense or sparse (see the module docs).
@@ -81,10 +88,28 @@ impl LeadingOp {
         }
     }
 
-    /// The sparse (compressed-row) form.
+    /// The sparse form: compressed rows, or one `(index, value)` per row when no row has
+    /// more than one non-zero (deterministic transitions; no inner loop).
     pub fn sparse(data: &[f64], width: usize) -> Self {
         assert!(width > 0 && data.len() % width == 0, "LeadingOp: bad width");
         let lead = data.len() / width;
+        if data
+            .chunks_exact(width)
+            .all(|row| row.iter().filter(|v| **v != 0.0).count() <= 1)
+        {
+            let (idx, val) = data
+                .chunks_exact(width)
+                .map(|row| match row.iter().position(|v| *v != 0.0) {
+                    Some(r) => (r as u32, row[r]),
+                    None => (0, 0.0),
+                })
+                .unzip();
+            return Self {
+                lead,
+                width,
+                repr: Repr::OnePerRow { idx, val },
+            };
+        }
         let mut ptr = Vec::with_capacity(lead + 1);
         let mut idx = Vec::new();
         let mut val = Vec::new();
@@ -117,7 +142,7 @@ impl LeadingOp {
 
     /// Whether the sparse form is in use.
     pub fn is_sparse(&self) -> bool {
-        matches!(self.repr, Repr::Sparse { .. })
+        !matches!(self.repr, Repr::Dense(_))
     }
 
     /// `out[r] = Σ_j x[j] · T[j, r]`; `out` is overwritten. Rows with `x[j] = 0` are
@@ -146,6 +171,19 @@ impl LeadingOp {
                             let r = *idx.get_unchecked(k) as usize;
                             *out.get_unchecked_mut(r) += w * *val.get_unchecked(k);
                         }
+                    }
+                }
+            }
+            Repr::OnePerRow { idx, val } => {
+                // every idx < width (construction); lengths checked here
+                assert!(
+                    out.len() >= self.width && idx.len() == self.lead && val.len() == self.lead
+                );
+                out.fill(0.0);
+                for ((&w, &r), &v) in x.iter().zip(idx).zip(val) {
+                    if w != 0.0 {
+                        // SAFETY: r < width ≤ out.len() (see above).
+                        unsafe { *out.get_unchecked_mut(r as usize) += w * v };
                     }
                 }
             }
@@ -205,6 +243,24 @@ mod tests {
                 assert_eq!(op.width(), width);
             }
         }
+    }
+
+    #[test]
+    fn one_per_row_form_agrees_with_naive() {
+        // a deterministic map with a merge (rows 0 and 1 → column 2) and an empty row (3)
+        let (lead, width) = (5, 8);
+        let mut t = vec![0.0; lead * width];
+        t[2] = 1.0;
+        t[width + 2] = 0.5;
+        t[2 * width + 7] = 1.0;
+        t[4 * width] = 2.0;
+        let op = LeadingOp::sparse(&t, width);
+        assert!(op.is_sparse());
+        assert!(matches!(op.repr, Repr::OnePerRow { .. }));
+        let x = [0.1, 0.2, 0.0, 0.3, 0.4];
+        let mut out = vec![f64::NAN; width];
+        op.apply(&x, &mut out);
+        assert_eq!(out, naive(&t, width, &x));
     }
 
     #[test]

@@ -16,7 +16,11 @@
 //! [`EfeEvaluator`] built once per model (what an agent holding the evaluator pays per
 //! step; its first-call column includes the build) and `infer_policies_cold` with the
 //! evaluator built inside every call (the model-dependent precomputation, e.g. `H[A]`,
-//! redone each time as pymdp does). Before timing, both results are checked against the
+//! redone each time as pymdp does). A third row, `infer_policies_planner`, is the path a
+//! user of the generic API takes: [`Planner::plan`](crate::planning::Planner::plan) with
+//! [`ExactEfe`] over [`DiscretePolicy`] lists and a [`MeanField`] belief, whose cached
+//! tables are built on the first call (included in its first-call column) and reused
+//! while the model is unchanged. Before timing, all results are checked against the
 //! pymdp values stored in the file; the largest deviation is reported.
 //!
 //! Our timings are the median over `runs` calls, plus the very first call (no warm-up is
@@ -24,11 +28,15 @@
 //! `scripts/bench_pymdp.py` (jitted, float64, median after warm-up) on the same files and
 //! each row carries pymdp's median and the ratio `pymdp / ours`.
 
+use super::adapter::{DiscretePolicy, ExactEfe};
 use super::policies::Policies;
 use super::{EfeEvaluator, EfeOptions, infer_policies};
+use crate::belief::{Categorical, MeanField};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
+use crate::generative::discrete::traits::vecs_to_belief;
 use crate::inference::discrete::{FpiOptions, fpi, one_hot};
+use crate::planning::Planner;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -45,6 +53,8 @@ pub struct BenchCase {
     pub model: DiscreteModel,
     /// The policy set (pymdp's enumeration for `policy_len`).
     pub policies: Policies,
+    /// The same policies as the generic planner's [`DiscretePolicy`] list.
+    pub planner_policies: Vec<DiscretePolicy>,
     /// One-hot observation per modality.
     pub obs: Vec<Vec<f64>>,
     /// FPI options (`num_iter` from the file).
@@ -129,6 +139,7 @@ impl BenchCase {
         Ok(Self {
             name: name.to_string(),
             policies: Policies::enumerate(&model.num_controls, policy_len)?,
+            planner_policies: DiscretePolicy::enumerate(&model, policy_len)?,
             model,
             obs,
             fpi: FpiOptions {
@@ -182,6 +193,30 @@ impl BenchCase {
         Ok((p.neg_efe(), p.q_pi))
     }
 
+    /// The generic planner over [`ExactEfe`] with the bench's options, `γ` and habits
+    /// (its table cache starts empty).
+    pub fn planner(&self) -> Planner<ExactEfe> {
+        let p = Planner::new(ExactEfe::new(self.efe)).with_gamma(self.gamma);
+        match &self.model.e {
+            Some(e) => p.with_habits(e),
+            None => p,
+        }
+    }
+
+    /// `infer_policies` through the generic API: `planner.plan` at `belief`,
+    /// returned as pymdp's `(neg_efe, q_pi)` (`neg_efe = −G`).
+    ///
+    /// # Errors
+    /// As [`Planner::plan`].
+    pub fn infer_policies_planner(
+        &self,
+        planner: &Planner<ExactEfe>,
+        belief: &MeanField<Categorical>,
+    ) -> Result<(Vec<f64>, Vec<f64>)> {
+        let post = planner.plan(&self.model, belief, &self.planner_policies)?;
+        Ok((post.efe.iter().map(|e| -e.total()).collect(), post.q_pi))
+    }
+
     /// Largest absolute deviation of our `qs`, `neg_efe`, `q_pi` from pymdp's.
     ///
     /// # Errors
@@ -193,7 +228,14 @@ impl BenchCase {
         if g2 != g || q2 != q {
             return Ok(f64::INFINITY);
         }
+        let (g3, q3) = self.infer_policies_planner(&self.planner(), &vecs_to_belief(&qs)?)?;
         let mut worst: f64 = 0.0;
+        for (a, b) in g3.iter().zip(&self.expected_neg_efe) {
+            worst = worst.max((a - b).abs());
+        }
+        for (a, b) in q3.iter().zip(&self.expected_q_pi) {
+            worst = worst.max((a - b).abs());
+        }
         for (a, b) in qs.iter().flatten().zip(self.expected_qs.iter().flatten()) {
             worst = worst.max((a - b).abs());
         }
@@ -218,8 +260,9 @@ pub struct BenchRow {
     /// Model name.
     pub model: String,
     /// `infer_states`, `infer_policies` (evaluator built once per model, as an agent
-    /// holds it) or `infer_policies_cold` (evaluator built inside every call); pymdp's
-    /// time for both policy rows is its `infer_policies`.
+    /// holds it), `infer_policies_cold` (evaluator built inside every call) or
+    /// `infer_policies_planner` (the generic `Planner<ExactEfe>` with its table cache);
+    /// pymdp's time for all policy rows is its `infer_policies`.
     pub call: String,
     /// Number of policies of the model.
     pub num_policies: usize,
@@ -253,7 +296,7 @@ impl std::fmt::Display for BenchReport {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         writeln!(
             f,
-            "{:<12} {:<20} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9}",
+            "{:<12} {:<23} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9}",
             "model", "call", "policies", "ours", "ours_first", "pymdp", "ratio", "max_dev"
         )?;
         let fmt_t = |s: f64| {
@@ -266,7 +309,7 @@ impl std::fmt::Display for BenchReport {
         for r in &self.rows {
             writeln!(
                 f,
-                "{:<12} {:<20} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9.1e}",
+                "{:<12} {:<23} {:>9} {:>12} {:>12} {:>12} {:>9} {:>9.1e}",
                 r.model,
                 r.call,
                 r.num_policies,
@@ -419,6 +462,22 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport> {
             pymdp: None,
             max_deviation: dev,
         });
+        // the generic API: first call builds the planner's cached tables
+        let belief = vecs_to_belief(&qs)?;
+        let t0 = Instant::now();
+        let planner = case.planner();
+        std::hint::black_box(case.infer_policies_planner(&planner, &belief)?);
+        let first = t0.elapsed().as_secs_f64();
+        let (med, _) = time_calls(opts.runs, || case.infer_policies_planner(&planner, &belief));
+        rows.push(BenchRow {
+            model: name.clone(),
+            call: "infer_policies_planner".into(),
+            num_policies: case.policies.len(),
+            ours: med,
+            ours_first: first,
+            pymdp: None,
+            max_deviation: dev,
+        });
     }
     let mut note = None;
     if opts.with_pymdp {
@@ -427,7 +486,13 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport> {
                 for r in &mut rows {
                     r.pymdp = t
                         .iter()
-                        .find(|(m, c, _)| *m == r.model && c == r.call.trim_end_matches("_cold"))
+                        .find(|(m, c, _)| {
+                            *m == r.model
+                                && c == r
+                                    .call
+                                    .trim_end_matches("_cold")
+                                    .trim_end_matches("_planner")
+                        })
                         .map(|x| x.2);
                 }
             }
@@ -460,7 +525,7 @@ mod tests {
             ..BenchOptions::default()
         })
         .unwrap();
-        assert_eq!(r.rows.len(), 9);
+        assert_eq!(r.rows.len(), 12);
         assert!(r.to_string().contains("random_2x20"));
         assert!(BenchCase::load(Path::new("/nonexistent"), "tmaze").is_err());
     }

@@ -152,6 +152,21 @@ impl EfeLedger {
 
 const NONE: u32 = u32::MAX;
 
+/// FNV-style hash of the bit patterns of a belief (a key for content dedup; equality is
+/// always confirmed by [`bits_eq`]).
+fn bits_hash(x: &[f64]) -> u64 {
+    x.iter().fold(0xcbf2_9ce4_8422_2325, |h, v| {
+        (h ^ v.to_bits())
+            .wrapping_mul(0x0000_0100_0000_01b3)
+            .rotate_left(29)
+    })
+}
+
+/// Bitwise equality (identical beliefs give identical predictions).
+fn bits_eq(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// Evaluates many policies against one model: a model reference plus the shared,
 /// model-dependent [`EfeTables`] (stacked likelihoods per modality group, preferences,
 /// augmented transitions; see `tables.rs`). Cloning is cheap (the tables are
@@ -253,6 +268,17 @@ impl<'m> EfeEvaluator<'m> {
         let mut vals = vec![0.0; max_rows];
         let mut parent_buf: Vec<f64> = Vec::new();
         let mut shape: Vec<usize> = Vec::new();
+        // Content dedup of predicted beliefs, off with pB (whose novelty term depends on
+        // the edge (parent, u), not only on the predicted belief). seen[f]: hash → first id.
+        let dedup = !tab.has_pb;
+        let mut seen: Vec<HashMap<u64, u32>> = vec![HashMap::new(); nf];
+        if dedup {
+            for (f, q) in qs.iter().enumerate() {
+                seen[f].insert(bits_hash(q), 0);
+            }
+        }
+        let step_cache_on = dedup && nf == 1;
+        let mut step_cache: Vec<Vec<Option<EfeLedger>>> = vec![Vec::new(); horizon];
         let mut ids = vec![vec![0u32; nf]; horizon + 1];
         let mut prefix = vec![EfeLedger::default(); horizon + 1];
         let mut out = Vec::with_capacity(policies.len());
@@ -319,26 +345,55 @@ impl<'m> EfeEvaluator<'m> {
                                 &mut scratch,
                             );
                         }
-                        let new_id = (beliefs[f].len() / n) as u32;
-                        beliefs[f].extend_from_slice(&vals[..n]);
-                        let pv = if tab.has_pb {
-                            [dot(&vals[..n], &vals[n..2 * n]), vals[2 * n]]
+                        // content dedup: a prediction bitwise equal to a known belief
+                        // (commuting deterministic moves, walls) reuses its id, hence its
+                        // children, partial contractions and (one factor) step ledgers
+                        let hash = if dedup { bits_hash(&vals[..n]) } else { 0 };
+                        let merged = if dedup {
+                            seen[f].get(&hash).copied().filter(|&c| {
+                                let c = c as usize;
+                                bits_eq(&beliefs[f][c * n..(c + 1) * n], &vals[..n])
+                            })
                         } else {
-                            [0.0, 0.0]
+                            None
                         };
-                        pb_vals[f].push(pv);
+                        let id = match merged {
+                            Some(c) => c,
+                            None => {
+                                let new_id = (beliefs[f].len() / n) as u32;
+                                beliefs[f].extend_from_slice(&vals[..n]);
+                                let pv = if tab.has_pb {
+                                    [dot(&vals[..n], &vals[n..2 * n]), vals[2 * n]]
+                                } else {
+                                    [0.0, 0.0]
+                                };
+                                pb_vals[f].push(pv);
+                                children[f].extend(std::iter::repeat_n(NONE, nc));
+                                if dedup {
+                                    seen[f].entry(hash).or_insert(new_id);
+                                }
+                                new_id
+                            }
+                        };
                         if own_only[f] {
-                            children[f][ids[t][f] as usize * nc + u[f]] = new_id;
+                            children[f][ids[t][f] as usize * nc + u[f]] = id;
                         } else {
-                            child_map[f].insert(key.clone(), new_id);
+                            child_map[f].insert(key.clone(), id);
                         }
-                        children[f].extend(std::iter::repeat_n(NONE, nc));
-                        new_id
+                        id
                     };
                     ids[t + 1][f] = id;
                     let pv = pb_vals[f][id as usize];
                     pb_p += pv[0];
                     pb_e += pv[1];
+                }
+                // one factor: the step ledger is a function of (t, belief id)
+                if step_cache_on {
+                    let id = ids[t + 1][0] as usize;
+                    if let Some(Some(l)) = step_cache[t].get(id) {
+                        prefix[t + 1] = prefix[t].add_step(l);
+                        continue;
+                    }
                 }
                 // outcomes
                 let mut info_gain = 0.0;
@@ -444,10 +499,44 @@ impl<'m> EfeEvaluator<'m> {
                     0.0
                 };
                 step.neg_efe = ig_term + u_term - p_term;
+                if step_cache_on {
+                    let id = ids[t + 1][0] as usize;
+                    if step_cache[t].len() <= id {
+                        step_cache[t].resize(id + 1, None);
+                    }
+                    step_cache[t][id] = Some(step);
+                }
                 prefix[t + 1] = prefix[t].add_step(&step);
             }
             out.push(prefix[horizon]);
         }
         Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planning::discrete::bench::BenchCase;
+    use std::path::Path;
+
+    /// Shared prefixes, content dedup of predicted beliefs (the grid's commuting moves and
+    /// walls) and the one-factor step cache must give exactly what evaluating each policy
+    /// on its own gives.
+    #[test]
+    fn shared_evaluation_equals_policy_by_policy() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/bench");
+        for name in ["grid5x5", "tmaze"] {
+            let case = BenchCase::load(&dir, name).unwrap();
+            let qs = case.infer_states().unwrap();
+            let ev = case.evaluator().unwrap();
+            let all = ev.evaluate(&qs, &case.policies).unwrap();
+            let nested = case.policies.to_nested();
+            for (p, want) in nested.iter().zip(&all) {
+                let one =
+                    Policies::from_list(std::slice::from_ref(p), &case.model.num_controls).unwrap();
+                assert_eq!(ev.evaluate(&qs, &one).unwrap()[0], *want, "{name} {p:?}");
+            }
+        }
     }
 }
