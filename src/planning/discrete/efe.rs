@@ -152,15 +152,44 @@ impl EfeLedger {
 
 const NONE: u32 = u32::MAX;
 
-/// FNV-style hash of the bit patterns of a belief (a key for content dedup; equality is
-/// always confirmed by [`bits_eq`]).
+/// Multiplicative hash of the bit patterns of a belief, four independent lanes (a key for
+/// content dedup; equality is always confirmed by [`bits_eq`], so collisions only cost a
+/// comparison).
 fn bits_hash(x: &[f64]) -> u64 {
-    x.iter().fold(0xcbf2_9ce4_8422_2325, |h, v| {
-        (h ^ v.to_bits())
-            .wrapping_mul(0x0000_0100_0000_01b3)
-            .rotate_left(29)
-    })
+    const K: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut h = [1u64, 2, 3, 4];
+    let mut chunks = x.chunks_exact(4);
+    for c in &mut chunks {
+        for (hi, v) in h.iter_mut().zip(c) {
+            *hi = (*hi ^ v.to_bits()).wrapping_mul(K).rotate_left(29);
+        }
+    }
+    for (hi, v) in h.iter_mut().zip(chunks.remainder()) {
+        *hi = (*hi ^ v.to_bits()).wrapping_mul(K).rotate_left(29);
+    }
+    let m = (h[0] ^ h[1].rotate_left(17)) ^ (h[2].rotate_left(31) ^ h[3].rotate_left(47));
+    m.wrapping_mul(K) ^ (m >> 32)
 }
+
+/// Hasher for keys that already are hashes ([`bits_hash`]): passes the `u64` through.
+#[derive(Default)]
+struct PassThrough(u64);
+
+impl std::hash::Hasher for PassThrough {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 << 8) ^ u64::from(b);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = v;
+    }
+}
+
+type HashKeyed<V> = HashMap<u64, V, std::hash::BuildHasherDefault<PassThrough>>;
 
 /// Bitwise equality (identical beliefs give identical predictions).
 fn bits_eq(a: &[f64], b: &[f64]) -> bool {
@@ -271,9 +300,10 @@ impl<'m> EfeEvaluator<'m> {
         // Content dedup of predicted beliefs, off with pB (whose novelty term depends on
         // the edge (parent, u), not only on the predicted belief). seen[f]: hash → first id.
         let dedup = !tab.has_pb;
-        let mut seen: Vec<HashMap<u64, u32>> = vec![HashMap::new(); nf];
+        let mut seen: Vec<HashKeyed<u32>> = vec![HashKeyed::default(); nf];
         if dedup {
             for (f, q) in qs.iter().enumerate() {
+                seen[f].reserve(beliefs[f].capacity() / q.len().max(1));
                 seen[f].insert(bits_hash(q), 0);
             }
         }

@@ -139,19 +139,21 @@ impl EfeTables {
             let own_only = model.b_dependencies[f] == [f];
             let mut per_u = Vec::new();
             let mut ops = Vec::new();
-            for u in 0..model.num_controls[f] {
-                let bu = b.slice_last(u).expect("u in range");
-                let inner = bu.len() / n;
+            let nu = model.num_controls[f];
+            let inner = b.len() / (n * nu);
+            for u in 0..nu {
+                // rows [B (n); W (n); Σ_{s'} B⊙W (1)] of B[f][…, u], read with stride nu
                 let mut t = vec![0.0; rows * inner];
-                t[..n * inner].copy_from_slice(bu.data());
+                for (k, v) in t[..n * inner].iter_mut().enumerate() {
+                    *v = b.data()[k * nu + u];
+                }
                 if let Some(pb) = &model.pb {
                     let pbu = pb[f].slice_last(u).expect("u in range");
                     let w = kl_weights(pbu.data(), n);
                     t[n * inner..2 * n * inner].copy_from_slice(&w);
                     for j in 0..inner {
-                        t[2 * n * inner + j] = (0..n)
-                            .map(|s| bu.data()[s * inner + j] * w[s * inner + j])
-                            .sum();
+                        t[2 * n * inner + j] =
+                            (0..n).map(|s| t[s * inner + j] * w[s * inner + j]).sum();
                     }
                 }
                 if own_only {
