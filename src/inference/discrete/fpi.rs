@@ -8,12 +8,16 @@
 //! early when `|ΔF| < df_tol` between sweeps (an actinf extension; pymdp 1.0.4's JAX back
 //! end has none, so the default is `None`).
 //!
+//! Modalities with the same `A_dependencies` are summed into one log-likelihood before the
+//! sweeps (the expectations are linear in it), so a sweep costs one marginal per group
+//! and factor, not per modality.
+//!
 //! Reference: Parr & Friston's mean-field updates; pymdp 1.0.4 `algos.py`.
 
 use super::StatePosterior;
 use super::Vfe;
 use super::likelihood::{
-    accuracy, all_marginal_ll_into, cross_entropy, ln_stable, log_likelihoods, neg_entropy,
+    accuracy, cross_entropy, ln_stable, log_likelihoods, marginal_keep, neg_entropy,
     softmax_in_place, validate_observation,
 };
 use crate::error::{Error, Result};
@@ -131,6 +135,16 @@ pub fn fpi(
     let mut q = ln_q.clone();
     let mut mll = ln_q.clone();
     let mut buf = Vec::new();
+    // modalities with the same dependencies enter every sweep only through the sum of
+    // their log-likelihoods (the expectation is linear), so add them once up front
+    let mut groups: Vec<(Vec<usize>, Vec<f64>)> = Vec::new();
+    for (m, ll) in lls.iter().enumerate() {
+        let deps = &model.a_dependencies[m];
+        match groups.iter_mut().find(|(d, _)| d == deps) {
+            Some((_, sum)) => sum.iter_mut().zip(ll).for_each(|(s, l)| *s += l),
+            None => groups.push((deps.clone(), ll.clone())),
+        }
+    }
     let mut prev_f: Option<f64> = None;
     let mut iterations = 0;
     for _ in 0..opts.num_iter {
@@ -138,7 +152,7 @@ pub fn fpi(
             qf.copy_from_slice(lf);
             softmax_in_place(qf);
         }
-        all_marginal_ll_into(model, &lls, &q, &mut mll, &mut buf);
+        grouped_marginal_ll_into(&model.num_states, &groups, &q, &mut mll, &mut buf);
         for (f, lq) in ln_q.iter_mut().enumerate() {
             for ((l, m), p) in lq.iter_mut().zip(&mll[f]).zip(&ln_prior[f]) {
                 *l = m + p;
@@ -161,6 +175,30 @@ pub fn fpi(
         free_energy,
         iterations,
     })
+}
+
+/// `out[f] = Σ_groups E_{q_{deps∖f}}[ll_group]` for every factor `f` a group depends on
+/// (the mean-field message of each summed group log-likelihood to each of its factors).
+fn grouped_marginal_ll_into(
+    num_states: &[usize],
+    groups: &[(Vec<usize>, Vec<f64>)],
+    qs: &[Vec<f64>],
+    out: &mut [Vec<f64>],
+    buf: &mut Vec<f64>,
+) {
+    out.iter_mut().for_each(|o| o.fill(0.0));
+    for (deps, ll) in groups {
+        let dims: Vec<usize> = deps.iter().map(|&f| num_states[f]).collect();
+        let q: Vec<&[f64]> = deps.iter().map(|&f| qs[f].as_slice()).collect();
+        for (pos, &f) in deps.iter().enumerate() {
+            buf.clear();
+            buf.resize(dims[pos], 0.0);
+            marginal_keep(ll, &dims, &q, pos, buf);
+            for (o, b) in out[f].iter_mut().zip(buf.iter()) {
+                *o += b;
+            }
+        }
+    }
 }
 
 pub(crate) fn softmax_all(ln_q: &[Vec<f64>]) -> Vec<Vec<f64>> {
