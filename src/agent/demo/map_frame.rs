@@ -19,13 +19,35 @@ pub struct MapEvidence {
 }
 
 /// A frozen experience map localising in its own relaxed frame:
-/// `Q(l) ∝ 1/(d_cos/δ_s + ‖xy − xy_l‖/δ_m + ε)`.
+/// `Q(l) ∝ 1/(d_cos/δ_s + ‖xy − xy_l‖/δ_m + ε)`; a location is
+/// [reached](LocationModel::reached) when the map-frame pose is within
+/// `reach` metres of it. Links the robot bumped into while following them
+/// are [blocked](MapFrame::block) and no longer offered as moves, so the
+/// route is re-planned around them.
 #[derive(Debug, Clone)]
 pub struct MapFrame {
     /// The map.
     pub map: ExperienceMap,
     /// Metric match scale δ_m (m).
     pub metres: f64,
+    /// Arrival radius (m).
+    pub reach: f64,
+    /// Links found impassable (unordered node pairs).
+    pub blocked: Vec<(usize, usize)>,
+}
+
+impl MapFrame {
+    /// Marks the link between `a` and `b` impassable (both directions).
+    pub fn block(&mut self, a: usize, b: usize) {
+        let k = (a.min(b), a.max(b));
+        if !self.blocked.contains(&k) {
+            self.blocked.push(k);
+        }
+    }
+
+    fn is_blocked(&self, a: usize, b: usize) -> bool {
+        self.blocked.contains(&(a.min(b), a.max(b)))
+    }
 }
 
 impl LocationModel for MapFrame {
@@ -53,11 +75,17 @@ impl LocationModel for MapFrame {
         let s: f64 = w.iter().sum();
         Categorical::new(w.into_iter().map(|v| v / s).collect())
     }
+    fn reached(&self, l: usize, e: &MapEvidence) -> Result<bool> {
+        let n = self.map.node(l)?;
+        Ok((n.map_pose.x - e.pose[0]).hypot(n.map_pose.y - e.pose[1]) < self.reach)
+    }
     fn learn(&mut self, _: &MapEvidence, _: &Pose2) -> Result<MapUpdate> {
         Err(Error::Config("the navigation map is frozen".into()))
     }
     fn moves(&self, l: usize) -> Result<Vec<Move>> {
-        self.map.moves(l)
+        let mut m = self.map.moves(l)?;
+        m.retain(|m| !self.is_blocked(m.from, m.to));
+        Ok(m)
     }
     fn expected_evidence(&self, l: usize) -> Result<MapEvidence> {
         let n = self.map.node(l)?;

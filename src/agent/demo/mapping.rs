@@ -93,10 +93,16 @@ pub fn pose_cell_config() -> PoseCellConfig {
 
 /// The view memory of the demo: OpenRatSLAM's constants with a stricter
 /// match threshold (cosine 0.015 instead of 0.04) — the racks alias, and a
-/// loose view match injects energy at the wrong place.
+/// loose view match injects energy at the wrong place — and injections gated
+/// to the experience map's pose radius δ_p (6 cells, 2.1 m): a view corrects
+/// drift within the radius where the map would merge the places anyway, but
+/// cannot teleport the packet to an aliased aisle. Without the gate the
+/// 9000-frame drive's map collapses (278 wrong closures, RMSE 5.2 m after
+/// alignment, vs 57 and 1.5 m with it).
 pub fn view_config() -> ViewConfig {
     ViewConfig {
         match_threshold: 0.015,
+        injection_radius: ExperienceConfig::default().pose_threshold,
         ..ViewConfig::default()
     }
 }

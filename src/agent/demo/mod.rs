@@ -65,8 +65,11 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 250)]
     pub max_steps: usize,
     /// Weight of G_low's latent-state term against its pose term (eq. 12);
-    /// 0 plans on the pose alone. An untrained model always uses 0.
-    #[arg(long, default_value_t = 1.0)]
+    /// 0 (the default) plans on the pose alone: with the shipped model the
+    /// latent term toward a route node metres away kept the robot turning on
+    /// the spot (2 high-level steps in 10 episodes at weight 1, 57 at 0).
+    /// An untrained model always uses 0.
+    #[arg(long, default_value_t = 0.0)]
     pub state_weight: f64,
     /// Which map (and path integrator) navigation runs on: `full` or
     /// `odometry` (the no-view-injection ablation).
@@ -84,7 +87,7 @@ impl Default for DemoArgs {
             seed: 1,
             model: None,
             max_steps: 250,
-            state_weight: 1.0,
+            state_weight: 0.0,
             nav_map: "full".into(),
         }
     }
@@ -288,6 +291,10 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         total_s,
         fig_s,
     };
+    crate::world::fsio::atomic_write(
+        args.out.join("navigation_trace.csv"),
+        navigate::trace_csv(&episodes).as_bytes(),
+    )?;
     let md = markdown(args, source, &runs, &episodes, &nav_t, &timing);
     let report_path = args.out.join("report.md");
     crate::world::fsio::atomic_write(&report_path, md.as_bytes())?;

@@ -10,10 +10,11 @@ use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference}
 use crate::generative::pose::{Pose2 as GPose, cosine_distance};
 use crate::planning::Planner;
 use crate::planning::hierarchical::{
-    HierarchicalAgent, NavigatorConfig, PathIntegrator, PoseGaussian, PoseGoalEvaluator,
-    StatePoseBelief, WithPose,
+    HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
+    PoseGoalEvaluator, StatePoseBelief, WithPose,
 };
 use crate::planning::policies::ActionPlan;
+use crate::planning::route::plan_route;
 use crate::world::fmm::FmmOrder;
 use crate::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
 use crate::world::robot::{self, Command, Twist};
@@ -23,6 +24,10 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use std::time::Instant;
+
+/// Arrival radius (m) at a route node in the map frame: a high-level step
+/// ends when the map-frame pose estimate comes this close to the next node.
+pub const REACH: f64 = 0.5;
 
 /// Parameters of the navigation phase.
 #[derive(Debug, Clone, Copy)]
@@ -75,6 +80,70 @@ pub struct EpisodeResult {
     /// The first planned route (node numbers).
     #[serde(skip)]
     pub first_route: Vec<usize>,
+    /// One row per step (written to `navigation_trace.csv`).
+    #[serde(skip)]
+    pub trace: Vec<TraceRow>,
+}
+
+/// What the navigator believed and did at one step (for diagnosis and teaching).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct TraceRow {
+    /// Step within the episode.
+    pub step: usize,
+    /// True pose `(x, y, θ)` (m, rad).
+    pub true_pose: [f64; 3],
+    /// The map-frame pose estimate.
+    pub est_pose: [f64; 3],
+    /// That estimate's position mapped to the world by the map's best
+    /// similarity alignment (evaluation only: how far off the robot thinks it is).
+    pub est_world: [f64; 2],
+    /// Mode of `Q(l)`.
+    pub location: usize,
+    /// Its probability.
+    pub location_prob: f64,
+    /// The location the lower level heads for (`usize::MAX` at the goal).
+    pub next: usize,
+    /// Cosine distance of the current latent to the localised node's.
+    pub state_distance: f64,
+    /// The executed twist `(v, ω)`.
+    pub action: [f64; 2],
+    /// True when this step's command collided.
+    pub collided: bool,
+}
+
+/// The trace rows of all episodes as CSV (`episode,step,x,y,θ,est_x,…`).
+pub fn trace_csv(episodes: &[EpisodeResult]) -> String {
+    let mut s = String::from(
+        "episode,step,x,y,theta,est_x,est_y,est_theta,est_world_x,est_world_y,location,location_prob,next,state_distance,v,omega,collided\n",
+    );
+    for (k, e) in episodes.iter().enumerate() {
+        for r in &e.trace {
+            let next = if r.next == usize::MAX {
+                -1
+            } else {
+                r.next as i64
+            };
+            s.push_str(&format!(
+                "{k},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.4},{next},{:.4},{:.3},{:.3},{}\n",
+                r.step,
+                r.true_pose[0],
+                r.true_pose[1],
+                r.true_pose[2],
+                r.est_pose[0],
+                r.est_pose[1],
+                r.est_pose[2],
+                r.est_world[0],
+                r.est_world[1],
+                r.location,
+                r.location_prob,
+                r.state_distance,
+                r.action[0],
+                r.action[1],
+                u8::from(r.collided)
+            ));
+        }
+    }
+    s
 }
 
 /// Timings of the navigation phase (seconds, summed over steps).
@@ -184,16 +253,28 @@ pub fn run(
             var,
         },
     };
-    let mut eval = PoseGoalEvaluator::new(glow, 0.5);
-    eval.state_weight = s.state_weight;
+    let mut pose_eval = PoseGoalEvaluator::new(glow, 0.5);
+    pose_eval.state_weight = s.state_weight;
+    pose_eval.common_noise = true;
+    // bumps: the robot radius plus 5 cm of clearance, 50 nats per predicted bump step
+    let eval = ObstacleAware::new(pose_eval, robot.radius + 0.05, 50.0);
+    let focal = renderer.camera().focal_px();
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
+        // route hysteresis: nearby nodes seen from other headings otherwise
+        // send the agent alternately both ways round a loop
+        keep_route: 0.25,
         ..NavigatorConfig::default()
     };
     let mut est = map
         .robot_pose()
         .ok_or_else(|| Error::Config("the map has no current node".into()))?;
-    let frame_map = MapFrame { map, metres: 1.0 };
+    let frame_map = MapFrame {
+        map,
+        metres: 1.0,
+        reach: REACH,
+        blocked: Vec::new(),
+    };
     let mut agent = HierarchicalAgent::new(
         low,
         frame_map,
@@ -246,6 +327,7 @@ pub fn run(
         };
         let nt = built.node_truth[goal_node];
         let goal_node_error = (nt[0] - goal.x).hypot(nt[1] - goal.y);
+        agent.high_mut().blocked.clear();
         agent.set_goal(goal_node)?;
         tm.goal_s += t0.elapsed().as_secs_f64();
         let start = pose;
@@ -255,10 +337,17 @@ pub fn run(
         let mut approach = 0usize;
         let mut backoff = 0usize;
         let mut bumps = 0usize;
+        let mut trace = Vec::new();
         let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
         while steps < s.max_steps {
             let t0 = Instant::now();
             renderer.render_into(&pose, &mut frame);
+            // the depth row just above the horizon as a laser scan for the bump term
+            let row = frame.height / 2 - 1;
+            agent.planner_mut().evaluator.set_scan(
+                &frame.depth[row * frame.width..(row + 1) * frame.width],
+                focal,
+            );
             let img = latent::frame_image(&agent.low().inner, &frame)?;
             tm.render_s += t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
@@ -279,18 +368,14 @@ pub fn run(
                 pose: PoseGaussian::new(ev.pose, [0.05, 0.05, 0.05])?,
             };
             let mut st = agent.step(&sb, &ev)?;
-            // a confident view match with the localised node pulls the
-            // dead-reckoned map pose half-way to that node's (RatSLAM-like)
-            let node = agent.high().map.node(st.location)?;
-            if cosine_distance(&ev.state, &node.state)? < 0.015 {
-                let np = node.map_pose;
-                let dth = crate::generative::pose::wrap_angle(np.theta - est.theta);
-                est = GPose::new(
-                    0.5 * (est.x + np.x),
-                    0.5 * (est.y + np.y),
-                    crate::generative::pose::wrap_angle(est.theta + 0.5 * dth),
-                );
-            }
+            // No view correction of the map-frame pose: pulling it towards the
+            // best-matching node within δ_p (RatSLAM-like) made it worse with
+            // this model (mean error of the aligned estimate 1.0–1.5 m with
+            // dead reckoning alone, 2–4 m with a 0.015 cosine match, up to
+            // 17 m at 0.04 — the aisles alias); localisation still uses the view.
+            let est_before = [est.x, est.y, est.theta];
+            let state_distance =
+                cosine_distance(&ev.state, &agent.high().map.node(st.location)?.state)?;
             if st.at_goal {
                 // final approach: towards the goal node's own pose until the
                 // decoded pose is within one cell of it (or 40 steps)
@@ -313,14 +398,28 @@ pub fn run(
             {
                 first_route = r.locations.clone();
             }
+            let mut row = TraceRow {
+                step: steps,
+                true_pose: [pose.x, pose.y, pose.theta],
+                est_pose: est_before,
+                est_world: built.align.apply([est_before[0], est_before[1]]),
+                location: st.location,
+                location_prob: st.location_prob,
+                next: st.next.unwrap_or(usize::MAX),
+                state_distance,
+                action: [0.0, 0.0],
+                collided: false,
+            };
             if st.at_goal {
+                trace.push(row);
                 called_stop = true;
                 odo = GPose::default();
                 action = [0.0, 0.0];
                 break;
             }
             let mut a = st.action.expect("an action away from the goal");
-            if backoff > 0 {
+            let reflex = backoff > 0;
+            if reflex {
                 // bump reflex (outside G_low): back off after a collision
                 backoff -= 1;
                 a = [-0.15, 0.0];
@@ -334,9 +433,25 @@ pub fn run(
             pose = m.pose;
             odo = GPose::new(m.odometry.x, m.odometry.y, m.odometry.theta);
             action = a;
-            if m.collided && backoff == 0 {
+            row.action = a;
+            row.collided = m.collided;
+            trace.push(row);
+            if m.collided && reflex {
+                // backing off is blocked too: leave it to G_low (turns on the spot are free)
+                backoff = 0;
+            } else if m.collided {
                 backoff = 2;
                 bumps += 1;
+                // the link being followed is impassable here: block it and
+                // let G_high route around it
+                // (unless that would cut the goal off)
+                if let (Some(next), Some(from)) = (st.next, route_from(&st)) {
+                    agent.high_mut().block(from, next);
+                    let rc = nav_cfg.route;
+                    if plan_route(agent.high(), from, goal_node, &rc).is_err() {
+                        agent.high_mut().blocked.pop();
+                    }
+                }
             }
             positions.push(pose.position());
             steps += 1;
@@ -366,9 +481,18 @@ pub fn run(
             metrics: nav_metrics(&log)?,
             trajectory: positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
             first_route,
+            trace,
         });
     }
     Ok((out, tm))
+}
+
+/// The route node before `next` (the start of the link being followed).
+fn route_from<A>(st: &crate::planning::hierarchical::NavStep<A>) -> Option<usize> {
+    let r = st.route.as_ref()?;
+    let n = st.next?;
+    let i = r.locations.iter().position(|&l| l == n)?;
+    (i > 0).then(|| r.locations[i - 1])
 }
 
 /// Where the goal poses came from (for the figures).

@@ -91,3 +91,50 @@ fn bad_arguments_are_typed_errors() {
         Err(Error::InvalidValue { .. })
     ));
 }
+
+#[test]
+fn map_frame_arrival_and_blocked_links() {
+    use crate::generative::location::{ExperienceConfig, LocationModel, StatePose};
+    use crate::generative::pose::Pose2 as P;
+    let mut map = ExperienceMap::new(ExperienceConfig {
+        pose_threshold: 1.0,
+        pose_periods: [None, None, None],
+        ..ExperienceConfig::default()
+    })
+    .unwrap();
+    let mut prev = P::new(0.0, 0.0, 0.0);
+    for i in 0..3 {
+        let here = P::new(2.0 * i as f64, 0.0, 0.0);
+        map.learn(
+            &StatePose {
+                state: vec![1.0, i as f64],
+                pose: [2.0 * i as f64, 0.0, 0.0],
+            },
+            &here.relative_to(&prev),
+        )
+        .unwrap();
+        prev = here;
+    }
+    let mut f = map_frame::MapFrame {
+        map,
+        metres: 1.0,
+        reach: 0.5,
+        blocked: Vec::new(),
+    };
+    let near = |x: f64| map_frame::MapEvidence {
+        state: vec![1.0, 0.0],
+        pose: [x, 0.0, 0.0],
+    };
+    let p1 = f.map.node(1).unwrap().map_pose.x;
+    assert!(f.reached(1, &near(p1 + 0.3)).unwrap());
+    assert!(!f.reached(1, &near(p1 + 0.7)).unwrap());
+    assert!(f.reached(9, &near(0.0)).is_err());
+    assert_eq!(f.moves(1).unwrap().len(), 2);
+    f.block(2, 1);
+    f.block(1, 2);
+    assert_eq!(f.blocked.len(), 1, "one unordered pair");
+    let m = f.moves(1).unwrap();
+    assert_eq!(m.len(), 1);
+    assert_eq!(m[0].to, 0);
+    assert!(f.moves(2).unwrap().is_empty());
+}

@@ -121,6 +121,18 @@ pub trait LocationModel {
     /// (Euclidean in the map for an experience map).
     fn distance(&self, a: usize, b: usize) -> Result<f64>;
 
+    /// True when `evidence` shows the agent has arrived at `location` even
+    /// though the localisation mode may still be elsewhere — e.g. the pose
+    /// estimate has reached the location's pose while the view, seen from
+    /// another heading, does not match yet. The navigator ends a high-level
+    /// step (paper 003 §4.4, "when the next node is reached") on either
+    /// signal. Default: never, so only the localisation mode counts.
+    fn reached(&self, location: usize, evidence: &Self::Evidence) -> Result<bool> {
+        let _ = evidence;
+        self.check_location(location)?;
+        Ok(false)
+    }
+
     /// Checks a location number.
     fn check_location(&self, location: usize) -> Result<()> {
         if location >= self.len() {

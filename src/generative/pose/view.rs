@@ -69,6 +69,19 @@ pub struct ViewConfig {
     /// Views among the most recently created this many inject nothing, so the
     /// network is not pulled back onto the place it has just left (10).
     pub recent_guard: usize,
+    /// A matched view injects only when its stored cell lies within this many
+    /// x–y cells (shortest way round the cube) of the current packet centre;
+    /// `f64::INFINITY` (the default) is RatSLAM's unlimited re-localisation.
+    /// A finite radius makes view matches correct odometric drift locally but
+    /// never teleport the packet to an aliased place (applied by
+    /// [`PathIntegrator`](crate::planning::hierarchical::PathIntegrator),
+    /// which knows the cube).
+    #[serde(default = "unlimited_radius")]
+    pub injection_radius: f64,
+}
+
+fn unlimited_radius() -> f64 {
+    f64::INFINITY
 }
 
 impl Default for ViewConfig {
@@ -79,6 +92,7 @@ impl Default for ViewConfig {
             active_decay: 1.0,
             restore: 0.05,
             recent_guard: 10,
+            injection_radius: f64::INFINITY,
         }
     }
 }
@@ -143,6 +157,14 @@ impl ViewMemory {
                 });
             }
         }
+        if cfg.injection_radius.is_nan() || cfg.injection_radius < 0.0 {
+            return Err(Error::InvalidValue {
+                what: "view config injection_radius".into(),
+                index: String::new(),
+                value: cfg.injection_radius.to_string(),
+                reason: "must be ≥ 0 (infinity for no limit)".into(),
+            });
+        }
         Ok(Self {
             cfg,
             views: Vec::new(),
@@ -153,6 +175,11 @@ impl ViewMemory {
     /// The stored views.
     pub fn views(&self) -> &[ViewTemplate] {
         &self.views
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &ViewConfig {
+        &self.cfg
     }
 
     /// Presents the current latent state; `cell` is the current packet centre

@@ -23,6 +23,16 @@ pub struct NavigatorConfig {
     /// prior `P(l_T | l_{T−1})` before localising, so the agent can
     /// relocalise anywhere when the evidence insists (0 < ε ≤ 1; 1 = flat).
     pub relocalise: f64,
+    /// Route hysteresis: while the location posterior puts at least this
+    /// much probability on the rest of the current route, a localisation mode
+    /// off the route does not trigger a re-plan: the agent takes itself to be
+    /// at the most probable remaining route location and heads for the one
+    /// after it. 0 (the default) re-plans on every off-route
+    /// mode; a positive value stops the limit cycle in which two nearby
+    /// locations, each seen from a different heading, each send the agent
+    /// the other way round a loop.
+    #[serde(default)]
+    pub keep_route: f64,
     /// Seed of the stochastic action selection (unused when deterministic).
     pub seed: u64,
 }
@@ -33,6 +43,7 @@ impl Default for NavigatorConfig {
             route: RouteConfig::default(),
             replan_every: 10,
             relocalise: 1e-3,
+            keep_route: 0.0,
             seed: 0,
         }
     }
@@ -85,7 +96,8 @@ pub struct NavStep<A> {
 /// 4. **act** — the lower-level policy posterior `σ(−γ G_low)` over the
 ///    policies, and the selected policy's first action.
 ///
-/// At the goal location no action is returned. Nothing here depends on the
+/// At the goal location (the localisation mode, or
+/// [`LocationModel::reached`]) no action is returned. Nothing here depends on the
 /// location model being an experience map: any [`LocationModel`] whose
 /// evidence the evaluator accepts as a goal plugs in.
 #[derive(Debug)]
@@ -128,6 +140,12 @@ where
         if cfg.replan_every == 0 {
             return Err(Error::Config("replan_every must be ≥ 1".into()));
         }
+        if !(0.0..=1.0).contains(&cfg.keep_route) {
+            return Err(Error::Config(format!(
+                "keep_route {} must be in [0, 1]",
+                cfg.keep_route
+            )));
+        }
         if !(cfg.relocalise > 0.0 && cfg.relocalise <= 1.0) {
             return Err(Error::Config(format!(
                 "relocalise weight {} must be in (0, 1]",
@@ -169,6 +187,11 @@ where
     /// The planner (evaluator, precision, selection).
     pub fn planner(&self) -> &Planner<V> {
         &self.planner
+    }
+
+    /// The planner, mutably (e.g. to hand the evaluator a new depth scan).
+    pub fn planner_mut(&mut self) -> &mut Planner<V> {
+        &mut self.planner
     }
 
     /// The policies considered at the lower level.
@@ -260,9 +283,31 @@ where
             .route
             .as_ref()
             .and_then(|r| r.locations.get(self.progress + 1).copied());
+        // Q(l) on the rest of the route, and the route index it favours
+        let (route_mass, route_best) = self.route.as_ref().map_or((0.0, self.progress), |r| {
+            let mut best = (self.progress, -1.0);
+            let mut mass = 0.0;
+            let last = r.locations.len() - 1;
+            for (i, &l) in r.locations.iter().enumerate().skip(self.progress) {
+                let p = q.probs().get(l).copied().unwrap_or(0.0);
+                mass += p;
+                // not the goal itself: the agent is not there (else at_goal),
+                // so it heads for the goal at the latest
+                if i < last && p > best.1 {
+                    best = (i, p);
+                }
+            }
+            (mass, best.0)
+        });
         self.q_location = Some(q);
-        let reached_next = previous_next == Some(location);
-        if location == goal {
+        // A high-level step ends when the next location is reached: the
+        // localisation mode is on it, or the location model says the
+        // evidence has arrived there (`LocationModel::reached`).
+        let reached_next = match previous_next {
+            Some(n) => n == location || self.high.reached(n, evidence)?,
+            None => false,
+        };
+        if location == goal || self.high.reached(goal, evidence)? {
             self.route = None;
             return Ok(NavStep {
                 location,
@@ -282,15 +327,27 @@ where
         // beyond the furthest one reached advances along it (the rest of a
         // shortest route is a shortest route, so no re-plan is needed); one
         // behind it (localisation flickering between neighbouring nodes) keeps
-        // the progress instead of turning the agent back. Off the route, the
-        // agent relocalised elsewhere and re-plans from where it is.
-        let on_route = self
-            .route
-            .as_ref()
-            .and_then(|r| r.locations.iter().position(|&l| l == location));
+        // the progress instead of turning the agent back. Arriving at the next
+        // location by `reached` advances too, even when the mode lags. Off the
+        // route with at least `keep_route` of Q(l) left on it, the agent stays
+        // on the route at its most probable remaining location; with less, it
+        // relocalised elsewhere and re-plans from where it is.
+        if reached_next {
+            self.progress += 1;
+        }
+        let on_route = self.route.as_ref().and_then(|r| {
+            r.locations
+                .iter()
+                .position(|&l| l == location)
+                .or(reached_next.then_some(self.progress))
+                .or(
+                    (self.cfg.keep_route > 0.0 && route_mass >= self.cfg.keep_route)
+                        .then_some(route_best),
+                )
+        });
         let anchor = match (&self.route, on_route) {
             (Some(r), Some(i)) => {
-                self.progress = self.progress.max(i);
+                self.progress = self.progress.max(i).min(r.locations.len() - 1);
                 r.locations[self.progress]
             }
             _ => location,

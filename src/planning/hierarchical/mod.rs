@@ -51,6 +51,7 @@
 //! ```
 
 mod agent;
+mod obstacles;
 mod pose_model;
 mod tracker;
 
@@ -58,6 +59,7 @@ mod tracker;
 mod tests;
 
 pub use agent::{HierarchicalAgent, NavStep, NavigatorConfig};
+pub use obstacles::ObstacleAware;
 pub use pose_model::{
     NoState, PoseGaussian, PoseGoalEvaluator, PoseOnly, StatePoseBelief, WithPose,
 };

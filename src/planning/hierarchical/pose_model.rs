@@ -269,6 +269,13 @@ pub struct PoseGoalEvaluator<V> {
     pub goal_var: [f64; 3],
     /// The preferred pose mean, set by [`GoalConditioned::set_goal`].
     pub goal: Option<[f64; 3]>,
+    /// Common random numbers: every policy's inner (Monte-Carlo) evaluation
+    /// draws the same noise stream (stream 0) instead of stream `i`. Each
+    /// policy's estimate keeps its expectation, but the *differences* between
+    /// policies — all that the policy posterior depends on — lose the noise
+    /// the policies share, so the choice stops flickering between policies
+    /// whose `G` differs by less than the Monte-Carlo error. Off by default.
+    pub common_noise: bool,
 }
 
 impl<V> PoseGoalEvaluator<V> {
@@ -284,6 +291,7 @@ impl<V> PoseGoalEvaluator<V> {
             state_weight: 1.0,
             goal_var: [v, v, 1e8],
             goal: None,
+            common_noise: false,
         }
     }
 
@@ -354,6 +362,7 @@ where
             policy.actions().iter().try_for_each(check_twist)?;
             return Ok(Efe::from_terms(-pose, 0.0, 0.0, 0.0));
         }
+        let stream = if self.common_noise { 0 } else { stream };
         let e = self
             .inner
             .evaluate(&model.inner, &belief.state, policy, stream)?;

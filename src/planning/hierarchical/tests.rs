@@ -2,7 +2,7 @@ use super::*;
 use crate::Error;
 use crate::generative::GenerativeModel;
 use crate::generative::location::{ExperienceConfig, ExperienceMap, LocationModel, StatePose};
-use crate::generative::pose::{Pose2, PoseCellConfig, ViewConfig};
+use crate::generative::pose::{Pose2, PoseCellConfig, ViewConfig, ViewMemory};
 use crate::planning::policies::ActionPlan;
 use crate::planning::{Efe, Planner, PolicyEvaluator};
 use std::f64::consts::{FRAC_PI_2, TAU};
@@ -533,4 +533,95 @@ fn progress_along_the_route_ignores_flicker_back_to_an_earlier_location() {
     let s = agent.step(&b, &e).unwrap();
     assert!(s.reached_next);
     assert_eq!(s.next, Some(4));
+}
+
+#[test]
+fn keep_route_holds_the_route_while_enough_belief_stays_on_it() {
+    // goal 3: route [0, 1, 2, 3]; the evidence then sits just past place 3
+    // towards 4, so the mode (4) is off the route but Q(3) is large (the
+    // route mass counts the rest of the route, from place 1 reached)
+    let run = |keep: f64| {
+        // flat location prior: localisation follows the evidence alone
+        let cfg = NavigatorConfig {
+            keep_route: keep,
+            relocalise: 1.0,
+            ..NavigatorConfig::default()
+        };
+        let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+        let mut agent =
+            HierarchicalAgent::new(pose_low(), corridor(), Planner::new(eval), arcs(3), cfg)
+                .unwrap();
+        agent.set_goal(3).unwrap();
+        let (b, e) = at([0.0, 0.0, 0.0]);
+        let s = agent.step(&b, &e).unwrap();
+        assert_eq!(s.route.unwrap().locations, vec![0, 1, 2, 3]);
+        let (b, e) = at([2.0, 0.0, 0.0]);
+        agent.step(&b, &e).unwrap();
+        let (b, e) = at([7.2, 0.0, 0.0]);
+        let s = agent.step(&b, &e).unwrap();
+        assert_eq!(s.location, 4);
+        let mass: f64 = [1, 2, 3]
+            .iter()
+            .map(|&l| agent.location_belief().unwrap().probs()[l])
+            .sum();
+        (s, mass)
+    };
+    let (s, mass) = run(0.0);
+    assert!(s.replanned, "off the route, no hysteresis: re-plan");
+    assert_eq!(s.route.unwrap().locations, vec![4, 3]);
+    let (s, mass_kept) = run(mass * 0.9);
+    assert!((mass - mass_kept).abs() < 1e-12);
+    assert!(!s.replanned, "Q(route) = {mass:.3} ≥ keep_route: keep it");
+    assert_eq!(s.route.unwrap().locations, vec![0, 1, 2, 3]);
+    assert_eq!(s.next, Some(3));
+    // above the mass on the route, it re-plans again
+    let (s, _) = run((mass * 1.1).min(1.0));
+    assert!(s.replanned);
+    let bad = NavigatorConfig {
+        keep_route: 1.5,
+        ..NavigatorConfig::default()
+    };
+    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+    assert!(
+        HierarchicalAgent::new(pose_low(), corridor(), Planner::new(eval), arcs(3), bad).is_err()
+    );
+}
+
+#[test]
+fn injection_radius_drops_view_injections_far_from_the_packet() {
+    let cells = PoseCellConfig {
+        dims: [21, 21, 12],
+        ..PoseCellConfig::default()
+    };
+    let state = |i: usize| {
+        let mut s = vec![0.05; 6];
+        s[i % 6] = 1.0;
+        s
+    };
+    // 6 places 1 cell apart along x, then their views again further on: every
+    // revisited view was stored ≥ 6 cells behind the packet
+    let poses = |views: Option<ViewConfig>| {
+        let mut integ = PathIntegrator::new(cells.clone(), views, 0.5).unwrap();
+        let step = Pose2::new(1.0, 0.0, 0.0);
+        (0..12)
+            .map(|i| integ.frame(&state(i), &step).unwrap().pose.cell_pose)
+            .collect::<Vec<_>>()
+    };
+    let gated = |r: f64| ViewConfig {
+        recent_guard: 2,
+        injection_radius: r,
+        ..ViewConfig::default()
+    };
+    let odometry = poses(None);
+    // a radius below the jump drops every injection: odometry-only path integration
+    assert_eq!(poses(Some(gated(3.0))), odometry);
+    // unlimited (RatSLAM), the revisits pull the packet
+    assert_ne!(poses(Some(gated(f64::INFINITY))), odometry);
+    assert!(
+        ViewMemory::new(ViewConfig {
+            injection_radius: f64::NAN,
+            ..ViewConfig::default()
+        })
+        .is_err()
+    );
 }

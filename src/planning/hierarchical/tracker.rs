@@ -26,6 +26,8 @@ pub struct FrameEvidence {
 /// injects energy at its stored pose cell; the pose cells integrate the
 /// odometry (as the twist `(‖Δxy‖/Δt · sign Δx, Δθ/Δt)`, eq. 14) and run the
 /// attractor dynamics (eq. 15); the decoded packet centre is the pose `p_t`.
+/// Injections farther than [`ViewConfig::injection_radius`] x–y cells from
+/// the packet centre are dropped (a local-correction gate; unlimited by default).
 /// With views disabled this is odometry-only path integration (the
 /// ablation). Non-finite activity is refused every frame
 /// ([`PoseCells::step`] checks it).
@@ -98,7 +100,24 @@ impl PathIntegrator {
                 None
             }
         };
-        let inj: Vec<_> = view.iter().filter_map(|m| m.injection).collect();
+        let radius = self
+            .views
+            .as_ref()
+            .map_or(f64::INFINITY, |v| v.config().injection_radius);
+        let here = self.cells.cell_pose();
+        let dims = self.cells.config().dims;
+        let inj: Vec<_> = view
+            .iter()
+            .filter_map(|m| m.injection)
+            .filter(|i| {
+                let d = |a: usize| {
+                    let p = dims[a] as f64;
+                    let x = (i.cell[a] - here[a]).rem_euclid(p);
+                    x.min(p - x)
+                };
+                radius.is_infinite() || d(0).hypot(d(1)) <= radius
+            })
+            .collect();
         let pose = self
             .cells
             .step(&Self::twist_of(odometry, self.dt), self.dt, &inj)?;
