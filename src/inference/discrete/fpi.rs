@@ -17,7 +17,7 @@
 use super::StatePosterior;
 use super::Vfe;
 use super::likelihood::{
-    accuracy, cross_entropy, ln_stable, log_likelihoods, marginal_keep, neg_entropy,
+    accuracy, add_marginal_messages, cross_entropy, ln_stable, log_likelihoods, neg_entropy,
     softmax_in_place, validate_observation,
 };
 use crate::error::{Error, Result};
@@ -190,14 +190,7 @@ fn grouped_marginal_ll_into(
     for (deps, ll) in groups {
         let dims: Vec<usize> = deps.iter().map(|&f| num_states[f]).collect();
         let q: Vec<&[f64]> = deps.iter().map(|&f| qs[f].as_slice()).collect();
-        for (pos, &f) in deps.iter().enumerate() {
-            buf.clear();
-            buf.resize(dims[pos], 0.0);
-            marginal_keep(ll, &dims, &q, pos, buf);
-            for (o, b) in out[f].iter_mut().zip(buf.iter()) {
-                *o += b;
-            }
-        }
+        add_marginal_messages(ll, &dims, &q, deps, out, buf);
     }
 }
 

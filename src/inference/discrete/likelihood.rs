@@ -115,6 +115,27 @@ pub fn log_likelihoods(model: &DiscreteModel, obs: &[Vec<f64>]) -> Vec<Vec<f64>>
         .collect()
 }
 
+/// Adds to `out[deps[k]]` the mean-field message `E_{q_{deps∖k}}[ll]` of the
+/// log-likelihood table `ll` (axes `dims`, beliefs `q` over `deps`) to each of
+/// its factors; `buf` is scratch space.
+pub(crate) fn add_marginal_messages(
+    ll: &[f64],
+    dims: &[usize],
+    q: &[&[f64]],
+    deps: &[usize],
+    out: &mut [Vec<f64>],
+    buf: &mut Vec<f64>,
+) {
+    for (pos, &f) in deps.iter().enumerate() {
+        buf.clear();
+        buf.resize(dims[pos], 0.0);
+        marginal_keep(ll, dims, q, pos, buf);
+        for (o, b) in out[f].iter_mut().zip(buf.iter()) {
+            *o += b;
+        }
+    }
+}
+
 /// Mean-field marginal of a tensor over all axes but `keep`:
 /// `out[j] = Σ_{idx: idx_keep = j} t[idx] Π_{a ≠ keep} q_a[idx_a]` (pymdp's
 /// `factor_dot(t, qs_others, keep_dims=(keep,))`). `out` is overwritten.
@@ -220,26 +241,12 @@ pub fn all_marginal_ll_into(
                 let (d0, d1) = (deps[0], deps[1]);
                 let dims = [model.num_states[d0], model.num_states[d1]];
                 let q: [&[f64]; 2] = [&qs[d0], &qs[d1]];
-                for (pos, &f) in deps.iter().enumerate() {
-                    buf.clear();
-                    buf.resize(dims[pos], 0.0);
-                    marginal_keep(ll, &dims, &q, pos, buf);
-                    for (o, b) in out[f].iter_mut().zip(buf.iter()) {
-                        *o += b;
-                    }
-                }
+                add_marginal_messages(ll, &dims, &q, deps, out, buf);
             }
             _ => {
                 let dims = ll_dims(model, m);
                 let q: Vec<&[f64]> = deps.iter().map(|&f| qs[f].as_slice()).collect();
-                for (pos, &f) in deps.iter().enumerate() {
-                    buf.clear();
-                    buf.resize(dims[pos], 0.0);
-                    marginal_keep(ll, &dims, &q, pos, buf);
-                    for (o, b) in out[f].iter_mut().zip(buf.iter()) {
-                        *o += b;
-                    }
-                }
+                add_marginal_messages(ll, &dims, &q, deps, out, buf);
             }
         }
     }

@@ -4,11 +4,11 @@
 //! by one modality).
 
 use super::GoalConditioned;
-use super::pose_model::{StatePoseBelief, WithPose};
+use super::pose_model::{StatePoseBelief, WithPose, check_weight};
+use crate::Result;
 use crate::generative::GenerativeModel;
 use crate::planning::policies::ActionPlan;
 use crate::planning::{Efe, PolicyEvaluator};
-use crate::{Error, Result};
 
 /// Wraps a lower-level evaluator `V` with a collision term: the policy's
 /// twists are integrated from the robot's current body frame (the unicycle
@@ -93,18 +93,8 @@ where
         policy: &Self::Policy,
         stream: u64,
     ) -> Result<Efe> {
-        if !(self.radius.is_finite() && self.radius >= 0.0) {
-            return Err(Error::Config(format!(
-                "obstacle clearance {} must be finite and ≥ 0",
-                self.radius
-            )));
-        }
-        if !(self.penalty.is_finite() && self.penalty >= 0.0) {
-            return Err(Error::Config(format!(
-                "bump penalty {} must be finite and ≥ 0",
-                self.penalty
-            )));
-        }
+        check_weight("obstacle clearance", self.radius)?;
+        check_weight("bump penalty", self.penalty)?;
         let e = self.inner.evaluate(model, belief, policy, stream)?;
         let bump = self.penalty * self.bump_steps(model.dt, policy) as f64;
         let mut out = Efe::from_terms(e.utility - bump, e.state_info_gain, e.novelty, e.ambiguity);

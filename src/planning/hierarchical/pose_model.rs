@@ -160,6 +160,14 @@ impl<M> WithPose<M> {
     }
 }
 
+/// A configuration error unless `v` is finite and ≥ 0 (`what` names it).
+pub(super) fn check_weight(what: &str, v: f64) -> Result<()> {
+    if !(v.is_finite() && v >= 0.0) {
+        return Err(Error::Config(format!("{what} {v} must be finite and ≥ 0")));
+    }
+    Ok(())
+}
+
 fn check_twist(a: &[f64; 2]) -> Result<()> {
     if let Some(i) = a.iter().position(|v| !v.is_finite()) {
         return Err(Error::InvalidValue {
@@ -333,12 +341,7 @@ where
         policy: &Self::Policy,
         stream: u64,
     ) -> Result<Efe> {
-        if !(self.pose_weight.is_finite() && self.pose_weight >= 0.0) {
-            return Err(Error::Config(format!(
-                "pose weight {} must be finite and ≥ 0",
-                self.pose_weight
-            )));
-        }
+        check_weight("pose weight", self.pose_weight)?;
         if let Some(i) = self
             .goal_var
             .iter()
@@ -351,12 +354,7 @@ where
                 reason: "must be finite and > 0".into(),
             });
         }
-        if !(self.state_weight.is_finite() && self.state_weight >= 0.0) {
-            return Err(Error::Config(format!(
-                "state weight {} must be finite and ≥ 0",
-                self.state_weight
-            )));
-        }
+        check_weight("state weight", self.state_weight)?;
         let pose = self.pose_weight * self.pose_risk(model, &belief.pose, policy);
         if self.state_weight == 0.0 {
             policy.actions().iter().try_for_each(check_twist)?;
