@@ -191,6 +191,33 @@ pub fn plan_route<L: LocationModel>(
     Ok(Route { locations, steps })
 }
 
+/// The `G_high` cost-to-go of every location: the least total of eq. 11's
+/// per-location costs ([`node_costs`]) over the moves from it to `goal`, the
+/// cost [`plan_route`] would find from that start (`+∞` where the goal cannot
+/// be reached, 0 at the goal). One Dijkstra search from the goal over the
+/// reversed moves, `O(E log V)`, so a navigator can compare many candidate
+/// next locations at once.
+pub fn cost_to_go<L: LocationModel>(model: &L, goal: usize, cfg: &RouteConfig) -> Result<Vec<f64>> {
+    model.check_location(goal)?;
+    let costs = node_costs(model, goal, cfg)?;
+    let n = model.len();
+    let mut g: DiGraph<(), f64> = DiGraph::with_capacity(n, 2 * n);
+    for _ in 0..n {
+        g.add_node(());
+    }
+    for l in 0..n {
+        for m in model.moves(l)? {
+            model.check_location(m.to)?;
+            // reversed: from the move's target back to its source
+            g.add_edge(NodeIndex::new(m.to), NodeIndex::new(l), costs[m.to].total());
+        }
+    }
+    let d = petgraph::algo::dijkstra(&g, NodeIndex::new(goal), None, |e| *e.weight());
+    Ok((0..n)
+        .map(|l| d.get(&NodeIndex::new(l)).copied().unwrap_or(f64::INFINITY))
+        .collect())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -342,6 +369,43 @@ mod tests {
             }
         }
         assert!(checked > 30 && unreachable > 0, "{checked} {unreachable}");
+    }
+
+    #[test]
+    fn cost_to_go_matches_brute_force_from_every_start() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let cfg = RouteConfig {
+            length_scale: 1.5,
+            ambiguity_weight: 0.7,
+        };
+        let (mut finite, mut infinite) = (0, 0);
+        for _ in 0..40 {
+            let n = rng.random_range(2..8);
+            let t = random_toy(&mut rng, n);
+            let g = rng.random_range(0..n);
+            let cost: Vec<f64> = node_costs(&t, g, &cfg)
+                .unwrap()
+                .iter()
+                .map(RouteStep::total)
+                .collect();
+            let ctg = cost_to_go(&t, g, &cfg).unwrap();
+            assert_eq!(ctg[g], 0.0);
+            for (s, &c) in ctg.iter().enumerate() {
+                match brute_force(&t, s, g, &cost) {
+                    Some(best) if s != g => {
+                        assert!((c - best).abs() < 1e-9, "{c} vs {best}");
+                        finite += 1;
+                    }
+                    Some(_) => {}
+                    None => {
+                        assert!(c.is_infinite());
+                        infinite += 1;
+                    }
+                }
+            }
+        }
+        assert!(finite > 50 && infinite > 0, "{finite} {infinite}");
+        assert!(cost_to_go(&random_toy(&mut rng, 3), 5, &cfg).is_err());
     }
 
     #[test]

@@ -5,10 +5,10 @@
 use super::latent;
 use crate::generative::neural::ssm::planning::SsmBelief;
 use crate::generative::neural::ssm::{DeepSsm, SsmImage};
-use crate::generative::pose::Pose2 as GPose;
+use crate::generative::pose::{Pose2 as GPose, Scan};
 use crate::world::fmm::FmmOrder;
 use crate::world::robot::{self, Command, NoiseConfig, RobotConfig, Twist};
-use crate::world::{GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, Vec2};
+use crate::world::{Frame, GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, Vec2};
 use crate::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -45,6 +45,8 @@ pub struct Recording {
     pub actions: Vec<[f64; 2]>,
     /// Posterior mean latent state at each frame.
     pub latents: Vec<Vec<f64>>,
+    /// The depth camera's horizon row as a range scan at each frame ([`horizon_scan`]).
+    pub scans: Vec<Scan>,
     /// The filter's belief after the last frame (to continue from).
     pub last_belief: Option<SsmBelief>,
     /// True pose after the last command (where the robot is now).
@@ -59,6 +61,20 @@ pub struct Recording {
     pub ssm_s: f64,
     /// Seconds spent in the driver (geodesic fields, expert, robot).
     pub drive_s: f64,
+}
+
+/// Range beyond which depth returns are dropped from the scans (m).
+pub const SCAN_RANGE: f64 = 6.0;
+
+/// The depth row just above the image centre (the horizon of the level
+/// camera) as a planar range scan, returns beyond [`SCAN_RANGE`] dropped.
+pub fn horizon_scan(frame: &Frame, focal_px: f64) -> Result<Scan> {
+    let row = frame.height / 2 - 1;
+    Scan::from_depth_row(
+        &frame.depth[row * frame.width..(row + 1) * frame.width],
+        focal_px,
+        SCAN_RANGE,
+    )
 }
 
 /// The robot of the demo: default body, moderate actuation and odometry noise.
@@ -177,6 +193,7 @@ pub fn record(
         odometry: Vec::with_capacity(frames),
         actions: Vec::with_capacity(frames),
         latents: Vec::with_capacity(frames),
+        scans: Vec::with_capacity(frames),
         last_belief: None,
         end_pose: pose,
         end_odometry: GPose::default(),
@@ -217,6 +234,8 @@ pub fn record(
         renderer.render_into(&pose, &mut frame);
         let img = latent::frame_image(model, &frame)?;
         rec.render_s += t.elapsed().as_secs_f64();
+        rec.scans
+            .push(horizon_scan(&frame, renderer.camera().focal_px())?);
         rec.true_poses.push(pose);
         rec.odometry.push(odo);
         rec.actions.push(action);

@@ -79,6 +79,12 @@ impl LocationModel for MapFrame {
         let n = self.map.node(l)?;
         Ok((n.map_pose.x - e.pose[0]).hypot(n.map_pose.y - e.pose[1]) < self.reach)
     }
+    fn evidence_distance(&self, l: usize, e: &MapEvidence) -> Result<Option<f64>> {
+        let n = self.map.node(l)?;
+        Ok(Some(
+            (n.map_pose.x - e.pose[0]).hypot(n.map_pose.y - e.pose[1]),
+        ))
+    }
     fn learn(&mut self, _: &MapEvidence, _: &Pose2) -> Result<MapUpdate> {
         Err(Error::Config("the navigation map is frozen".into()))
     }

@@ -6,7 +6,7 @@ use crate::Result;
 use crate::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, align_similarity,
 };
-use crate::generative::pose::{PoseCellConfig, ViewConfig};
+use crate::generative::pose::{PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans};
 use crate::planning::hierarchical::PathIntegrator;
 use serde::Serialize;
 use std::time::Instant;
@@ -14,8 +14,12 @@ use std::time::Instant;
 /// Which parts of the model build the map.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub enum Variant {
-    /// Latent states and pose cells with view-memory injection (the model).
+    /// Latent states and pose cells with view-memory injection, re-localisation
+    /// offsets from range-scan alignment (the model).
     Full,
+    /// Ablation: the full model with RatSLAM's heading-only re-localisation
+    /// offset (no scan alignment).
+    NoScan,
     /// Ablation: pose cells from odometry alone (no view injection).
     OdometryOnly,
     /// Ablation: latent similarity alone (the pose plays no part in matching).
@@ -26,7 +30,8 @@ impl Variant {
     /// Its name in the report.
     pub fn label(self) -> &'static str {
         match self {
-            Variant::Full => "full model (latent + pose cells + view injection)",
+            Variant::Full => "full model (latent + pose cells + view injection + scan offsets)",
+            Variant::NoScan => "without scan alignment (heading-only offsets)",
             Variant::OdometryOnly => "odometry only (no view injection)",
             Variant::LatentOnly => "latent similarity only (no pose)",
         }
@@ -60,6 +65,8 @@ pub struct MapStats {
     pub bytes_per_node: f64,
     /// View-memory bytes (0 without views).
     pub view_bytes: usize,
+    /// Re-localisations whose offset came from an accepted scan alignment.
+    pub scan_offsets: usize,
     /// Seconds in the pose cells and view memory.
     pub pose_s: f64,
     /// Seconds in the experience map (matching, linking, relaxation).
@@ -79,6 +86,8 @@ pub struct MapRun {
     pub node_truth: Vec<[f64; 2]>,
     /// The alignment map frame → world.
     pub align: crate::generative::location::Similarity2,
+    /// The range scan taken where each node was created.
+    pub node_scans: Vec<Scan>,
 }
 
 /// The pose-cell configuration of the demo: the paper's 61 × 61 × 36 cube with
@@ -119,7 +128,11 @@ pub fn experience_config(v: Variant) -> ExperienceConfig {
 
 /// Builds the map of `variant` from the recording.
 pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
-    let views = (variant == Variant::Full).then(view_config);
+    let views = matches!(variant, Variant::Full | Variant::NoScan).then(view_config);
+    let use_scans = variant == Variant::Full;
+    let scan_cfg = ScanMatchConfig::default();
+    let mut node_scans: Vec<Scan> = Vec::new();
+    let mut scan_offsets = 0usize;
     let mut integ = PathIntegrator::new(pose_cell_config(), views, dt)?;
     let mut map = ExperienceMap::new(experience_config(variant))?;
     let mut node_truth = Vec::new();
@@ -133,9 +146,25 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         pose_s += t0.elapsed().as_secs_f64();
         let prev = map.current();
         let t0 = Instant::now();
-        let up = map.learn(&fe.evidence, &rec.odometry[t])?;
+        let up = if use_scans {
+            let scan = &rec.scans[t];
+            map.learn_refined(
+                &fe.evidence,
+                &rec.odometry[t],
+                |i, guess| match match_scans(scan, &node_scans[i], guess, &scan_cfg) {
+                    Some(m) => {
+                        scan_offsets += 1;
+                        m.pose
+                    }
+                    None => guess,
+                },
+            )?
+        } else {
+            map.learn(&fe.evidence, &rec.odometry[t])?
+        };
         map_s += t0.elapsed().as_secs_f64();
         if up.created {
+            node_scans.push(rec.scans[t].clone());
             node_truth.push([truth.x, truth.y]);
             wrong_node.push(false);
         } else if prev != Some(up.location) {
@@ -173,6 +202,7 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         memory_bytes: map.memory_bytes(),
         bytes_per_node: map.memory_per_node(),
         view_bytes: integ.view_memory_bytes(),
+        scan_offsets,
         pose_s,
         map_s,
     };
@@ -182,5 +212,6 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         integrator: integ,
         node_truth,
         align,
+        node_scans,
     })
 }

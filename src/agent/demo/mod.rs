@@ -71,10 +71,15 @@ pub struct DemoArgs {
     /// An untrained model always uses 0.
     #[arg(long, default_value_t = 0.0)]
     pub state_weight: f64,
-    /// Which map (and path integrator) navigation runs on: `full` or
-    /// `odometry` (the no-view-injection ablation).
+    /// Which map (and path integrator) navigation runs on: `full`,
+    /// `odometry` (the no-view-injection ablation) or `no-scan` (no scan
+    /// alignment, in mapping or in tracking).
     #[arg(long, default_value = "full")]
     pub nav_map: String,
+    /// Dead-reckon the map-frame pose while navigating instead of keeping it
+    /// on the map (the tracking ablation; see `ExperienceMap::track`).
+    #[arg(long)]
+    pub no_tracking: bool,
 }
 
 impl Default for DemoArgs {
@@ -89,6 +94,7 @@ impl Default for DemoArgs {
             max_steps: 250,
             state_weight: 0.0,
             nav_map: "full".into(),
+            no_tracking: false,
         }
     }
 }
@@ -159,10 +165,15 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         args.seed,
         32,
     )?;
-    let runs: Vec<MapRun> = [Variant::Full, Variant::OdometryOnly, Variant::LatentOnly]
-        .iter()
-        .map(|v| mapping::build(&rec, *v, dt))
-        .collect::<Result<_>>()?;
+    let runs: Vec<MapRun> = [
+        Variant::Full,
+        Variant::OdometryOnly,
+        Variant::LatentOnly,
+        Variant::NoScan,
+    ]
+    .iter()
+    .map(|v| mapping::build(&rec, *v, dt))
+    .collect::<Result<_>>()?;
     // the full map round-trips through its file format
     let map_path = args.out.join("map.json");
     runs[0].map.save(&map_path)?;
@@ -184,16 +195,18 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
             ModelSource::Untrained(_) => 0.0,
             ModelSource::File(_) | ModelSource::Shipped => args.state_weight,
         },
+        tracking: !args.no_tracking,
     };
     let nav_run = match args.nav_map.as_str() {
         "full" => 0,
         "odometry" => 1,
+        "no-scan" => 3,
         other => {
             return Err(Error::InvalidValue {
                 what: "--nav-map".into(),
                 index: String::new(),
                 value: other.into(),
-                reason: "must be full or odometry".into(),
+                reason: "must be full, odometry or no-scan".into(),
             });
         }
     };
@@ -203,10 +216,12 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     // figures
     let t0 = Instant::now();
     let truth = report::truth_line(&rec.true_poses);
-    for (run, name) in runs
-        .iter()
-        .zip(["map_full", "map_odometry_only", "map_latent_only"])
-    {
+    for (run, name) in runs.iter().zip([
+        "map_full",
+        "map_odometry_only",
+        "map_latent_only",
+        "map_no_scan",
+    ]) {
         let (pts, links) = report::aligned_map(run)?;
         report::figure(
             &scene,
@@ -485,7 +500,7 @@ fn markdown(
     let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
     let _ = writeln!(
         s,
-        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: three goal episodes (given locations first): planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run)."
+        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`, `map_no_scan.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: three goal episodes (given locations first): planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run)."
     );
     s
 }

@@ -7,7 +7,7 @@ use super::mapping::{MapRun, pose_cell_config};
 use crate::generative::location::{ExperienceMap, LocationModel};
 use crate::generative::neural::ssm::DeepSsm;
 use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
-use crate::generative::pose::{Pose2 as GPose, cosine_distance};
+use crate::generative::pose::{Pose2 as GPose, ScanMatchConfig, cosine_distance, match_scans};
 use crate::planning::Planner;
 use crate::planning::hierarchical::{
     HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
@@ -29,6 +29,9 @@ use std::time::Instant;
 /// ends when the map-frame pose estimate comes this close to the next node.
 pub const REACH: f64 = 0.5;
 
+/// Lookahead (m) of the next-node rule ([`NavigatorConfig::lookahead`]).
+pub const LOOKAHEAD: f64 = 2.0;
+
 /// Parameters of the navigation phase.
 #[derive(Debug, Clone, Copy)]
 pub struct NavSettings {
@@ -49,6 +52,11 @@ pub struct NavSettings {
     pub seed: u64,
     /// Weight of the state (latent) term of `G_low`; 0 plans on the pose term alone.
     pub state_weight: f64,
+    /// Keep the map-frame pose on the map as the mapping drive did
+    /// ([`ExperienceMap::track`]: re-localised to the node the pose cells and
+    /// the view match, with the heading offset); `false` dead-reckons from
+    /// where the drive ended (the ablation).
+    pub tracking: bool,
 }
 
 /// One goal episode.
@@ -259,16 +267,21 @@ pub fn run(
     // bumps: the robot radius plus 5 cm of clearance, 50 nats per predicted bump step
     let eval = ObstacleAware::new(pose_eval, robot.radius + 0.05, 50.0);
     let focal = renderer.camera().focal_px();
+    let scan_cfg = ScanMatchConfig::default();
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         // route hysteresis: nearby nodes seen from other headings otherwise
         // send the agent alternately both ways round a loop
         keep_route: 0.25,
+        // the next node from the map-frame pose: the least G_high
+        // cost-to-go within 2 m (less than the 3.3 m between aisles)
+        lookahead: LOOKAHEAD,
         ..NavigatorConfig::default()
     };
-    let mut est = map
-        .robot_pose()
+    let mut anchor = map
+        .current()
         .ok_or_else(|| Error::Config("the map has no current node".into()))?;
+    let mut rel = map.odometry_since_current();
     let frame_map = MapFrame {
         map,
         metres: 1.0,
@@ -336,6 +349,7 @@ pub fn run(
         let mut first_route = Vec::new();
         let mut approach = 0usize;
         let mut backoff = 0usize;
+        let mut turn_queue: Vec<[f64; 2]> = Vec::new();
         let mut bumps = 0usize;
         let mut trace = Vec::new();
         let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
@@ -356,7 +370,25 @@ pub fn run(
             tm.ssm_s += t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
             let fe = integ.frame(&latent::to_f64(&b.mean), &odo)?;
-            est = est.compose(&odo);
+            rel = rel.compose(&odo);
+            if s.tracking {
+                let scan = super::drive::horizon_scan(&frame, focal)?;
+                // the robot's pose relative to node `i` from the scan stored
+                // there (maps built without scans keep the guess)
+                let refine = |i: usize, guess: GPose| {
+                    built
+                        .node_scans
+                        .get(i)
+                        .and_then(|ns| match_scans(&scan, ns, guess, &scan_cfg))
+                        .map_or(guess, |m| m.pose)
+                };
+                if let Some((m, phi)) = agent.high().map.track(&fe.evidence, anchor)? {
+                    // re-localised (the mapping drive's rule, on the frozen map)
+                    anchor = m;
+                    rel = refine(m, GPose::new(0.0, 0.0, phi));
+                }
+            }
+            let est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
             tm.pose_s += t0.elapsed().as_secs_f64();
             let ev = MapEvidence {
                 state: fe.evidence.state.clone(),
@@ -368,11 +400,6 @@ pub fn run(
                 pose: PoseGaussian::new(ev.pose, [0.05, 0.05, 0.05])?,
             };
             let mut st = agent.step(&sb, &ev)?;
-            // No view correction of the map-frame pose: pulling it towards the
-            // best-matching node within δ_p (RatSLAM-like) made it worse with
-            // this model (mean error of the aligned estimate 1.0–1.5 m with
-            // dead reckoning alone, 2–4 m with a 0.015 cosine match, up to
-            // 17 m at 0.04 — the aisles alias); localisation still uses the view.
             let est_before = [est.x, est.y, est.theta];
             let state_distance =
                 cosine_distance(&ev.state, &agent.high().map.node(st.location)?.state)?;
@@ -418,6 +445,18 @@ pub fn run(
                 break;
             }
             let mut a = st.action.expect("an action away from the goal");
+            // policy commitment: the turn phase of a turn-then-go policy is
+            // carried out before G_low is consulted again (one-step receding
+            // horizon alternated left/right between two headings)
+            if let Some(q) = turn_queue.pop() {
+                a = q;
+            } else if a[0] == 0.0
+                && let Some(i) = crate::math::argmax_first(&st.q_pi)
+            {
+                let acts = agent.policies()[i].actions();
+                let k = acts.iter().take_while(|x| x[0] == 0.0).count();
+                turn_queue = acts[1..k].iter().rev().copied().collect();
+            }
             let reflex = backoff > 0;
             if reflex {
                 // bump reflex (outside G_low): back off after a collision

@@ -12,6 +12,7 @@ fn short_args(out: &Path) -> DemoArgs {
         max_steps: 15,
         state_weight: 1.0,
         nav_map: "full".into(),
+        no_tracking: false,
     }
 }
 
@@ -29,7 +30,7 @@ fn same_seed_same_map_and_a_complete_report() {
     let ja = std::fs::read_to_string(a.join("map.json")).unwrap();
     let jb = std::fs::read_to_string(b.join("map.json")).unwrap();
     assert_eq!(ja, jb, "same seed, same map");
-    assert_eq!(ra.maps.len(), 3);
+    assert_eq!(ra.maps.len(), 4);
     let full = &ra.maps[0];
     assert!(full.nodes >= 2 && full.map_rmse.is_finite());
     // memory is the map's: bytes per node times nodes (plus a constant)
@@ -45,6 +46,7 @@ fn same_seed_same_map_and_a_complete_report() {
         "map_full.png",
         "map_odometry_only.png",
         "map_latent_only.svg",
+        "map_no_scan.png",
         "navigation.svg",
         "navigation.png",
     ] {
@@ -137,4 +139,59 @@ fn map_frame_arrival_and_blocked_links() {
     assert_eq!(m.len(), 1);
     assert_eq!(m[0].to, 0);
     assert!(f.moves(2).unwrap().is_empty());
+}
+
+#[test]
+fn horizon_scans_of_the_warehouse_recover_a_known_offset() {
+    use crate::generative::pose::{Pose2 as GPose, ScanMatchConfig, match_scans};
+    use crate::world::{CameraConfig, Pose2, Renderer, scenes};
+    let scene = scenes::warehouse();
+    let renderer = Renderer::new(
+        &scene,
+        CameraConfig {
+            width: 64,
+            height: 48,
+            ..CameraConfig::default()
+        },
+    )
+    .unwrap();
+    let focal = renderer.camera().focal_px();
+    let cfg = ScanMatchConfig::default();
+    // facing east along an aisle towards the east cross aisle, and at a rack end
+    let (mut checked, mut full) = (0, 0);
+    for (x, y, th) in [
+        (12.0, 5.1, 0.0),
+        (16.0, 8.1, 1.2),
+        (2.4, 1.6, 0.3),
+        (9.0, 11.6, 3.0),
+    ] {
+        let at = Pose2::new(x, y, th);
+        let reference = super::drive::horizon_scan(&renderer.render(&at), focal).unwrap();
+        // the robot 0.3 m on, 0.1 m to the left, turned by 0.1 rad
+        let truth = GPose::new(0.3, 0.1, 0.1);
+        let moved = at.compose(&Pose2::new(truth.x, truth.y, truth.theta));
+        let current = super::drive::horizon_scan(&renderer.render(&moved), focal).unwrap();
+        let Some(m) = match_scans(&current, &reference, GPose::default(), &cfg) else {
+            continue;
+        };
+        checked += 1;
+        // across the scanned surfaces the offset is recovered to a few cm
+        assert!(
+            (m.pose.theta - truth.theta).abs() < 0.03,
+            "{x},{y}: {:?}",
+            m.pose
+        );
+        if m.fully_constrained {
+            full += 1;
+            assert!(
+                (m.pose.x - truth.x).hypot(m.pose.y - truth.y) < 0.08,
+                "{x},{y}: {:?}",
+                m.pose
+            );
+        }
+    }
+    assert!(
+        checked >= 3 && full >= 1,
+        "{checked} matched, {full} fully constrained"
+    );
 }

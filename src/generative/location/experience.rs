@@ -4,7 +4,7 @@
 use super::relax::{RelaxationSchedule, relax_links_with};
 use super::{LocationModel, MapUpdate, Move};
 use crate::belief::Categorical;
-use crate::generative::pose::{Pose2, cosine_distance_with_norms, state_norm};
+use crate::generative::pose::{Pose2, cosine_distance_with_norms, state_norm, wrap_angle};
 use crate::{Error, Result};
 use petgraph::Direction;
 use petgraph::graph::{DiGraph, NodeIndex};
@@ -37,6 +37,18 @@ pub struct ExperienceConfig {
     pub relax_schedule: RelaxationSchedule,
     /// `ε` in the localisation `Q(l) ∝ 1 / (D + ε)` (keeps an exact match finite).
     pub distance_floor: f64,
+    /// Keep the heading offset on a re-localisation (OpenRatSLAM's
+    /// `relative_rad`): the robot matched to a node is not assumed to face
+    /// the node's heading. Its map heading becomes the node's plus the offset
+    /// between its pose-cell heading and the node's (axis 2 of the pose, one
+    /// `pose_periods[2]` = 2π, or radians without a period), and a
+    /// loop-closure link carries that offset in its heading change. Without it
+    /// (`false`, and in maps saved before the field existed) a match within
+    /// δ_p, which admits up to δ_p of heading difference, rotates the map at
+    /// each re-localisation during a turn (the demo drive: 22–28° off on a
+    /// whole aisle).
+    #[serde(default)]
+    pub relative_heading: bool,
 }
 
 impl Default for ExperienceConfig {
@@ -50,6 +62,7 @@ impl Default for ExperienceConfig {
             relax_tolerance: 1e-9,
             relax_schedule: RelaxationSchedule::GaussSeidel,
             distance_floor: 1e-6,
+            relative_heading: true,
         }
     }
 }
@@ -105,6 +118,19 @@ impl ExperienceConfig {
             s += d * d;
         }
         s.sqrt()
+    }
+
+    /// Heading of pose `a` relative to pose `b` in radians: the wrapped
+    /// difference on axis 2 scaled so one `pose_periods[2]` is 2π (radians
+    /// as they are without a period); 0 when `relative_heading` is off.
+    pub fn relative_heading(&self, a: &[f64; 3], b: &[f64; 3]) -> f64 {
+        if !self.relative_heading {
+            return 0.0;
+        }
+        match self.pose_periods[2] {
+            Some(p) => wrap_angle((a[2] - b[2]) * std::f64::consts::TAU / p),
+            None => wrap_angle(a[2] - b[2]),
+        }
     }
 }
 
@@ -215,6 +241,12 @@ impl ExperienceMap {
             .map(|c| self.graph[c].map_pose.compose(&self.rel))
     }
 
+    /// The odometry since the current node, in its frame (with the heading
+    /// offset of the last re-localisation): `robot_pose = map_pose(current) ⊕ this`.
+    pub fn odometry_since_current(&self) -> Pose2 {
+        self.rel
+    }
+
     /// Largest pose movement in the last relaxation pass: 0 once the map has
     /// settled (for a tree, immediately).
     pub fn relaxation_movement(&self) -> f64 {
@@ -304,6 +336,153 @@ impl ExperienceMap {
         })
     }
 
+    /// The match of eq. 16's map update: `(ds, dp)` of node `current` when
+    /// it matches (both distances below their thresholds), and the best
+    /// matching node `(index, ds, dp, D)` by combined distance `D`.
+    #[allow(clippy::type_complexity)]
+    fn matches(
+        &self,
+        evidence: &StatePose,
+        norm: f64,
+        current: usize,
+    ) -> (Option<(f64, f64)>, Option<(usize, f64, f64, f64)>) {
+        let (ts, tp) = (self.cfg.state_threshold, self.cfg.pose_threshold);
+        let mut best: Option<(usize, f64, f64, f64)> = None;
+        let mut current_match = None;
+        for (i, ds, dp) in self.distances(evidence, norm) {
+            if ds < ts && dp < tp {
+                if i == current {
+                    current_match = Some((ds, dp));
+                }
+                let d = self.combined(ds, dp);
+                if best.is_none_or(|b| d < b.3) {
+                    best = Some((i, ds, dp, d));
+                }
+            }
+        }
+        (current_match, best)
+    }
+
+    /// [`learn`](LocationModel::learn) with the robot's pose relative to a
+    /// node it re-localises to supplied by `refine(node, guess)`: `guess` is
+    /// the map's own, `(0, 0, φ)` (standing on the node, with the pose-cell
+    /// heading offset, see [`ExperienceConfig::relative_heading`]); `refine`
+    /// returns it unchanged or a better estimate, e.g. from aligning the
+    /// current range scan with the one stored at the node
+    /// ([`match_scans`](crate::generative::pose::match_scans)). The loop-closure
+    /// link then carries `rel ⊕ offset⁻¹` and the odometry since the node
+    /// starts at `offset`.
+    pub fn learn_refined(
+        &mut self,
+        evidence: &StatePose,
+        motion: &Pose2,
+        mut refine: impl FnMut(usize, Pose2) -> Pose2,
+    ) -> Result<MapUpdate> {
+        let norm = self.check_evidence(evidence)?;
+        if !motion.is_finite() {
+            return Err(Error::InvalidValue {
+                what: "experience map motion".into(),
+                index: String::new(),
+                value: format!("{motion:?}"),
+                reason: "odometry must be finite".into(),
+            });
+        }
+        let Some(cur) = self.current else {
+            let n = self.add_node(evidence, norm, Pose2::default());
+            self.current = Some(n);
+            self.rel = Pose2::default();
+            return Ok(MapUpdate {
+                location: n.index(),
+                created: true,
+                linked: false,
+                loop_closure: false,
+            });
+        };
+        self.rel = self.rel.compose(motion);
+        let (current_match, best) = self.matches(evidence, norm, cur.index());
+        let mut update = MapUpdate {
+            location: cur.index(),
+            created: false,
+            linked: false,
+            loop_closure: false,
+        };
+        let visit = |e: &mut Experience, ds: f64, dp: f64| {
+            e.visits += 1;
+            e.state_sq += ds * ds;
+            e.pose_sq += dp * dp;
+        };
+        if let Some((ds, dp)) = current_match {
+            visit(&mut self.graph[cur], ds, dp);
+        } else if let Some((i, ds, dp, _)) = best {
+            let to = NodeIndex::new(i);
+            // the robot faces the node's heading plus its pose-cell offset
+            let phi = self
+                .cfg
+                .relative_heading(&evidence.pose, &self.graph[to].pose);
+            let offset = refine(i, Pose2::new(0.0, 0.0, phi));
+            if !self.linked(cur, to) {
+                // p_to = p_cur ⊕ rel ⊕ offset⁻¹
+                let t = self.rel.compose(&Pose2::default().relative_to(&offset));
+                self.graph.add_edge(
+                    cur,
+                    to,
+                    Link {
+                        transform: t,
+                        length: t.norm(),
+                    },
+                );
+                update.linked = true;
+                update.loop_closure = true;
+            }
+            visit(&mut self.graph[to], ds, dp);
+            self.current = Some(to);
+            self.rel = offset;
+            update.location = i;
+        } else {
+            let t = self.rel;
+            let map_pose = self.graph[cur].map_pose.compose(&t);
+            let n = self.add_node(evidence, norm, map_pose);
+            self.graph.add_edge(
+                cur,
+                n,
+                Link {
+                    transform: t,
+                    length: t.norm(),
+                },
+            );
+            self.current = Some(n);
+            self.rel = Pose2::default();
+            update.location = n.index();
+            update.created = true;
+            update.linked = true;
+        }
+        if update.linked || self.movement >= self.cfg.relax_tolerance {
+            self.relax(self.cfg.relax_loops);
+        }
+        Ok(update)
+    }
+
+    /// Tracking on a frozen map: the node the robot would be re-localised to
+    /// by [`learn`](LocationModel::learn) with `anchor` as the current node,
+    /// and the robot's heading relative to it (radians, see
+    /// [`ExperienceConfig::relative_heading`]). `None` while the anchor still
+    /// matches, or when nothing matches (where `learn` would add a node). The
+    /// robot's map pose is then `map_pose(node) ⊕ (0, 0, φ)`, as after a
+    /// re-localisation in `learn`: RatSLAM's way of keeping the map-frame
+    /// pose from drifting while navigating.
+    pub fn track(&self, evidence: &StatePose, anchor: usize) -> Result<Option<(usize, f64)>> {
+        let norm = self.check_evidence(evidence)?;
+        self.check_location(anchor)?;
+        let (current_match, best) = self.matches(evidence, norm, anchor);
+        if current_match.is_some() {
+            return Ok(None);
+        }
+        Ok(best.map(|(i, ..)| {
+            let n = &self.graph[NodeIndex::new(i)];
+            (i, self.cfg.relative_heading(&evidence.pose, &n.pose))
+        }))
+    }
+
     fn combined(&self, ds: f64, dp: f64) -> f64 {
         ds / self.cfg.state_threshold + dp / self.cfg.pose_threshold
     }
@@ -352,95 +531,7 @@ impl LocationModel for ExperienceMap {
     }
 
     fn learn(&mut self, evidence: &StatePose, motion: &Pose2) -> Result<MapUpdate> {
-        let norm = self.check_evidence(evidence)?;
-        if !motion.is_finite() {
-            return Err(Error::InvalidValue {
-                what: "experience map motion".into(),
-                index: String::new(),
-                value: format!("{motion:?}"),
-                reason: "odometry must be finite".into(),
-            });
-        }
-        let Some(cur) = self.current else {
-            let n = self.add_node(evidence, norm, Pose2::default());
-            self.current = Some(n);
-            self.rel = Pose2::default();
-            return Ok(MapUpdate {
-                location: n.index(),
-                created: true,
-                linked: false,
-                loop_closure: false,
-            });
-        };
-        self.rel = self.rel.compose(motion);
-        let (ts, tp) = (self.cfg.state_threshold, self.cfg.pose_threshold);
-        let mut best: Option<(usize, f64, f64, f64)> = None;
-        let mut current_match: Option<(f64, f64)> = None;
-        for (i, ds, dp) in self.distances(evidence, norm) {
-            if ds < ts && dp < tp {
-                if i == cur.index() {
-                    current_match = Some((ds, dp));
-                }
-                let d = self.combined(ds, dp);
-                if best.is_none_or(|b| d < b.3) {
-                    best = Some((i, ds, dp, d));
-                }
-            }
-        }
-        let mut update = MapUpdate {
-            location: cur.index(),
-            created: false,
-            linked: false,
-            loop_closure: false,
-        };
-        let visit = |e: &mut Experience, ds: f64, dp: f64| {
-            e.visits += 1;
-            e.state_sq += ds * ds;
-            e.pose_sq += dp * dp;
-        };
-        if let Some((ds, dp)) = current_match {
-            visit(&mut self.graph[cur], ds, dp);
-        } else if let Some((i, ds, dp, _)) = best {
-            let to = NodeIndex::new(i);
-            if !self.linked(cur, to) {
-                let t = self.rel;
-                self.graph.add_edge(
-                    cur,
-                    to,
-                    Link {
-                        transform: t,
-                        length: t.norm(),
-                    },
-                );
-                update.linked = true;
-                update.loop_closure = true;
-            }
-            visit(&mut self.graph[to], ds, dp);
-            self.current = Some(to);
-            self.rel = Pose2::default();
-            update.location = i;
-        } else {
-            let t = self.rel;
-            let map_pose = self.graph[cur].map_pose.compose(&t);
-            let n = self.add_node(evidence, norm, map_pose);
-            self.graph.add_edge(
-                cur,
-                n,
-                Link {
-                    transform: t,
-                    length: t.norm(),
-                },
-            );
-            self.current = Some(n);
-            self.rel = Pose2::default();
-            update.location = n.index();
-            update.created = true;
-            update.linked = true;
-        }
-        if update.linked || self.movement >= self.cfg.relax_tolerance {
-            self.relax(self.cfg.relax_loops);
-        }
-        Ok(update)
+        self.learn_refined(evidence, motion, |_, guess| guess)
     }
 
     fn moves(&self, location: usize) -> Result<Vec<Move>> {

@@ -133,6 +133,18 @@ pub trait LocationModel {
         Ok(false)
     }
 
+    /// How far (in the model's metric units) `evidence` places the agent
+    /// from `location`, when the evidence carries a metric pose in the
+    /// locations' frame; `None` (the default) when it does not. The
+    /// navigator's lookahead target rule
+    /// ([`NavigatorConfig::lookahead`](crate::planning::hierarchical::NavigatorConfig::lookahead))
+    /// needs it.
+    fn evidence_distance(&self, location: usize, evidence: &Self::Evidence) -> Result<Option<f64>> {
+        let _ = evidence;
+        self.check_location(location)?;
+        Ok(None)
+    }
+
     /// Checks a location number.
     fn check_location(&self, location: usize) -> Result<()> {
         if location >= self.len() {

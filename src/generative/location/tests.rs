@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::generative::pose::{Pose2, cosine_distance};
+use petgraph::visit::EdgeRef;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::FRAC_PI_2;
@@ -356,4 +357,101 @@ fn corrupt_files_are_refused_with_typed_errors() {
         ExperienceMap::load(temp_path("missing.json")),
         Err(crate::Error::Io { .. })
     ));
+}
+
+/// Two distinct states: A at the origin facing 0, B one metre on; the robot
+/// then comes back to A with its pose cells 3 heading cells (30°) further round.
+fn relocalise_with_heading_offset(relative_heading: bool) -> ExperienceMap {
+    let cfg = ExperienceConfig {
+        relative_heading,
+        ..ExperienceConfig::default()
+    };
+    let mut m = ExperienceMap::new(cfg).unwrap();
+    let (a, b) = (at_distance(0.0), at_distance(0.9));
+    m.learn(&ev(a.clone(), [30.0, 30.0, 0.0]), &Pose2::default())
+        .unwrap();
+    m.learn(&ev(b, [40.0, 30.0, 0.0]), &Pose2::new(1.0, 0.0, 0.0))
+        .unwrap();
+    m.learn(
+        &ev(at_distance(0.5), [40.0, 40.0, 0.0]),
+        &Pose2::new(0.0, 1.0, 0.0),
+    )
+    .unwrap();
+    // back at A, having turned by 30° on the way
+    let up = m
+        .learn(
+            &ev(a, [30.5, 30.0, 3.0]),
+            &Pose2::new(-1.0, -1.0, 30f64.to_radians()),
+        )
+        .unwrap();
+    assert!(up.loop_closure && up.location == 0);
+    m
+}
+
+#[test]
+fn relocalisation_keeps_the_pose_cell_heading_offset() {
+    let m = relocalise_with_heading_offset(true);
+    // the robot faces A's heading plus 3 of 36 cells = 30°
+    let rel = m.odometry_since_current();
+    assert!((rel.theta - 30f64.to_radians()).abs() < 1e-12, "{rel:?}");
+    assert_eq!((rel.x, rel.y), (0.0, 0.0));
+    // the closure link C → A says A faces C's heading (30° turned minus the 30° offset)
+    let link = m
+        .graph()
+        .edge_references()
+        .find(|e| e.source().index() == 2 && e.target().index() == 0)
+        .unwrap();
+    assert!(link.weight().transform.theta.abs() < 1e-12);
+    // RatSLAM's assumption without it: the robot faces A's heading exactly,
+    // and the link claims A is turned by the full 30°
+    let old = relocalise_with_heading_offset(false);
+    assert_eq!(old.odometry_since_current().theta, 0.0);
+}
+
+#[test]
+fn refined_relocalisation_uses_the_supplied_offset() {
+    let mut m = ExperienceMap::new(ExperienceConfig::default()).unwrap();
+    let (a, b) = (at_distance(0.0), at_distance(0.9));
+    m.learn(&ev(a.clone(), [30.0, 30.0, 0.0]), &Pose2::default())
+        .unwrap();
+    m.learn(&ev(b, [40.0, 30.0, 0.0]), &Pose2::new(1.0, 0.0, 0.0))
+        .unwrap();
+    m.learn(
+        &ev(at_distance(0.5), [40.0, 40.0, 0.0]),
+        &Pose2::new(0.0, 1.0, 0.0),
+    )
+    .unwrap();
+    let offset = Pose2::new(0.4, -0.1, 0.05);
+    let mut asked = Vec::new();
+    let motion = Pose2::new(-0.6, -0.1, 0.05);
+    m.learn_refined(&ev(a.clone(), [30.5, 30.0, 0.0]), &motion, |node, guess| {
+        asked.push((node, guess));
+        offset
+    })
+    .unwrap();
+    assert_eq!(asked, vec![(0, Pose2::new(0.0, 0.0, 0.0))]);
+    assert_eq!(m.odometry_since_current(), offset);
+    // link C → A: A = C ⊕ motion ⊕ offset⁻¹
+    let link = m
+        .graph()
+        .edge_references()
+        .find(|e| e.source().index() == 2 && e.target().index() == 0)
+        .unwrap();
+    let expect = motion.compose(&Pose2::default().relative_to(&offset));
+    let t = link.weight().transform;
+    assert!((t.x - expect.x).abs() < 1e-12 && (t.y - expect.y).abs() < 1e-12);
+    assert!((t.theta - expect.theta).abs() < 1e-12);
+    // tracking on the frozen map names the same node and offset heading
+    let tr = m.track(&ev(a, [30.2, 30.0, 2.0]), 2).unwrap();
+    assert_eq!(tr.map(|t| t.0), Some(0));
+    assert!((tr.unwrap().1 - 20f64.to_radians()).abs() < 1e-12);
+    assert!(
+        m.track(&ev(at_distance(0.0), [30.0, 30.0, 0.0]), 0)
+            .unwrap()
+            .is_none()
+    );
+    assert!(
+        m.track(&ev(at_distance(0.0), [30.0, 30.0, 0.0]), 9)
+            .is_err()
+    );
 }

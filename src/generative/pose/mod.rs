@@ -32,10 +32,12 @@
 mod cells;
 mod grid;
 mod odometry;
+mod scan;
 mod view;
 
 pub use cells::{Injection, PoseCellConfig, PoseCells, PoseStep};
 pub use odometry::{Pose2, Twist, wrap_angle};
+pub use scan::{Scan, ScanMatch, ScanMatchConfig, match_scans};
 pub use view::{
     ViewConfig, ViewMatch, ViewMemory, ViewTemplate, cosine_distance, cosine_distance_with_norms,
     state_norm,

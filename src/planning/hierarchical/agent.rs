@@ -4,7 +4,7 @@ use super::GoalConditioned;
 use crate::belief::Categorical;
 use crate::generative::GenerativeModel;
 use crate::generative::location::LocationModel;
-use crate::planning::route::{Route, RouteConfig, plan_route};
+use crate::planning::route::{Route, RouteConfig, cost_to_go, plan_route};
 use crate::planning::{Efe, Planner, Policy, PolicyEvaluator, select_policy};
 use crate::{Error, Result};
 use rand::SeedableRng;
@@ -33,8 +33,29 @@ pub struct NavigatorConfig {
     /// the other way round a loop.
     #[serde(default)]
     pub keep_route: f64,
+    /// Lookahead target rule (metres; 0, the default, is off). When the
+    /// location model measures how far the evidence is from its locations
+    /// ([`LocationModel::evidence_distance`]), the next location is chosen
+    /// from the agent's pose rather than from the localisation mode: among
+    /// the locations within `lookahead`, the one with the least `G_high`
+    /// cost-to-go ([`cost_to_go`]); if that one is already
+    /// [reached](LocationModel::reached), the location after it on its route.
+    /// Co-located locations made at different headings then no longer send
+    /// the agent different ways as the mode flickers between them.
+    #[serde(default)]
+    pub lookahead: f64,
+    /// The lookahead rule's candidates are also at most this many moves from
+    /// the localisation mode (linked locations were traversed one after the
+    /// other, so a candidate across a wall is excluded even when it is near
+    /// in metres).
+    #[serde(default = "default_hops")]
+    pub lookahead_hops: usize,
     /// Seed of the stochastic action selection (unused when deterministic).
     pub seed: u64,
+}
+
+fn default_hops() -> usize {
+    3
 }
 
 impl Default for NavigatorConfig {
@@ -44,6 +65,8 @@ impl Default for NavigatorConfig {
             replan_every: 10,
             relocalise: 1e-3,
             keep_route: 0.0,
+            lookahead: 0.0,
+            lookahead_hops: default_hops(),
             seed: 0,
         }
     }
@@ -114,6 +137,12 @@ pub struct HierarchicalAgent<M: GenerativeModel, L, V: PolicyEvaluator<M>> {
     since_plan: usize,
     /// Index on the current route of the furthest location reached.
     progress: usize,
+    /// `G_high` cost-to-go to the goal (lookahead rule), until the map or goal changes.
+    cost_to_go: Option<Vec<f64>>,
+    /// The lookahead rule's current target.
+    target: Option<usize>,
+    /// Steps the target has been held.
+    target_age: usize,
 }
 
 impl<M, L, V> HierarchicalAgent<M, L, V>
@@ -140,6 +169,12 @@ where
         if cfg.replan_every == 0 {
             return Err(Error::Config("replan_every must be ≥ 1".into()));
         }
+        if !(cfg.lookahead.is_finite() && cfg.lookahead >= 0.0) {
+            return Err(Error::Config(format!(
+                "lookahead {} must be finite and ≥ 0",
+                cfg.lookahead
+            )));
+        }
         if !(0.0..=1.0).contains(&cfg.keep_route) {
             return Err(Error::Config(format!(
                 "keep_route {} must be in [0, 1]",
@@ -164,6 +199,9 @@ where
             route: None,
             since_plan: 0,
             progress: 0,
+            cost_to_go: None,
+            target: None,
+            target_age: 0,
         })
     }
 
@@ -181,6 +219,8 @@ where
     /// the map invalidates the route, which is re-planned at the next step.
     pub fn high_mut(&mut self) -> &mut L {
         self.route = None;
+        self.cost_to_go = None;
+        self.target = None;
         &mut self.high
     }
 
@@ -219,6 +259,8 @@ where
         self.high.check_location(goal)?;
         self.goal = Some(goal);
         self.route = None;
+        self.cost_to_go = None;
+        self.target = None;
         Ok(())
     }
 
@@ -322,6 +364,25 @@ where
                 action: None,
             });
         }
+        if self.cfg.lookahead > 0.0
+            && let Some((target, route, replanned)) =
+                self.lookahead_target(evidence, location, goal)?
+        {
+            let reached_next = match self.target {
+                Some(t) => t != target && self.high.reached(t, evidence)?,
+                None => false,
+            };
+            self.target = Some(target);
+            self.route = Some(route);
+            return self.act(
+                belief,
+                location,
+                location_prob,
+                target,
+                replanned,
+                reached_next,
+            );
+        }
         self.since_plan += 1;
         // Route progress with hysteresis: a location on the current route at or
         // beyond the furthest one reached advances along it (the rest of a
@@ -363,6 +424,19 @@ where
             .locations
             .get(self.progress + 1)
             .expect("a route away from the goal has a next location");
+        self.act(belief, location, location_prob, next, replan, reached_next)
+    }
+
+    /// Hands `next`'s expected evidence down as the preference and picks the action.
+    fn act(
+        &mut self,
+        belief: &M::Belief,
+        location: usize,
+        location_prob: f64,
+        next: usize,
+        replanned: bool,
+        reached_next: bool,
+    ) -> Result<NavStep<M::Action>> {
         let target = self.high.expected_evidence(next)?;
         self.planner.evaluator.set_goal(&target)?;
         let post = self.planner.plan(&self.low, belief, &self.policies)?;
@@ -372,13 +446,99 @@ where
             location_prob,
             route: self.route.clone(),
             next: Some(next),
-            replanned: replan,
+            replanned,
             reached_next,
             at_goal: false,
             efe: post.efe,
             q_pi: post.q_pi,
             action: Some(self.policies[i].first_action()),
         })
+    }
+
+    /// The lookahead rule (see [`NavigatorConfig::lookahead`]): the target,
+    /// the route `[location, target, …, goal]` and whether the target
+    /// changed; `None` when the location model gives no metric distance or no
+    /// location within the lookahead can reach the goal.
+    fn lookahead_target(
+        &mut self,
+        evidence: &L::Evidence,
+        location: usize,
+        goal: usize,
+    ) -> Result<Option<(usize, Route, bool)>> {
+        if self.cost_to_go.is_none() {
+            self.cost_to_go = Some(cost_to_go(&self.high, goal, &self.cfg.route)?);
+        }
+        let ctg = self.cost_to_go.as_ref().expect("computed above");
+        // commitment: the current target is held until it is reached, drifts
+        // out of 1.5 × the lookahead or has been held `replan_every` × 3
+        // steps (so the agent does not dither as the mode flickers)
+        if let Some(t) = self.target {
+            self.target_age += 1;
+            let near = self
+                .high
+                .evidence_distance(t, evidence)?
+                .is_some_and(|d| d <= 1.5 * self.cfg.lookahead);
+            if near
+                && ctg[t].is_finite()
+                && self.target_age < 3 * self.cfg.replan_every
+                && !self.high.reached(t, evidence)?
+            {
+                let route = self.route.clone().expect("a target comes with its route");
+                return Ok(Some((t, route, false)));
+            }
+        }
+        // the locations within `lookahead_hops` moves of the mode
+        let mut hops = vec![usize::MAX; ctg.len()];
+        hops[location] = 0;
+        let mut frontier = vec![location];
+        for h in 1..=self.cfg.lookahead_hops {
+            let mut next = Vec::new();
+            for &l in &frontier {
+                for m in self.high.moves(l)? {
+                    if hops.get(m.to) == Some(&usize::MAX) {
+                        hops[m.to] = h;
+                        next.push(m.to);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        let mut best: Option<(usize, f64, f64)> = None;
+        for (l, &c) in ctg.iter().enumerate() {
+            if hops[l] == usize::MAX {
+                continue;
+            }
+            let Some(d) = self.high.evidence_distance(l, evidence)? else {
+                return Ok(None);
+            };
+            if d <= self.cfg.lookahead && c.is_finite() && best.is_none_or(|b| (c, d) < (b.1, b.2))
+            {
+                best = Some((l, c, d));
+            }
+        }
+        let Some((best, ..)) = best else {
+            return Ok(None);
+        };
+        let target = if best != goal && self.high.reached(best, evidence)? {
+            plan_route(&self.high, best, goal, &self.cfg.route)?
+                .next()
+                .expect("a route away from the goal has a next location")
+        } else {
+            best
+        };
+        let changed = self.target != Some(target);
+        self.target_age = 0;
+        let route = match (&self.route, changed) {
+            (Some(r), false) => r.clone(),
+            _ => {
+                let mut r = plan_route(&self.high, target, goal, &self.cfg.route)?;
+                r.locations.insert(0, location);
+                let head = crate::planning::route::node_costs(&self.high, goal, &self.cfg.route)?;
+                r.steps.insert(0, head[target]);
+                r
+            }
+        };
+        Ok(Some((target, route, changed)))
     }
 }
 

@@ -625,3 +625,108 @@ fn injection_radius_drops_view_injections_far_from_the_packet() {
         .is_err()
     );
 }
+
+/// The corridor map with a metric evidence distance (its pose cells are
+/// unwrapped on x, y), so the lookahead rule applies.
+struct Metric(ExperienceMap);
+
+impl LocationModel for Metric {
+    type Evidence = StatePose;
+    type Motion = Pose2;
+    fn len(&self) -> usize {
+        self.0.len()
+    }
+    fn current(&self) -> Option<usize> {
+        self.0.current()
+    }
+    fn localise(&self, e: &StatePose) -> crate::Result<crate::belief::Categorical> {
+        self.0.localise(e)
+    }
+    fn learn(
+        &mut self,
+        e: &StatePose,
+        m: &Pose2,
+    ) -> crate::Result<crate::generative::location::MapUpdate> {
+        self.0.learn(e, m)
+    }
+    fn moves(&self, l: usize) -> crate::Result<Vec<crate::generative::location::Move>> {
+        self.0.moves(l)
+    }
+    fn expected_evidence(&self, l: usize) -> crate::Result<StatePose> {
+        self.0.expected_evidence(l)
+    }
+    fn ambiguity(&self, l: usize) -> crate::Result<f64> {
+        self.0.ambiguity(l)
+    }
+    fn distance(&self, a: usize, b: usize) -> crate::Result<f64> {
+        self.0.distance(a, b)
+    }
+    fn evidence_distance(&self, l: usize, e: &StatePose) -> crate::Result<Option<f64>> {
+        let p = self.0.node(l)?.pose;
+        Ok(Some((p[0] - e.pose[0]).hypot(p[1] - e.pose[1])))
+    }
+    fn reached(&self, l: usize, e: &StatePose) -> crate::Result<bool> {
+        Ok(self.evidence_distance(l, e)?.is_some_and(|d| d < 0.5))
+    }
+}
+
+#[test]
+fn lookahead_targets_advance_along_the_route_to_the_goal() {
+    let cfg = NavigatorConfig {
+        lookahead: 2.5,
+        ..NavigatorConfig::default()
+    };
+    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        Metric(corridor()),
+        Planner::new(eval),
+        arcs(6),
+        cfg,
+    )
+    .unwrap();
+    agent.set_goal(8).unwrap();
+    let low = pose_low();
+    let mut p = PoseGaussian::new([0.0, 0.0, 0.0], [0.01; 3]).unwrap();
+    let mut targets = Vec::new();
+    let mut arrived = false;
+    for _ in 0..120 {
+        let belief = StatePoseBelief { state: (), pose: p };
+        let ev = StatePose {
+            state: vec![1.0, 0.0],
+            pose: p.mean,
+        };
+        let s = agent.step(&belief, &ev).unwrap();
+        if s.at_goal {
+            arrived = true;
+            break;
+        }
+        // the route starts at the mode and runs through the target to the goal
+        let r = s.route.as_ref().unwrap();
+        assert_eq!(r.locations[1], s.next.unwrap());
+        assert_eq!(*r.locations.last().unwrap(), 8);
+        targets.push(s.next.unwrap());
+        p = low.predict_pose(&p, &s.action.unwrap());
+        p.var = [0.01; 3];
+    }
+    assert!(arrived, "goal not reached; at {:?}", p.mean);
+    // every place looks the same, so the mode is no guide: the targets come
+    // from the pose and only ever move on towards the goal
+    assert!(targets.windows(2).all(|w| w[1] >= w[0]), "{targets:?}");
+    assert_eq!(targets.first(), Some(&1));
+    // a negative lookahead is refused
+    let bad = NavigatorConfig {
+        lookahead: -1.0,
+        ..NavigatorConfig::default()
+    };
+    assert!(
+        HierarchicalAgent::new(
+            pose_low(),
+            Metric(corridor()),
+            Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
+            arcs(6),
+            bad
+        )
+        .is_err()
+    );
+}
