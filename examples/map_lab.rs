@@ -1,5 +1,6 @@
 //! Map-building diagnostics on the demo's mapping drive: dead-reckoning drift
-//! and the wrong relocalisations of each map variant (where, how similar).
+//! and, for the map variants without scan alignment, the per-node error and
+//! the wrong relocalisations (where, how similar).
 //!
 //! `cargo run --release --example map_lab -- [frames]`
 use actinf::agent::demo::{drive, mapping};
@@ -34,7 +35,8 @@ fn main() -> actinf::Result<()> {
             println!("dead reckoning t={t}: error {e:.2} m (max so far {worst:.2})");
         }
     }
-    for v in [mapping::Variant::Full, mapping::Variant::OdometryOnly] {
+    // the replay uses `learn` (no scan refinement): the variants without scans
+    for v in [mapping::Variant::NoScan, mapping::Variant::OdometryOnly] {
         let run = mapping::build(&rec, v, 0.2)?;
         println!(
             "{:?}: nodes {} wrong {} rmse {:.2}",
@@ -47,7 +49,7 @@ fn main() -> actinf::Result<()> {
                 actinf::generative::location::ExperienceMap::new(mapping::experience_config(v))?;
             let mut i2 = actinf::planning::hierarchical::PathIntegrator::new(
                 mapping::pose_cell_config(),
-                (v == mapping::Variant::Full).then(mapping::view_config),
+                (v == mapping::Variant::NoScan).then(mapping::view_config),
                 0.2,
             )?;
             for (t, l) in rec.latents.iter().enumerate() {
@@ -81,7 +83,7 @@ fn main() -> actinf::Result<()> {
         let mut prev = None;
         let mut integ = actinf::planning::hierarchical::PathIntegrator::new(
             mapping::pose_cell_config(),
-            (v == mapping::Variant::Full).then(mapping::view_config),
+            (v == mapping::Variant::NoScan).then(mapping::view_config),
             0.2,
         )?;
         let mut map =
