@@ -44,6 +44,16 @@ pub struct RouteConfig {
     pub length_scale: f64,
     /// Weight of the route-ambiguity term.
     pub ambiguity_weight: f64,
+    /// Accrue each location's `G_high` over the time spent reaching it: the
+    /// cost of entering a location is multiplied by the length of the move
+    /// (at constant speed, its duration). `false` (the default) charges it
+    /// once per move, as eq. 11 sums over high-level steps; on a densely
+    /// mapped aisle that prefers routes through few long links, a detour
+    /// included. With it, the route cost is the path integral of the goal
+    /// distance, independent of how densely the route was mapped, which is
+    /// §4.4's "equivalent to shortest path planning" in a certain world.
+    #[serde(default)]
+    pub per_metre: bool,
 }
 
 impl Default for RouteConfig {
@@ -51,7 +61,16 @@ impl Default for RouteConfig {
         Self {
             length_scale: 1.0,
             ambiguity_weight: 1.0,
+            per_metre: false,
         }
+    }
+}
+
+impl RouteConfig {
+    /// The factor a move of `length` scales its target's cost by (1, or the
+    /// length with [`per_metre`](RouteConfig::per_metre)).
+    pub fn move_factor(&self, length: f64) -> f64 {
+        if self.per_metre { length.max(0.0) } else { 1.0 }
     }
 }
 
@@ -175,7 +194,8 @@ pub fn plan_route<L: LocationModel>(
     for l in 0..n {
         for m in model.moves(l)? {
             model.check_location(m.to)?;
-            g.add_edge(NodeIndex::new(l), NodeIndex::new(m.to), costs[m.to].total());
+            let w = costs[m.to].total() * cfg.move_factor(m.length);
+            g.add_edge(NodeIndex::new(l), NodeIndex::new(m.to), w);
         }
     }
     let (_, path) = petgraph::algo::astar(
@@ -187,7 +207,23 @@ pub fn plan_route<L: LocationModel>(
     )
     .ok_or_else(|| Error::Config(format!("location {goal} is not reachable from {start}")))?;
     let locations: Vec<usize> = path.iter().map(|v| v.index()).collect();
-    let steps = locations[1..].iter().map(|&l| costs[l]).collect();
+    let mut steps = Vec::with_capacity(locations.len() - 1);
+    for w in locations.windows(2) {
+        let f = match cfg.per_metre {
+            false => 1.0,
+            true => {
+                let m = model.moves(w[0])?;
+                let len = m.iter().filter(|m| m.to == w[1]).map(|m| m.length);
+                cfg.move_factor(len.fold(f64::INFINITY, f64::min))
+            }
+        };
+        let c = costs[w[1]];
+        steps.push(RouteStep {
+            location: c.location,
+            risk: c.risk * f,
+            ambiguity: c.ambiguity * f,
+        });
+    }
     Ok(Route { locations, steps })
 }
 
@@ -209,7 +245,8 @@ pub fn cost_to_go<L: LocationModel>(model: &L, goal: usize, cfg: &RouteConfig) -
         for m in model.moves(l)? {
             model.check_location(m.to)?;
             // reversed: from the move's target back to its source
-            g.add_edge(NodeIndex::new(m.to), NodeIndex::new(l), costs[m.to].total());
+            let w = costs[m.to].total() * cfg.move_factor(m.length);
+            g.add_edge(NodeIndex::new(m.to), NodeIndex::new(l), w);
         }
     }
     let d = petgraph::algo::dijkstra(&g, NodeIndex::new(goal), None, |e| *e.weight());
@@ -303,11 +340,25 @@ mod tests {
 
     /// Minimum route cost over all simple paths, by exhaustive DFS.
     fn brute_force(t: &Toy, start: usize, goal: usize, cost: &[f64]) -> Option<f64> {
+        brute_force_with(t, start, goal, cost, false)
+    }
+
+    /// [`brute_force`], each entered location's cost times the move's length
+    /// when `per_metre`.
+    fn brute_force_with(
+        t: &Toy,
+        start: usize,
+        goal: usize,
+        cost: &[f64],
+        per_metre: bool,
+    ) -> Option<f64> {
+        #[allow(clippy::too_many_arguments)]
         fn dfs(
             t: &Toy,
             v: usize,
             goal: usize,
             cost: &[f64],
+            per_metre: bool,
             seen: &mut Vec<bool>,
             acc: f64,
             best: &mut Option<f64>,
@@ -319,7 +370,12 @@ mod tests {
             for &w in &t.adj[v] {
                 if !seen[w] {
                     seen[w] = true;
-                    dfs(t, w, goal, cost, seen, acc + cost[w], best);
+                    let f = if per_metre {
+                        t.distance(v, w).unwrap()
+                    } else {
+                        1.0
+                    };
+                    dfs(t, w, goal, cost, per_metre, seen, acc + cost[w] * f, best);
                     seen[w] = false;
                 }
             }
@@ -327,7 +383,7 @@ mod tests {
         let mut seen = vec![false; t.pos.len()];
         seen[start] = true;
         let mut best = None;
-        dfs(t, start, goal, cost, &mut seen, 0.0, &mut best);
+        dfs(t, start, goal, cost, per_metre, &mut seen, 0.0, &mut best);
         best
     }
 
@@ -337,6 +393,7 @@ mod tests {
         let cfg = RouteConfig {
             length_scale: 2.0,
             ambiguity_weight: 1.5,
+            per_metre: false,
         };
         let (mut checked, mut unreachable) = (0, 0);
         for _ in 0..60 {
@@ -374,12 +431,13 @@ mod tests {
     #[test]
     fn cost_to_go_matches_brute_force_from_every_start() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
-        let cfg = RouteConfig {
-            length_scale: 1.5,
-            ambiguity_weight: 0.7,
-        };
         let (mut finite, mut infinite) = (0, 0);
-        for _ in 0..40 {
+        for k in 0..80 {
+            let cfg = RouteConfig {
+                length_scale: 1.5,
+                ambiguity_weight: 0.7,
+                per_metre: k % 2 == 1,
+            };
             let n = rng.random_range(2..8);
             let t = random_toy(&mut rng, n);
             let g = rng.random_range(0..n);
@@ -391,9 +449,12 @@ mod tests {
             let ctg = cost_to_go(&t, g, &cfg).unwrap();
             assert_eq!(ctg[g], 0.0);
             for (s, &c) in ctg.iter().enumerate() {
-                match brute_force(&t, s, g, &cost) {
+                match brute_force_with(&t, s, g, &cost, cfg.per_metre) {
                     Some(best) if s != g => {
                         assert!((c - best).abs() < 1e-9, "{c} vs {best}");
+                        // plan_route finds the same cost, and its ledger adds up to it
+                        let r = plan_route(&t, s, g, &cfg).unwrap();
+                        assert!((r.total() - best).abs() < 1e-9, "{} vs {best}", r.total());
                         finite += 1;
                     }
                     Some(_) => {}
@@ -404,7 +465,8 @@ mod tests {
                 }
             }
         }
-        assert!(finite > 50 && infinite > 0, "{finite} {infinite}");
+        assert!(finite > 100 && infinite > 0, "{finite} {infinite}");
+        let cfg = RouteConfig::default();
         assert!(cost_to_go(&random_toy(&mut rng, 3), 5, &cfg).is_err());
     }
 
@@ -424,6 +486,7 @@ mod tests {
             3,
             &RouteConfig {
                 ambiguity_weight: 0.0,
+                per_metre: false,
                 ..RouteConfig::default()
             },
         )

@@ -14,7 +14,7 @@ use crate::planning::hierarchical::{
     PoseGoalEvaluator, StatePoseBelief, WithPose,
 };
 use crate::planning::policies::ActionPlan;
-use crate::planning::route::plan_route;
+use crate::planning::route::{RouteConfig, plan_route};
 use crate::world::fmm::FmmOrder;
 use crate::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
 use crate::world::robot::{self, Command, Twist};
@@ -276,6 +276,12 @@ pub fn run(
         // the next node from the map-frame pose: the least G_high
         // cost-to-go within 2 m (less than the 3.3 m between aisles)
         lookahead: LOOKAHEAD,
+        // G_high accrued per metre: the map is dense along the aisles, so a
+        // per-step sum prefers detours through a few long links
+        route: RouteConfig {
+            per_metre: true,
+            ..RouteConfig::default()
+        },
         ..NavigatorConfig::default()
     };
     let mut anchor = map

@@ -269,6 +269,7 @@ where
     pub fn reset_location(&mut self) {
         self.q_location = None;
         self.route = None;
+        self.target = None;
     }
 
     /// `Q(l_T)` from the evidence and the previous belief (see the type docs).
@@ -351,6 +352,7 @@ where
         };
         if location == goal || self.high.reached(goal, evidence)? {
             self.route = None;
+            self.target = None;
             return Ok(NavStep {
                 location,
                 location_prob,
@@ -482,8 +484,8 @@ where
                 && ctg[t].is_finite()
                 && self.target_age < 3 * self.cfg.replan_every
                 && !self.high.reached(t, evidence)?
+                && let Some(route) = self.route.clone()
             {
-                let route = self.route.clone().expect("a target comes with its route");
                 return Ok(Some((t, route, false)));
             }
         }
