@@ -80,6 +80,10 @@ pub struct DemoArgs {
     /// on the map (the tracking ablation; see `ExperienceMap::track`).
     #[arg(long)]
     pub no_tracking: bool,
+    /// Head for the next node in a straight line even where the free path
+    /// bends (ablation of the free-space waypoints, `FreeSpace`).
+    #[arg(long)]
+    pub no_free_space: bool,
 }
 
 impl Default for DemoArgs {
@@ -95,6 +99,7 @@ impl Default for DemoArgs {
             state_weight: 0.0,
             nav_map: "full".into(),
             no_tracking: false,
+            no_free_space: false,
         }
     }
 }
@@ -196,6 +201,7 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
             ModelSource::File(_) | ModelSource::Shipped => args.state_weight,
         },
         tracking: !args.no_tracking,
+        free_space: !args.no_free_space,
     };
     let nav_run = match args.nav_map.as_str() {
         "full" => 0,

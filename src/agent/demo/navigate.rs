@@ -10,7 +10,7 @@ use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference}
 use crate::generative::pose::{Pose2 as GPose, ScanMatchConfig, cosine_distance, match_scans};
 use crate::planning::Planner;
 use crate::planning::hierarchical::{
-    HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
+    FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
     PoseGoalEvaluator, StatePoseBelief, WithPose,
 };
 use crate::planning::policies::ActionPlan;
@@ -57,6 +57,9 @@ pub struct NavSettings {
     /// the view match, with the heading offset); `false` dead-reckons from
     /// where the drive ended (the ablation).
     pub tracking: bool,
+    /// Hand `G_low` a waypoint on the free path to the next node
+    /// ([`FreeSpace`]) where the straight line is blocked.
+    pub free_space: bool,
 }
 
 /// One goal episode.
@@ -80,6 +83,8 @@ pub struct EpisodeResult {
     pub replans: usize,
     /// Collisions (bump-sensor events, each followed by a 2-step back-off reflex).
     pub bumps: usize,
+    /// Steps at which `G_low` was handed a free-path waypoint instead of the next node.
+    pub detours: usize,
     /// Habitat metrics (success within 1 m on STOP, SPL, …).
     pub metrics: NavMetrics,
     /// True trajectory (m).
@@ -268,6 +273,8 @@ pub fn run(
     let eval = ObstacleAware::new(pose_eval, robot.radius + 0.05, 50.0);
     let focal = renderer.camera().focal_px();
     let scan_cfg = ScanMatchConfig::default();
+    // the last ~40 scans, on a 6 × 6 m grid of 10 cm cells
+    let mut free = FreeSpace::new(40 * 64, 0.1, 3.0, robot.radius + 0.05)?;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         // route hysteresis: nearby nodes seen from other headings otherwise
@@ -356,6 +363,8 @@ pub fn run(
         let mut approach = 0usize;
         let mut backoff = 0usize;
         let mut turn_queue: Vec<[f64; 2]> = Vec::new();
+        let mut detours = 0usize;
+        free.clear();
         let mut bumps = 0usize;
         let mut trace = Vec::new();
         let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
@@ -376,6 +385,13 @@ pub fn run(
             tm.ssm_s += t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
             let fe = integ.frame(&latent::to_f64(&b.mean), &odo)?;
+            let predicted = agent
+                .high()
+                .map
+                .node(anchor)?
+                .map_pose
+                .compose(&rel)
+                .compose(&odo);
             rel = rel.compose(&odo);
             if s.tracking {
                 let scan = super::drive::horizon_scan(&frame, focal)?;
@@ -395,6 +411,13 @@ pub fn run(
                 }
             }
             let est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
+            if s.free_space {
+                // points seen under an estimate that has since jumped no longer line up
+                if predicted.distance(&est) > 0.3 {
+                    free.clear();
+                }
+                free.add_scan(&est, &super::drive::horizon_scan(&frame, focal)?);
+            }
             tm.pose_s += t0.elapsed().as_secs_f64();
             let ev = MapEvidence {
                 state: fe.evidence.state.clone(),
@@ -419,6 +442,38 @@ pub fn run(
                     let (_, a) = agent.act_towards(&sb, goal_node)?;
                     st.at_goal = false;
                     st.action = Some(a);
+                }
+            }
+            // the free path: hand down a waypoint a metre along it when the
+            // straight line to the next node is blocked by what was seen
+            if s.free_space
+                && !st.at_goal
+                && let Some(next) = st.next
+            {
+                let node = agent.high().map.node(next)?;
+                let goal_xy = [node.map_pose.x, node.map_pose.y];
+                if let Some(wp) = free.waypoint([est.x, est.y], goal_xy, 1.0)
+                    && (wp[0] - goal_xy[0]).hypot(wp[1] - goal_xy[1]) > 0.05
+                {
+                    let straight = (goal_xy[0] - est.x).hypot(goal_xy[1] - est.y);
+                    let towards = {
+                        let t = (1.0 / straight.max(1e-9)).min(1.0);
+                        [
+                            est.x + t * (goal_xy[0] - est.x),
+                            est.y + t * (goal_xy[1] - est.y),
+                        ]
+                    };
+                    // only when the path bends away from the straight line
+                    if (wp[0] - towards[0]).hypot(wp[1] - towards[1]) > 0.3 {
+                        let g = MapEvidence {
+                            state: node.state.clone(),
+                            pose: [wp[0], wp[1], node.map_pose.theta],
+                        };
+                        let (post, a) = agent.act_for(&sb, &g)?;
+                        st.action = Some(a);
+                        st.q_pi = post.q_pi;
+                        detours += 1;
+                    }
                 }
             }
             tm.plan_s += t0.elapsed().as_secs_f64();
@@ -523,6 +578,7 @@ pub fn run(
             high_level_steps: hl,
             replans,
             bumps,
+            detours,
             metrics: nav_metrics(&log)?,
             trajectory: positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
             first_route,

@@ -13,6 +13,7 @@ fn short_args(out: &Path) -> DemoArgs {
         state_weight: 1.0,
         nav_map: "full".into(),
         no_tracking: false,
+        no_free_space: false,
     }
 }
 

@@ -308,6 +308,21 @@ where
         Ok((post, self.policies[i].first_action()))
     }
 
+    /// The lower level's action towards arbitrary expected evidence `target`
+    /// (e.g. a waypoint on the free path to the next location, see
+    /// [`FreeSpace`](super::FreeSpace)); the route and location belief are
+    /// untouched.
+    pub fn act_for(
+        &mut self,
+        belief: &M::Belief,
+        target: &L::Evidence,
+    ) -> Result<(crate::planning::PolicyPosterior, M::Action)> {
+        self.planner.evaluator.set_goal(target)?;
+        let post = self.planner.plan(&self.low, belief, &self.policies)?;
+        let i = select_policy(&post.q_pi, self.planner.selection, &mut self.rng)?;
+        Ok((post, self.policies[i].first_action()))
+    }
+
     /// One perceive–plan–act step at the lower-level belief `belief` with the
     /// current evidence for the location model.
     pub fn step(

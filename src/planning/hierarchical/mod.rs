@@ -51,6 +51,7 @@
 //! ```
 
 mod agent;
+mod free_space;
 mod obstacles;
 mod pose_model;
 mod tracker;
@@ -59,6 +60,7 @@ mod tracker;
 mod tests;
 
 pub use agent::{HierarchicalAgent, NavStep, NavigatorConfig};
+pub use free_space::FreeSpace;
 pub use obstacles::ObstacleAware;
 pub use pose_model::{
     NoState, PoseGaussian, PoseGoalEvaluator, PoseOnly, StatePoseBelief, WithPose,
