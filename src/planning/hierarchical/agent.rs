@@ -550,8 +550,22 @@ where
             _ => {
                 let mut r = plan_route(&self.high, target, goal, &self.cfg.route)?;
                 r.locations.insert(0, location);
+                // the first step is the agent's own way to the target, of its metric length
                 let head = crate::planning::route::node_costs(&self.high, goal, &self.cfg.route)?;
-                r.steps.insert(0, head[target]);
+                let d = self
+                    .high
+                    .evidence_distance(target, evidence)?
+                    .unwrap_or(0.0);
+                let f = self.cfg.route.move_factor(d);
+                let h = head[target];
+                r.steps.insert(
+                    0,
+                    crate::planning::route::RouteStep {
+                        location: h.location,
+                        risk: h.risk * f,
+                        ambiguity: h.ambiguity * f,
+                    },
+                );
                 r
             }
         };
