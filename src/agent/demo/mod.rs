@@ -383,19 +383,20 @@ fn markdown(
     let _ = writeln!(s, "## Maps (same drive, three models)\n");
     let _ = writeln!(
         s,
-        "| model | nodes | links | loop-closure links | relocalisations | wrong closures (> 1 m) | wrongly merged nodes | map RMSE after similarity (m) | scale | map memory | per node |"
+        "| model | nodes | links | loop-closure links | relocalisations | scan-aligned | wrong closures (> 1 m) | wrongly merged nodes | map RMSE after similarity (m) | scale | map memory | per node |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in runs {
         let m = &r.stats;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} KiB | {:.0} B |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} KiB | {:.0} B |",
             m.variant.label(),
             m.nodes,
             m.links,
             m.loop_closures,
             m.relocalisations,
+            m.scan_offsets,
             m.wrong_closures,
             m.wrong_nodes,
             m.map_rmse,
@@ -406,7 +407,7 @@ fn markdown(
     }
     let _ = writeln!(
         s,
-        "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
+        "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Scan-aligned: relocalisations whose offset from the node came from an accepted scan alignment (the others keep the pose-cell heading offset and stand on the node). Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
         runs[0].stats.view_bytes as f64 / 1024.0
     );
     let _ = writeln!(s, "## Navigation (on the `{}` map)\n", args.nav_map);
