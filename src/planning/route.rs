@@ -186,18 +186,7 @@ pub fn plan_route<L: LocationModel>(
 ) -> Result<Route> {
     model.check_location(start)?;
     let costs = node_costs(model, goal, cfg)?;
-    let n = model.len();
-    let mut g: DiGraph<(), f64> = DiGraph::with_capacity(n, 2 * n);
-    for _ in 0..n {
-        g.add_node(());
-    }
-    for l in 0..n {
-        for m in model.moves(l)? {
-            model.check_location(m.to)?;
-            let w = costs[m.to].total() * cfg.move_factor(m.length);
-            g.add_edge(NodeIndex::new(l), NodeIndex::new(m.to), w);
-        }
-    }
+    let g = move_graph(model, &costs, cfg, false)?;
     let (_, path) = petgraph::algo::astar(
         &g,
         NodeIndex::new(start),
@@ -227,6 +216,31 @@ pub fn plan_route<L: LocationModel>(
     Ok(Route { locations, steps })
 }
 
+/// The moves as a weighted graph: entering location `to` costs its `G_high`
+/// (`costs[to]`, times the move's length when per metre); `reversed` points
+/// every edge from the move's target back to its source.
+fn move_graph<L: LocationModel>(
+    model: &L,
+    costs: &[RouteStep],
+    cfg: &RouteConfig,
+    reversed: bool,
+) -> Result<DiGraph<(), f64>> {
+    let n = model.len();
+    let mut g: DiGraph<(), f64> = DiGraph::with_capacity(n, 2 * n);
+    for _ in 0..n {
+        g.add_node(());
+    }
+    for l in 0..n {
+        for m in model.moves(l)? {
+            model.check_location(m.to)?;
+            let w = costs[m.to].total() * cfg.move_factor(m.length);
+            let (a, b) = if reversed { (m.to, l) } else { (l, m.to) };
+            g.add_edge(NodeIndex::new(a), NodeIndex::new(b), w);
+        }
+    }
+    Ok(g)
+}
+
 /// The `G_high` cost-to-go of every location: the least total of eq. 11's
 /// per-location costs ([`node_costs`]) over the moves from it to `goal`, the
 /// cost [`plan_route`] would find from that start (`+∞` where the goal cannot
@@ -237,18 +251,7 @@ pub fn cost_to_go<L: LocationModel>(model: &L, goal: usize, cfg: &RouteConfig) -
     model.check_location(goal)?;
     let costs = node_costs(model, goal, cfg)?;
     let n = model.len();
-    let mut g: DiGraph<(), f64> = DiGraph::with_capacity(n, 2 * n);
-    for _ in 0..n {
-        g.add_node(());
-    }
-    for l in 0..n {
-        for m in model.moves(l)? {
-            model.check_location(m.to)?;
-            // reversed: from the move's target back to its source
-            let w = costs[m.to].total() * cfg.move_factor(m.length);
-            g.add_edge(NodeIndex::new(m.to), NodeIndex::new(l), w);
-        }
-    }
+    let g = move_graph(model, &costs, cfg, true)?;
     let d = petgraph::algo::dijkstra(&g, NodeIndex::new(goal), None, |e| *e.weight());
     Ok((0..n)
         .map(|l| d.get(&NodeIndex::new(l)).copied().unwrap_or(f64::INFINITY))

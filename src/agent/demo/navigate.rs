@@ -377,6 +377,7 @@ pub fn run(
                 &frame.depth[row * frame.width..(row + 1) * frame.width],
                 focal,
             );
+            let scan = super::drive::horizon_scan(&frame, focal)?;
             let img = latent::frame_image(&agent.low().inner, &frame)?;
             tm.render_s += t0.elapsed().as_secs_f64();
             let t0 = Instant::now();
@@ -394,7 +395,6 @@ pub fn run(
                 .compose(&odo);
             rel = rel.compose(&odo);
             if s.tracking {
-                let scan = super::drive::horizon_scan(&frame, focal)?;
                 // the robot's pose relative to node `i` from the scan stored
                 // there (maps built without scans keep the guess)
                 let refine = |i: usize, guess: GPose| {
@@ -416,7 +416,7 @@ pub fn run(
                 if predicted.distance(&est) > 0.3 {
                     free.clear();
                 }
-                free.add_scan(&est, &super::drive::horizon_scan(&frame, focal)?);
+                free.add_scan(&est, &scan);
             }
             tm.pose_s += t0.elapsed().as_secs_f64();
             let ev = MapEvidence {

@@ -359,24 +359,35 @@ fn corrupt_files_are_refused_with_typed_errors() {
     ));
 }
 
-/// Two distinct states: A at the origin facing 0, B one metre on; the robot
-/// then comes back to A with its pose cells 3 heading cells (30°) further round.
+/// Learns places A (state `at_distance(0)`, pose cells (30, 30, 0)), B one
+/// metre on and C one metre to the side, each a new node; returns A's state.
+fn three_places(m: &mut ExperienceMap) -> Vec<f64> {
+    let a = at_distance(0.0);
+    m.learn(&ev(a.clone(), [30.0, 30.0, 0.0]), &Pose2::default())
+        .unwrap();
+    m.learn(
+        &ev(at_distance(0.9), [40.0, 30.0, 0.0]),
+        &Pose2::new(1.0, 0.0, 0.0),
+    )
+    .unwrap();
+    m.learn(
+        &ev(at_distance(0.5), [40.0, 40.0, 0.0]),
+        &Pose2::new(0.0, 1.0, 0.0),
+    )
+    .unwrap();
+    assert_eq!(m.len(), 3);
+    a
+}
+
+/// [`three_places`], then the robot comes back to A with its pose cells 3
+/// heading cells (30°) further round.
 fn relocalise_with_heading_offset(relative_heading: bool) -> ExperienceMap {
     let cfg = ExperienceConfig {
         relative_heading,
         ..ExperienceConfig::default()
     };
     let mut m = ExperienceMap::new(cfg).unwrap();
-    let (a, b) = (at_distance(0.0), at_distance(0.9));
-    m.learn(&ev(a.clone(), [30.0, 30.0, 0.0]), &Pose2::default())
-        .unwrap();
-    m.learn(&ev(b, [40.0, 30.0, 0.0]), &Pose2::new(1.0, 0.0, 0.0))
-        .unwrap();
-    m.learn(
-        &ev(at_distance(0.5), [40.0, 40.0, 0.0]),
-        &Pose2::new(0.0, 1.0, 0.0),
-    )
-    .unwrap();
+    let a = three_places(&mut m);
     // back at A, having turned by 30° on the way
     let up = m
         .learn(
@@ -411,16 +422,7 @@ fn relocalisation_keeps_the_pose_cell_heading_offset() {
 #[test]
 fn refined_relocalisation_uses_the_supplied_offset() {
     let mut m = ExperienceMap::new(ExperienceConfig::default()).unwrap();
-    let (a, b) = (at_distance(0.0), at_distance(0.9));
-    m.learn(&ev(a.clone(), [30.0, 30.0, 0.0]), &Pose2::default())
-        .unwrap();
-    m.learn(&ev(b, [40.0, 30.0, 0.0]), &Pose2::new(1.0, 0.0, 0.0))
-        .unwrap();
-    m.learn(
-        &ev(at_distance(0.5), [40.0, 40.0, 0.0]),
-        &Pose2::new(0.0, 1.0, 0.0),
-    )
-    .unwrap();
+    let a = three_places(&mut m);
     let offset = Pose2::new(0.4, -0.1, 0.05);
     let mut asked = Vec::new();
     let motion = Pose2::new(-0.6, -0.1, 0.05);

@@ -302,10 +302,7 @@ where
         location: usize,
     ) -> Result<(crate::planning::PolicyPosterior, M::Action)> {
         let target = self.high.expected_evidence(location)?;
-        self.planner.evaluator.set_goal(&target)?;
-        let post = self.planner.plan(&self.low, belief, &self.policies)?;
-        let i = select_policy(&post.q_pi, self.planner.selection, &mut self.rng)?;
-        Ok((post, self.policies[i].first_action()))
+        self.act_for(belief, &target)
     }
 
     /// The lower level's action towards arbitrary expected evidence `target`
