@@ -387,7 +387,10 @@ where
                 None => false,
             };
             self.target = Some(target);
+            // the route starts at the mode: progress restarts with it (a
+            // progress kept from a longer route would index past this one's end)
             self.route = Some(route);
+            self.progress = 0;
             return self.act(
                 belief,
                 location,
@@ -427,7 +430,11 @@ where
             }
             _ => location,
         };
-        let replan = on_route.is_none() || self.since_plan >= self.cfg.replan_every;
+        let at_route_end = self
+            .route
+            .as_ref()
+            .is_some_and(|r| self.progress + 1 >= r.locations.len());
+        let replan = on_route.is_none() || at_route_end || self.since_plan >= self.cfg.replan_every;
         if replan {
             self.route = Some(plan_route(&self.high, anchor, goal, &self.cfg.route)?);
             self.since_plan = 0;

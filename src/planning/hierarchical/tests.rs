@@ -730,3 +730,57 @@ fn lookahead_targets_advance_along_the_route_to_the_goal() {
         .is_err()
     );
 }
+
+#[test]
+fn falling_back_from_a_short_lookahead_route_keeps_a_next_location() {
+    // Regression: the lookahead rule replaced a long route by a short one but
+    // kept the long route's progress, so the next step without a lookahead
+    // candidate indexed past the end of the short route (a panic).
+    let cfg = NavigatorConfig {
+        lookahead: 2.5,
+        ..NavigatorConfig::default()
+    };
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        Metric(corridor()),
+        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
+        arcs(6),
+        cfg,
+    )
+    .unwrap();
+    agent.set_goal(8).unwrap();
+    // poses in cells; the second leg of the corridor heads along θ-cell 9
+    let mut step = |p: [f64; 3]| {
+        let pose = PoseGaussian::new(p, [0.01; 3]).unwrap();
+        let ev = StatePose {
+            state: vec![1.0, 0.0],
+            pose: pose.mean,
+        };
+        agent
+            .step(&StatePoseBelief { state: (), pose }, &ev)
+            .unwrap()
+    };
+    // 3 m south of place 2 (nothing within the lookahead): the route 2 → 8
+    let s = step([4.0, -3.0, 0.0]);
+    assert_eq!(s.route.unwrap().locations, vec![2, 3, 4, 5, 6, 7, 8]);
+    // 3 m beside places 3 … 7 (the location filter follows the route's
+    // links): still no lookahead candidate, the progress reaches place 7
+    for p in [
+        [6.0, -3.0, 0.0],
+        [8.0, -3.0, 0.0],
+        [11.0, 2.0, 9.0],
+        [11.0, 4.0, 9.0],
+    ] {
+        step(p);
+    }
+    let s = step([11.0, 6.0, 9.0]);
+    assert_eq!((s.location, s.next), (7, Some(8)));
+    // on place 7: the lookahead rule heads for the goal, route [7, 8]
+    let s = step([8.0, 6.0, 9.0]);
+    assert_eq!(s.route.unwrap().locations, vec![7, 8]);
+    // 4 m beside place 7 (beyond the target's hold of 1.5 × the lookahead):
+    // the fallback continues on the short route
+    let s = step([12.0, 6.0, 9.0]);
+    assert_eq!(s.next, Some(8));
+    assert_eq!(*s.route.unwrap().locations.last().unwrap(), 8);
+}
