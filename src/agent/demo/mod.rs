@@ -84,14 +84,6 @@ pub struct DemoArgs {
     /// bends (ablation of the free-space waypoints, `FreeSpace`).
     #[arg(long)]
     pub no_free_space: bool,
-    /// Keep the map-frame pose by tracking alone, without the per-step scan
-    /// posterior against the map's node scans (ablation; see `scan_posterior`).
-    #[arg(long)]
-    pub no_scan_localisation: bool,
-    /// Keep heading for a target the robot makes no progress towards
-    /// (ablation of the progress monitor, `navigate::STALL_STEPS`).
-    #[arg(long)]
-    pub no_progress_monitor: bool,
 }
 
 impl Default for DemoArgs {
@@ -108,8 +100,6 @@ impl Default for DemoArgs {
             nav_map: "full".into(),
             no_tracking: false,
             no_free_space: false,
-            no_scan_localisation: false,
-            no_progress_monitor: false,
         }
     }
 }
@@ -212,8 +202,6 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         },
         tracking: !args.no_tracking,
         free_space: !args.no_free_space,
-        scan_localisation: !args.no_scan_localisation,
-        progress_monitor: !args.no_progress_monitor,
     };
     let nav_run = match args.nav_map.as_str() {
         "full" => 0,

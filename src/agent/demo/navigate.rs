@@ -7,10 +7,7 @@ use super::mapping::{MapRun, pose_cell_config};
 use crate::generative::location::{ExperienceMap, LocationModel};
 use crate::generative::neural::ssm::DeepSsm;
 use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
-use crate::generative::pose::{
-    CorrelativeConfig, LikelihoodField, Pose2 as GPose, ScanMatchConfig, Sweep, cosine_distance,
-    match_scans, scan_posterior,
-};
+use crate::generative::pose::{Pose2 as GPose, ScanMatchConfig, cosine_distance, match_scans};
 use crate::planning::Planner;
 use crate::planning::hierarchical::{
     FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
@@ -34,41 +31,6 @@ pub const REACH: f64 = 0.5;
 
 /// Lookahead (m) of the next-node rule ([`NavigatorConfig::lookahead`]).
 pub const LOOKAHEAD: f64 = 2.0;
-
-/// Window (steps) of the progress monitor.
-pub const STALL_STEPS: usize = 30;
-
-/// Least odometric displacement (m) over [`STALL_STEPS`] that counts as progress.
-pub const STALL_DISTANCE: f64 = 0.25;
-
-/// Scans in the navigator's [`Sweep`] (2 s at 200 ms: about a metre of
-/// driving or a half turn on the spot).
-pub const SWEEP_SCANS: usize = 10;
-
-/// Least mean `ln ℓ` per sweep point at the scan posterior's mode for the
-/// correction to be applied (a sweep the map explains poorly, such as one
-/// of an unmapped area, leaves the pose alone).
-pub const MIN_FIT: f64 = -2.0;
-
-/// The likelihood field of the node scans placed at their map poses
-/// (10 cm cells, σ 10 cm, floor 0.05); `None` for a map without scans.
-fn scan_field(
-    map: &ExperienceMap,
-    scans: &[crate::generative::pose::Scan],
-) -> Result<Option<LikelihoodField>> {
-    let mut points = Vec::new();
-    for (i, scan) in scans.iter().enumerate().take(map.len()) {
-        let at = map.node(i)?.map_pose;
-        for p in scan.points() {
-            let q = at.compose(&GPose::new(p[0], p[1], 0.0));
-            points.push([q.x, q.y]);
-        }
-    }
-    if points.is_empty() {
-        return Ok(None);
-    }
-    LikelihoodField::new(&points, 0.1, 0.1, 0.05, 1.0).map(Some)
-}
 
 /// Parameters of the navigation phase.
 #[derive(Debug, Clone, Copy)]
@@ -98,12 +60,6 @@ pub struct NavSettings {
     /// Hand `G_low` a waypoint on the free path to the next node
     /// ([`FreeSpace`]) where the straight line is blocked.
     pub free_space: bool,
-    /// Correct the map-frame pose each step by the scan posterior against
-    /// the map's node scans ([`scan_posterior`] on the recent [`Sweep`]).
-    pub scan_localisation: bool,
-    /// Drop a target the robot makes no odometric progress towards
-    /// ([`STALL_STEPS`], [`STALL_DISTANCE`]).
-    pub progress_monitor: bool,
 }
 
 /// One goal episode.
@@ -129,9 +85,6 @@ pub struct EpisodeResult {
     pub bumps: usize,
     /// Steps at which `G_low` was handed a free-path waypoint instead of the next node.
     pub detours: usize,
-    /// Times the progress monitor dropped the target (no odometric progress
-    /// over [`STALL_STEPS`] steps).
-    pub stalls: usize,
     /// Habitat metrics (success within 1 m on STOP, SPL, …).
     pub metrics: NavMetrics,
     /// True trajectory (m).
@@ -322,13 +275,6 @@ pub fn run(
     let scan_cfg = ScanMatchConfig::default();
     // the last ~40 scans, on a 6 × 6 m grid of 10 cm cells
     let mut free = FreeSpace::new(40 * 64, 0.1, 3.0, robot.radius + 0.05)?;
-    let scan_map = if s.scan_localisation {
-        scan_field(&map, &built.node_scans)?
-    } else {
-        None
-    };
-    let corr_cfg = CorrelativeConfig::default();
-    let mut sweep = Sweep::new(SWEEP_SCANS)?;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         // route hysteresis: nearby nodes seen from other headings otherwise
@@ -418,9 +364,6 @@ pub fn run(
         let mut backoff = 0usize;
         let mut turn_queue: Vec<[f64; 2]> = Vec::new();
         let mut detours = 0usize;
-        let mut stalls = 0usize;
-        let mut odo_path = GPose::default();
-        let mut recent: std::collections::VecDeque<GPose> = std::collections::VecDeque::new();
         free.clear();
         let mut bumps = 0usize;
         let mut trace = Vec::new();
@@ -467,35 +410,7 @@ pub fn run(
                     rel = refine(m, GPose::new(0.0, 0.0, phi));
                 }
             }
-            let mut est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
-            sweep.advance(&odo);
-            sweep.push(scan.clone());
-            // one update per full sweep, so that no scan counts twice
-            if sweep.len() == SWEEP_SCANS
-                && let Some(lf) = &scan_map
-                && let Some(post) = scan_posterior(lf, &sweep.points(), &est, &corr_cfg)?
-                && post.fit[1] > MIN_FIT
-            {
-                if std::env::var("DBG_CORR").is_ok() {
-                    let a = built.align.apply([est.x, est.y]);
-                    let b = built.align.apply([post.mean.x, post.mean.y]);
-                    let e0 = (a[0] - pose.x).hypot(a[1] - pose.y);
-                    let e1 = (b[0] - pose.x).hypot(b[1] - pose.y);
-                    eprintln!(
-                        "CORR {ep} {steps} {e0:.3} {e1:.3} {:.3} {:.3} {:.4} {:.4} {}",
-                        post.fit[0],
-                        post.fit[1],
-                        post.covariance[0][0],
-                        post.covariance[1][1],
-                        sweep.len()
-                    );
-                }
-                est = post.mean;
-                rel = est.relative_to(&agent.high().map.node(anchor)?.map_pose);
-            }
-            if sweep.len() == SWEEP_SCANS {
-                sweep.clear();
-            }
+            let est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
             if s.free_space {
                 // points seen under an estimate that has since jumped no longer line up
                 if predicted.distance(&est) > 0.3 {
@@ -638,31 +553,6 @@ pub fn run(
                     }
                 }
             }
-            // progress monitor: no odometric progress over STALL_STEPS while
-            // heading for one target means the target is not where the robot
-            // believes it can drive; the target is dropped for this episode
-            odo_path = odo_path.compose(&odo);
-            recent.push_back(odo_path);
-            if recent.len() > STALL_STEPS {
-                recent.pop_front();
-            }
-            if s.progress_monitor
-                && recent.len() == STALL_STEPS
-                && recent[0].distance(&odo_path) < STALL_DISTANCE
-                && let Some(next) = st.next
-                && next != goal_node
-            {
-                stalls += 1;
-                recent.clear();
-                let links: Vec<_> = agent.high().moves(next)?.iter().map(|m| m.to).collect();
-                let before = agent.high().blocked.len();
-                for to in links {
-                    agent.high_mut().block(next, to);
-                }
-                if plan_route(agent.high(), st.location, goal_node, &nav_cfg.route).is_err() {
-                    agent.high_mut().blocked.truncate(before);
-                }
-            }
             positions.push(pose.position());
             steps += 1;
         }
@@ -689,7 +579,6 @@ pub fn run(
             replans,
             bumps,
             detours,
-            stalls,
             metrics: nav_metrics(&log)?,
             trajectory: positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
             first_route,

@@ -14,8 +14,6 @@ fn short_args(out: &Path) -> DemoArgs {
         nav_map: "full".into(),
         no_tracking: false,
         no_free_space: false,
-        no_scan_localisation: false,
-        no_progress_monitor: false,
     }
 }
 
