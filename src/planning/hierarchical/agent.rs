@@ -430,21 +430,28 @@ where
             }
             _ => location,
         };
+        // a progress at the route's end (the goal, not reached) has no next
+        // location: re-plan from where the agent is
         let at_route_end = self
             .route
             .as_ref()
             .is_some_and(|r| self.progress + 1 >= r.locations.len());
+        let anchor = if at_route_end { location } else { anchor };
         let replan = on_route.is_none() || at_route_end || self.since_plan >= self.cfg.replan_every;
         if replan {
             self.route = Some(plan_route(&self.high, anchor, goal, &self.cfg.route)?);
             self.since_plan = 0;
             self.progress = 0;
         }
-        let route = self.route.as_ref().expect("planned above");
-        let next = *route
-            .locations
-            .get(self.progress + 1)
-            .expect("a route away from the goal has a next location");
+        let next = self
+            .route
+            .as_ref()
+            .and_then(|r| r.locations.get(self.progress + 1).copied())
+            .ok_or_else(|| {
+                Error::Numerical(format!(
+                    "route from location {anchor} to goal {goal} has no next location"
+                ))
+            })?;
         self.act(belief, location, location_prob, next, replan, reached_next)
     }
 
@@ -543,7 +550,11 @@ where
         let target = if best != goal && self.high.reached(best, evidence)? {
             plan_route(&self.high, best, goal, &self.cfg.route)?
                 .next()
-                .expect("a route away from the goal has a next location")
+                .ok_or_else(|| {
+                    Error::Numerical(format!(
+                        "route from location {best} to goal {goal} has no next location"
+                    ))
+                })?
         } else {
             best
         };
