@@ -457,3 +457,86 @@ fn refined_relocalisation_uses_the_supplied_offset() {
             .is_err()
     );
 }
+
+mod corrupted_files {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A small saved map (the square drive) as JSON text.
+    fn saved() -> &'static str {
+        static JSON: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+        JSON.get_or_init(|| drive_square(1).0.to_json().unwrap())
+    }
+
+    /// Byte offsets of the numeric literals in `json`.
+    fn numbers(json: &str) -> Vec<(usize, usize)> {
+        let b = json.as_bytes();
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < b.len() {
+            let starts = b[i] == b'-' || b[i].is_ascii_digit();
+            if starts && (i == 0 || matches!(b[i - 1], b':' | b',' | b'[')) {
+                let j = (i + 1..b.len())
+                    .find(|&j| {
+                        !(b[j].is_ascii_digit() || matches!(b[j], b'.' | b'e' | b'E' | b'-' | b'+'))
+                    })
+                    .unwrap_or(b.len());
+                out.push((i, j));
+                i = j;
+            } else {
+                i += 1;
+            }
+        }
+        out
+    }
+
+    /// Whatever loads must be usable: localising, learning, relaxing,
+    /// planning moves and saving again return values or typed errors.
+    fn exercise(map: &mut ExperienceMap) {
+        let d = map.node(0).map(|n| n.state.len()).unwrap_or(16);
+        let e = ev(vec![1.0; d], [30.0, 30.0, 0.0]);
+        if let Ok(q) = map.localise(&e) {
+            assert!(q.probs().iter().all(|p| p.is_finite()));
+        }
+        for l in 0..map.len() {
+            let _ = map.moves(l);
+            let _ = map.expected_evidence(l);
+            let _ = map.ambiguity(l);
+        }
+        let _ = map.relax(3);
+        let _ = map.learn(&e, &Pose2::new(0.5, 0.0, 0.1));
+        let _ = map.to_json();
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+
+        /// A numeric literal replaced by an extreme or wrong value is refused
+        /// with a typed error or loads into a usable map; never a panic.
+        #[test]
+        fn an_altered_number_never_panics(pick in any::<prop::sample::Index>(), v in prop::sample::select(vec![
+            "0", "-1", "-0.0", "1e308", "-1e308", "1e-320", "3", "4000", "18446744073709551615", "0.5", "2.5e9",
+        ])) {
+            let json = saved();
+            let spans = numbers(json);
+            let (a, b) = spans[pick.index(spans.len())];
+            let text = format!("{}{}{}", &json[..a], v, &json[b..]);
+            if let Ok(mut map) = ExperienceMap::from_json(&text, "mutated") {
+                exercise(&mut map);
+            }
+        }
+
+        /// Truncated or byte-flipped text is a typed error or a usable map.
+        #[test]
+        fn a_flipped_or_cut_file_never_panics(cut in any::<prop::sample::Index>(), flip in any::<prop::sample::Index>(), byte in 32u8..127) {
+            let mut bytes = saved().as_bytes().to_vec();
+            let n = bytes.len();
+            bytes[flip.index(n)] = byte;
+            bytes.truncate(cut.index(n + 1).max(n / 2));
+            let text = String::from_utf8(bytes).unwrap();
+            if let Ok(mut map) = ExperienceMap::from_json(&text, "mutated") {
+                exercise(&mut map);
+            }
+        }
+    }
+}
