@@ -413,7 +413,7 @@ fn markdown(
     let _ = writeln!(s, "## Navigation (on the `{}` map)\n", args.nav_map);
     let _ = writeln!(
         s,
-        "| goals | episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal node created within 1 m of the goal | mean steps | high-level steps | re-plans |\n|---|---|---|---|---|---|---|---|---|---|"
+        "| goals | episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal node created within 1 m of the goal | mean steps | high-level steps | re-plans | mean pose error (m) | turning steps |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for (label, image) in [("images", true), ("locations given", false)] {
         let sel: Vec<&EpisodeResult> = eps.iter().filter(|e| e.image_goal == image).collect();
@@ -422,7 +422,7 @@ fn markdown(
         }
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {}/{} | {:.0} | {:.1} | {:.1} |",
+            "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {}/{} | {:.0} | {:.1} | {:.1} | {:.2} | {:.0} % |",
             label,
             sel.len(),
             mean(sel.iter().map(|e| e.metrics.success)),
@@ -434,22 +434,30 @@ fn markdown(
             mean(sel.iter().map(|e| e.steps as f64)),
             mean(sel.iter().map(|e| e.high_level_steps as f64)),
             mean(sel.iter().map(|e| e.replans as f64)),
+            mean(sel.iter().map(|e| e.mean_pose_error())),
+            {
+                let (turns, moved) = sel
+                    .iter()
+                    .map(|e| e.turn_steps())
+                    .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+                100.0 * turns as f64 / moved.max(1) as f64
+            },
         );
     }
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (9 twist policies: straight on, or turning on the spot left/right for one step or ¼, ½, ¾ of the horizon and then straight; horizon {}; 6 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). The map-frame pose is kept on the frozen map (re-localised by the drive's rule, offsets refined by scan alignment); the next node is the one with the least G_high cost-to-go (accrued per metre) within 2 m and 3 moves, held until reached; where the free path to it bends (recent depth scans, local Dijkstra), G_low is handed the point 1 m along that path instead; a chosen turn is carried out before G_low is asked again. It stops when its location posterior puts the goal node first and its decoded pose is within one cell (0.35 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most.\n",
+        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (9 twist policies: straight on, or turning on the spot left/right for one step or ¼, ½, ¾ of the horizon and then straight; horizon {}; 6 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). The map-frame pose is kept on the frozen map (re-localised by the drive's rule, offsets refined by scan alignment); the next node is the one with the least G_high cost-to-go (accrued per metre) within 2 m and 3 moves, held until reached; where the free path to it bends (recent depth scans, local Dijkstra), G_low is handed the point 1 m along that path instead; a chosen turn is carried out before G_low is asked again. It stops when its location posterior puts the goal node first and its decoded pose is within one cell (0.35 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most. Pose error (evaluation only): the distance between the true position and the map-frame estimate mapped to the world by the map's similarity alignment, averaged over the steps (it includes the map's own distortion). Turning steps: turns on the spot among all steps that moved.\n",
         8, args.max_steps
     );
     let _ = writeln!(
         s,
-        "| # | goal | start | goal position | goal node error (m) | steps | final distance (m) | success | SPL |\n|---|---|---|---|---|---|---|---|---|"
+        "| # | goal | start | goal position | goal node error (m) | steps | final distance (m) | success | SPL | pose error (m) |\n|---|---|---|---|---|---|---|---|---|---|"
     );
     for (i, e) in eps.iter().enumerate() {
         let _ = writeln!(
             s,
-            "| {} | {} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.2} | {} | {:.2} | {} | {:.2} |",
+            "| {} | {} | ({:.1}, {:.1}) | ({:.1}, {:.1}) | {:.2} | {} | {:.2} | {} | {:.2} | {:.2} |",
             i,
             if e.image_goal { "image" } else { "location" },
             e.start[0],
@@ -460,7 +468,8 @@ fn markdown(
             e.steps,
             e.metrics.distance_to_goal,
             e.metrics.success,
-            e.metrics.spl
+            e.metrics.spl,
+            e.mean_pose_error()
         );
     }
     let _ = writeln!(s, "\n## Timings\n");

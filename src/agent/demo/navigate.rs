@@ -98,6 +98,29 @@ pub struct EpisodeResult {
     pub trace: Vec<TraceRow>,
 }
 
+impl EpisodeResult {
+    /// Mean distance (m) between the true position and the map-frame
+    /// estimate mapped to the world by the map's similarity alignment, over
+    /// the episode's steps (0 without steps): how far off the robot believed
+    /// itself, map distortion included.
+    pub fn mean_pose_error(&self) -> f64 {
+        let n = self.trace.len().max(1) as f64;
+        self.trace
+            .iter()
+            .map(|r| (r.est_world[0] - r.true_pose[0]).hypot(r.est_world[1] - r.true_pose[1]))
+            .sum::<f64>()
+            / n
+    }
+
+    /// Turns on the spot (`v = 0`, `ω ≠ 0`) and all steps that moved (the
+    /// final stop excluded).
+    pub fn turn_steps(&self) -> (usize, usize) {
+        let acting = self.trace.iter().filter(|r| r.action != [0.0, 0.0]);
+        let turns = acting.clone().filter(|r| r.action[0] == 0.0).count();
+        (turns, acting.count())
+    }
+}
+
 /// What the navigator believed and did at one step (for diagnosis and teaching).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct TraceRow {

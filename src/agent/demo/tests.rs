@@ -196,3 +196,54 @@ fn horizon_scans_of_the_warehouse_recover_a_known_offset() {
         "{checked} matched, {full} fully constrained"
     );
 }
+
+#[test]
+fn episode_pose_error_and_turn_share_come_from_the_trace() {
+    let row = |x: f64, est_x: f64, action: [f64; 2]| navigate::TraceRow {
+        step: 0,
+        true_pose: [x, 1.0, 0.0],
+        est_pose: [0.0; 3],
+        est_world: [est_x, 1.0],
+        location: 0,
+        location_prob: 1.0,
+        next: 0,
+        state_distance: 0.0,
+        action,
+        collided: false,
+    };
+    let metrics = crate::world::metrics::NavMetrics {
+        success: 0.0,
+        spl: 0.0,
+        soft_spl: 0.0,
+        distance_to_goal: 1.0,
+        dts: 0.0,
+        path_length: 0.0,
+    };
+    let mut e = EpisodeResult {
+        image_goal: true,
+        start: [0.0; 2],
+        goal: [0.0; 2],
+        goal_node: 0,
+        goal_node_error: 0.0,
+        steps: 0,
+        high_level_steps: 0,
+        replans: 0,
+        bumps: 0,
+        detours: 0,
+        metrics,
+        trajectory: Vec::new(),
+        first_route: Vec::new(),
+        trace: Vec::new(),
+    };
+    assert_eq!(e.mean_pose_error(), 0.0);
+    assert_eq!(e.turn_steps(), (0, 0));
+    e.trace = vec![
+        row(0.0, 1.0, [0.5, 0.0]),
+        row(0.0, 3.0, [0.0, 1.5]),
+        row(2.0, 2.0, [0.0, -1.5]),
+        // the final stop: counts for the pose error, not as a move
+        row(2.0, 0.0, [0.0, 0.0]),
+    ];
+    assert!((e.mean_pose_error() - (1.0 + 3.0 + 0.0 + 2.0) / 4.0).abs() < 1e-12);
+    assert_eq!(e.turn_steps(), (2, 3));
+}
