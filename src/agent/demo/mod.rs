@@ -343,6 +343,15 @@ fn mean(v: impl Iterator<Item = f64>) -> f64 {
     if n == 0 { 0.0 } else { s / n as f64 }
 }
 
+/// Turns on the spot over all moving steps of the episodes (steps-weighted).
+fn pooled_turn_share(episodes: &[&EpisodeResult]) -> f64 {
+    let (turns, moved) = episodes
+        .iter()
+        .map(|e| e.turn_steps())
+        .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    turns as f64 / moved.max(1) as f64
+}
+
 fn markdown(
     args: &DemoArgs,
     source: &ModelSource,
@@ -435,13 +444,7 @@ fn markdown(
             mean(sel.iter().map(|e| e.high_level_steps as f64)),
             mean(sel.iter().map(|e| e.replans as f64)),
             mean(sel.iter().map(|e| e.mean_pose_error())),
-            {
-                let (turns, moved) = sel
-                    .iter()
-                    .map(|e| e.turn_steps())
-                    .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-                100.0 * turns as f64 / moved.max(1) as f64
-            },
+            100.0 * pooled_turn_share(&sel),
         );
     }
     let _ = writeln!(s);

@@ -430,14 +430,7 @@ where
             }
             _ => location,
         };
-        // a progress at the route's end (the goal, not reached) has no next
-        // location: re-plan from where the agent is
-        let at_route_end = self
-            .route
-            .as_ref()
-            .is_some_and(|r| self.progress + 1 >= r.locations.len());
-        let anchor = if at_route_end { location } else { anchor };
-        let replan = on_route.is_none() || at_route_end || self.since_plan >= self.cfg.replan_every;
+        let replan = on_route.is_none() || self.since_plan >= self.cfg.replan_every;
         if replan {
             self.route = Some(plan_route(&self.high, anchor, goal, &self.cfg.route)?);
             self.since_plan = 0;
