@@ -37,7 +37,7 @@ fn main() -> actinf::Result<()> {
     }
     // the replay uses `learn` (no scan refinement): the variants without scans
     for v in [mapping::Variant::NoScan, mapping::Variant::OdometryOnly] {
-        let run = mapping::build(&rec, v, 0.2)?;
+        let run = mapping::build(&rec, v, 0.2, mapping::SHORTCUT_RADIUS)?;
         println!(
             "{:?}: nodes {} wrong {} rmse {:.2}",
             v, run.stats.nodes, run.stats.wrong_closures, run.stats.map_rmse

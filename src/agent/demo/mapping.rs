@@ -1,12 +1,14 @@
 //! Map building on a recorded drive, in three variants (full model and two
 //! ablations), with the map-quality metrics of the report.
 
-use super::drive::Recording;
+use super::drive::{Recording, robot_config};
 use crate::Result;
 use crate::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, align_similarity,
 };
-use crate::generative::pose::{PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans};
+use crate::generative::pose::{
+    Pose2, PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans,
+};
 use crate::planning::hierarchical::PathIntegrator;
 use serde::Serialize;
 use std::time::Instant;
@@ -49,6 +51,10 @@ pub struct MapStats {
     pub links: usize,
     /// Loop-closure links added.
     pub loop_closures: usize,
+    /// Shortcut links added after the drive ([`ExperienceMap::link_nearby`]).
+    pub shortcuts: usize,
+    /// Of those, how many join nodes created more than 1 m apart in truth.
+    pub wrong_shortcuts: usize,
     /// Frames re-assigned to an existing node other than the current one.
     pub relocalisations: usize,
     /// Of those, how many put the robot on a node created > 1 m from where it truly is.
@@ -82,13 +88,22 @@ pub struct MapRun {
     pub map: ExperienceMap,
     /// The path integrator in its final state (to continue navigating with).
     pub integrator: PathIntegrator,
-    /// True position (m) where each node was created.
-    pub node_truth: Vec<[f64; 2]>,
+    /// True pose `(x, y, θ)` (m, rad) where each node was created.
+    pub node_truth: Vec<[f64; 3]>,
     /// The alignment map frame → world.
     pub align: crate::generative::location::Similarity2,
     /// The range scan taken where each node was created.
     pub node_scans: Vec<Scan>,
 }
+
+/// The demo's shortcut radius (m): links join nodes less than this far apart
+/// in the relaxed map frame when a stored scan saw the path between them
+/// free; about two pose cells, within the 1 m a wrong closure is counted beyond.
+pub const SHORTCUT_RADIUS: f64 = 0.75;
+
+/// Half the camera's 90° field of view, less 5° of margin (rad): a shortcut
+/// is seen free only inside what the scan covered.
+pub const SCAN_HALF_FOV: f64 = 40.0 * std::f64::consts::PI / 180.0;
 
 /// The pose-cell configuration of the demo: the paper's 61 × 61 × 36 cube with
 /// 0.35 m cells, so the cube (21.35 m) spans the 18.2 × 13.2 m warehouse
@@ -126,8 +141,9 @@ pub fn experience_config(v: Variant) -> ExperienceConfig {
     c
 }
 
-/// Builds the map of `variant` from the recording.
-pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
+/// Builds the map of `variant` from the recording, then adds the shortcut
+/// links within `shortcut_radius` (m; 0 adds none, see [`SHORTCUT_RADIUS`]).
+pub fn build(rec: &Recording, variant: Variant, dt: f64, shortcut_radius: f64) -> Result<MapRun> {
     let views = matches!(variant, Variant::Full | Variant::NoScan).then(view_config);
     let use_scans = variant == Variant::Full;
     let scan_cfg = ScanMatchConfig::default();
@@ -165,7 +181,7 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         map_s += t0.elapsed().as_secs_f64();
         if up.created {
             node_scans.push(rec.scans[t].clone());
-            node_truth.push([truth.x, truth.y]);
+            node_truth.push([truth.x, truth.y, truth.theta]);
             wrong_node.push(false);
         } else if prev != Some(up.location) {
             reloc += 1;
@@ -177,13 +193,34 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         }
         closures += usize::from(up.loop_closure);
     }
+    // shortcut links between nearby nodes whose stored scans saw the
+    // straight path between them free (from either end)
+    let clearance = robot_config().radius + 0.05;
+    let mut shortcut_pairs = Vec::new();
+    let shortcuts = map.link_nearby(shortcut_radius, |i, j, t| {
+        let back = Pose2::default().relative_to(t);
+        let free = node_scans[i].path_seen_free([t.x, t.y], SCAN_HALF_FOV, clearance)
+            || node_scans[j].path_seen_free([back.x, back.y], SCAN_HALF_FOV, clearance);
+        if free {
+            shortcut_pairs.push((i, j));
+        }
+        free
+    })?;
+    let wrong_shortcuts = shortcut_pairs
+        .iter()
+        .filter(|(i, j)| {
+            let (a, b) = (node_truth[*i], node_truth[*j]);
+            (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0
+        })
+        .count();
     let pts: Vec<[f64; 2]> = (0..map.len())
         .map(|i| map.node(i).map(|n| [n.map_pose.x, n.map_pose.y]))
         .collect::<Result<_>>()?;
-    let align = align_similarity(&pts, &node_truth, true)?;
+    let truth_xy: Vec<[f64; 2]> = node_truth.iter().map(|t| [t[0], t[1]]).collect();
+    let align = align_similarity(&pts, &truth_xy, true)?;
     let se: f64 = pts
         .iter()
-        .zip(&node_truth)
+        .zip(&truth_xy)
         .map(|(p, q)| {
             let a = align.apply(*p);
             (a[0] - q[0]).powi(2) + (a[1] - q[1]).powi(2)
@@ -194,6 +231,8 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         nodes: map.len(),
         links: map.link_count(),
         loop_closures: closures,
+        shortcuts,
+        wrong_shortcuts,
         relocalisations: reloc,
         wrong_closures: wrong,
         wrong_nodes: wrong_node.iter().filter(|w| **w).count(),
@@ -214,4 +253,19 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64) -> Result<MapRun> {
         align,
         node_scans,
     })
+}
+
+/// The navigated map's nodes as CSV (`node,true_x,true_y,true_theta,map_x,map_y,map_theta`):
+/// where each node was created in truth beside its relaxed map pose (evaluation
+/// and teaching: which nodes a route passes through, and how far the map bent).
+pub fn nodes_csv(run: &MapRun) -> Result<String> {
+    let mut s = String::from("node,true_x,true_y,true_theta,map_x,map_y,map_theta\n");
+    for (i, t) in run.node_truth.iter().enumerate() {
+        let m = run.map.node(i)?.map_pose;
+        s.push_str(&format!(
+            "{i},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3}\n",
+            t[0], t[1], t[2], m.x, m.y, m.theta
+        ));
+    }
+    Ok(s)
 }

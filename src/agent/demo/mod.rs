@@ -76,10 +76,17 @@ pub struct DemoArgs {
     /// alignment, in mapping or in tracking).
     #[arg(long, default_value = "full")]
     pub nav_map: String,
-    /// Dead-reckon the map-frame pose while navigating instead of keeping it
-    /// on the map (the tracking ablation; see `ExperienceMap::track`).
-    #[arg(long)]
-    pub no_tracking: bool,
+    /// How the navigator knows its map-frame pose: `tracking` (re-localised
+    /// on the frozen map, `ExperienceMap::track`), `dead-reckoning` (the
+    /// ablation) or `oracle` (evaluation-only upper bound: the true pose
+    /// relative to the node created nearest it).
+    #[arg(long, default_value = "tracking")]
+    pub localisation: String,
+    /// Shortcut links after the drive join nodes closer than this (m, map
+    /// frame) whose stored scans saw the straight path free
+    /// (`ExperienceMap::link_nearby`); 0 adds none (the ablation).
+    #[arg(long, default_value_t = mapping::SHORTCUT_RADIUS)]
+    pub shortcut_radius: f64,
     /// Head for the next node in a straight line even where the free path
     /// bends (ablation of the free-space waypoints, `FreeSpace`).
     #[arg(long)]
@@ -98,7 +105,8 @@ impl Default for DemoArgs {
             max_steps: 250,
             state_weight: 0.0,
             nav_map: "full".into(),
-            no_tracking: false,
+            localisation: "tracking".into(),
+            shortcut_radius: mapping::SHORTCUT_RADIUS,
             no_free_space: false,
         }
     }
@@ -177,7 +185,7 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         Variant::NoScan,
     ]
     .iter()
-    .map(|v| mapping::build(&rec, *v, dt))
+    .map(|v| mapping::build(&rec, *v, dt, args.shortcut_radius))
     .collect::<Result<_>>()?;
     // the full map round-trips through its file format
     let map_path = args.out.join("map.json");
@@ -200,7 +208,7 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
             ModelSource::Untrained(_) => 0.0,
             ModelSource::File(_) | ModelSource::Shipped => args.state_weight,
         },
-        tracking: !args.no_tracking,
+        localisation: navigate::Localisation::parse(&args.localisation)?,
         free_space: !args.no_free_space,
     };
     let nav_run = match args.nav_map.as_str() {
@@ -316,6 +324,10 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         args.out.join("navigation_trace.csv"),
         navigate::trace_csv(&episodes).as_bytes(),
     )?;
+    crate::world::fsio::atomic_write(
+        args.out.join("map_nodes.csv"),
+        mapping::nodes_csv(&runs[nav_run])?.as_bytes(),
+    )?;
     let md = markdown(args, source, &runs, &episodes, &nav_t, &timing);
     let report_path = args.out.join("report.md");
     crate::world::fsio::atomic_write(&report_path, md.as_bytes())?;
@@ -392,18 +404,20 @@ fn markdown(
     let _ = writeln!(s, "## Maps (same drive, three models)\n");
     let _ = writeln!(
         s,
-        "| model | nodes | links | loop-closure links | relocalisations | scan-aligned | wrong closures (> 1 m) | wrongly merged nodes | map RMSE after similarity (m) | scale | map memory | per node |"
+        "| model | nodes | links | loop-closure links | shortcut links (wrong) | relocalisations | scan-aligned | wrong closures (> 1 m) | wrongly merged nodes | map RMSE after similarity (m) | scale | map memory | per node |"
     );
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in runs {
         let m = &r.stats;
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} KiB | {:.0} B |",
+            "| {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} | {:.2} | {:.2} | {:.1} KiB | {:.0} B |",
             m.variant.label(),
             m.nodes,
             m.links,
             m.loop_closures,
+            m.shortcuts,
+            m.wrong_shortcuts,
             m.relocalisations,
             m.scan_offsets,
             m.wrong_closures,
@@ -416,7 +430,7 @@ fn markdown(
     }
     let _ = writeln!(
         s,
-        "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Scan-aligned: relocalisations whose offset from the node came from an accepted scan alignment (the others keep the pose-cell heading offset and stand on the node). Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
+        "\nA relocalisation is a frame the map assigns to an existing node other than the current one (loop closures included); it is wrong when the node was created more than 1 m from where the robot truly is. Shortcut links: added after the drive between nodes less than 0.75 m apart in the map frame whose stored scans saw the straight path between them free (a place passed at two headings is otherwise two unlinked nodes); wrong: the nodes were created more than 1 m apart. Scan-aligned: relocalisations whose offset from the node came from an accepted scan alignment (the others keep the pose-cell heading offset and stand on the node). Map RMSE: node positions (relaxed map frame) against the true positions where the nodes were created, after the least-squares similarity transform. The view memory of the full model holds {:.1} KiB more.\n",
         runs[0].stats.view_bytes as f64 / 1024.0
     );
     let _ = writeln!(s, "## Navigation (on the `{}` map)\n", args.nav_map);

@@ -52,14 +52,44 @@ pub struct NavSettings {
     pub seed: u64,
     /// Weight of the state (latent) term of `G_low`; 0 plans on the pose term alone.
     pub state_weight: f64,
-    /// Keep the map-frame pose on the map as the mapping drive did
-    /// ([`ExperienceMap::track`]: re-localised to the node the pose cells and
-    /// the view match, with the heading offset); `false` dead-reckons from
-    /// where the drive ended (the ablation).
-    pub tracking: bool,
+    /// How the map-frame pose is kept.
+    pub localisation: Localisation,
     /// Hand `G_low` a waypoint on the free path to the next node
     /// ([`FreeSpace`]) where the straight line is blocked.
     pub free_space: bool,
+}
+
+/// How the navigator knows its pose in the map frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Localisation {
+    /// As the mapping drive did ([`ExperienceMap::track`]): re-localised to
+    /// the node the pose cells and the view match, with the heading offset,
+    /// refined by aligning the scan with the node's.
+    Tracking,
+    /// Dead-reckoned from where the drive ended (the ablation).
+    DeadReckoning,
+    /// Evaluation only, an upper bound: each step the pose is the true pose
+    /// relative to where the node created nearest it was created, composed
+    /// onto that node's map pose — perfect localisation on the map as built,
+    /// so what still fails is the map or the planner, not the pose estimate.
+    Oracle,
+}
+
+impl Localisation {
+    /// Parses `tracking`, `dead-reckoning` or `oracle`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "tracking" => Ok(Self::Tracking),
+            "dead-reckoning" => Ok(Self::DeadReckoning),
+            "oracle" => Ok(Self::Oracle),
+            other => Err(Error::InvalidValue {
+                what: "--localisation".into(),
+                index: String::new(),
+                value: other.into(),
+                reason: "must be tracking, dead-reckoning or oracle".into(),
+            }),
+        }
+    }
 }
 
 /// One goal episode.
@@ -147,10 +177,10 @@ pub struct TraceRow {
     pub collided: bool,
 }
 
-/// The trace rows of all episodes as CSV (`episode,step,x,y,θ,est_x,…`).
+/// The trace rows of all episodes as CSV (`episode,goal_node,step,x,y,θ,est_x,…`).
 pub fn trace_csv(episodes: &[EpisodeResult]) -> String {
     let mut s = String::from(
-        "episode,step,x,y,theta,est_x,est_y,est_theta,est_world_x,est_world_y,location,location_prob,next,state_distance,v,omega,collided\n",
+        "episode,goal_node,step,x,y,theta,est_x,est_y,est_theta,est_world_x,est_world_y,location,location_prob,next,state_distance,v,omega,collided\n",
     );
     for (k, e) in episodes.iter().enumerate() {
         for r in &e.trace {
@@ -160,7 +190,8 @@ pub fn trace_csv(episodes: &[EpisodeResult]) -> String {
                 r.next as i64
             };
             s.push_str(&format!(
-                "{k},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.4},{next},{:.4},{:.3},{:.3},{}\n",
+                "{k},{},{},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{:.3},{},{:.4},{next},{:.4},{:.3},{:.3},{}\n",
+                e.goal_node,
                 r.step,
                 r.true_pose[0],
                 r.true_pose[1],
@@ -417,7 +448,18 @@ pub fn run(
                 .compose(&rel)
                 .compose(&odo);
             rel = rel.compose(&odo);
-            if s.tracking {
+            if s.localisation == Localisation::Oracle {
+                let (i, t) = (0..built.node_truth.len())
+                    .map(|i| (i, built.node_truth[i]))
+                    .min_by(|a, b| {
+                        let d = |t: [f64; 3]| (t[0] - pose.x).hypot(t[1] - pose.y);
+                        d(a.1).total_cmp(&d(b.1))
+                    })
+                    .ok_or_else(|| Error::Config("no node truth for the oracle".into()))?;
+                anchor = i;
+                rel = GPose::new(pose.x, pose.y, pose.theta)
+                    .relative_to(&GPose::new(t[0], t[1], t[2]));
+            } else if s.localisation == Localisation::Tracking {
                 // the robot's pose relative to node `i` from the scan stored
                 // there (maps built without scans keep the guess)
                 let refine = |i: usize, guess: GPose| {

@@ -12,7 +12,8 @@ fn short_args(out: &Path) -> DemoArgs {
         max_steps: 15,
         state_weight: 1.0,
         nav_map: "full".into(),
-        no_tracking: false,
+        localisation: "tracking".into(),
+        shortcut_radius: mapping::SHORTCUT_RADIUS,
         no_free_space: false,
     }
 }

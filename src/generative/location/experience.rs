@@ -462,6 +462,55 @@ impl ExperienceMap {
         Ok(update)
     }
 
+    /// Shortcut links: joins every two nodes whose relaxed map positions are
+    /// less than `radius` (m) apart, that are not linked yet and that
+    /// `verify(from, to, transform)` accepts, by a link carrying the present
+    /// relaxed transform `map_pose(to) ⊖ map_pose(from)`; returns how many
+    /// were added. RatSLAM links only what was driven in sequence or closed
+    /// by a view match, so one place passed at two headings (a corner taken
+    /// once westward and once southward) stays two disconnected nodes and
+    /// `G_high` routes round the building between them. The proximity factor
+    /// alone would link through racks, hence the second factor (paper 000's
+    /// two-factor edge verification: proximity plus a geometric check, e.g.
+    /// [`Scan::path_seen_free`](crate::generative::pose::Scan::path_seen_free)
+    /// on the scans stored at the nodes). The links agree with the relaxed
+    /// poses, so relaxation leaves the map where it is. `O(n²)` pairs.
+    pub fn link_nearby(
+        &mut self,
+        radius: f64,
+        mut verify: impl FnMut(usize, usize, &Pose2) -> bool,
+    ) -> Result<usize> {
+        if !(radius.is_finite() && radius >= 0.0) {
+            return Err(Error::Config(format!(
+                "shortcut radius {radius} must be finite and ≥ 0"
+            )));
+        }
+        let n = self.graph.node_count();
+        let mut added = 0;
+        for i in 0..n {
+            for j in i + 1..n {
+                let (a, b) = (NodeIndex::new(i), NodeIndex::new(j));
+                let (pa, pb) = (self.graph[a].map_pose, self.graph[b].map_pose);
+                if pa.distance(&pb) >= radius || self.linked(a, b) {
+                    continue;
+                }
+                let t = pb.relative_to(&pa);
+                if verify(i, j, &t) {
+                    self.graph.add_edge(
+                        a,
+                        b,
+                        Link {
+                            transform: t,
+                            length: t.norm(),
+                        },
+                    );
+                    added += 1;
+                }
+            }
+        }
+        Ok(added)
+    }
+
     /// Tracking on a frozen map: the node the robot would be re-localised to
     /// by [`learn`](LocationModel::learn) with `anchor` as the current node,
     /// and the robot's heading relative to it (radians, see

@@ -540,3 +540,61 @@ mod corrupted_files {
         }
     }
 }
+
+#[test]
+fn shortcut_links_join_near_unlinked_nodes_the_check_accepts() {
+    // a square driven once: 0 (0, 0) → 1 (2, 0) → 2 (2, 2) → 3 (0.3, 0.2),
+    // every state different, so 3 is a new node linked only to 2
+    let cfg = ExperienceConfig {
+        pose_periods: [None, None, None],
+        ..ExperienceConfig::default()
+    };
+    let mut map = ExperienceMap::new(cfg).unwrap();
+    let one_hot = |i: usize| {
+        let mut s = vec![0.0; 4];
+        s[i] = 1.0;
+        s
+    };
+    let path = [[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.3, 0.2]];
+    let mut prev = Pose2::default();
+    for (i, p) in path.iter().enumerate() {
+        let here = Pose2::new(p[0], p[1], 0.0);
+        // pose-cell poses 10 apart: nothing matches on the pose either
+        map.learn(
+            &ev(one_hot(i), [10.0 * i as f64, 0.0, 0.0]),
+            &here.relative_to(&prev),
+        )
+        .unwrap();
+        prev = here;
+    }
+    assert_eq!((map.len(), map.link_count()), (4, 3));
+    let poses: Vec<Pose2> = (0..4).map(|i| map.node(i).unwrap().map_pose).collect();
+    // a check that refuses everything adds nothing
+    assert_eq!(map.link_nearby(0.5, |_, _, _| false).unwrap(), 0);
+    // within 0.5 m only 0 and 3 (0.36 m apart); the check sees their transform
+    let mut seen = Vec::new();
+    let added = map
+        .link_nearby(0.5, |i, j, t| {
+            seen.push((i, j, *t));
+            true
+        })
+        .unwrap();
+    assert_eq!(added, 1);
+    assert_eq!(seen.len(), 1);
+    let (i, j, t) = seen[0];
+    assert_eq!((i, j), (0, 3));
+    assert!(
+        (t.x - 0.3).abs() < 1e-12 && (t.y - 0.2).abs() < 1e-12,
+        "{t:?}"
+    );
+    assert!(map.moves(0).unwrap().iter().any(|m| m.to == 3));
+    // already linked: not offered again
+    assert_eq!(map.link_nearby(0.5, |_, _, _| true).unwrap(), 0);
+    // the link agrees with the relaxed poses: relaxing moves nothing
+    map.relax(20);
+    for (k, p) in poses.iter().enumerate() {
+        assert!(map.node(k).unwrap().map_pose.distance(p) < 1e-12);
+    }
+    assert!(map.link_nearby(f64::NAN, |_, _, _| true).is_err());
+    assert!(map.link_nearby(-1.0, |_, _, _| true).is_err());
+}

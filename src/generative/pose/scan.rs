@@ -73,6 +73,37 @@ impl Scan {
     pub fn is_empty(&self) -> bool {
         self.points.is_empty()
     }
+
+    /// True when the straight path from the scan's origin to `target` (body
+    /// frame, metres) lies in space this scan saw free: `target` within
+    /// `half_fov` (rad) of the body x axis, so the path runs inside the field
+    /// of view, and no return within `clearance` of the segment (a body of
+    /// that radius could drive it). Returns beyond the scan's range were
+    /// dropped, so an open direction has no points and counts as free out to
+    /// that range. `O(points)`.
+    pub fn path_seen_free(&self, target: [f64; 2], half_fov: f64, clearance: f64) -> bool {
+        let len = target[0].hypot(target[1]);
+        if !(len.is_finite() && half_fov.is_finite() && clearance.is_finite()) {
+            return false;
+        }
+        if len > 0.0 && target[1].atan2(target[0]).abs() > half_fov {
+            return false;
+        }
+        self.points
+            .iter()
+            .all(|p| segment_distance(*p, target) > clearance)
+    }
+}
+
+/// Distance from `p` to the segment from the origin to `b`.
+fn segment_distance(p: [f64; 2], b: [f64; 2]) -> f64 {
+    let bb = b[0] * b[0] + b[1] * b[1];
+    let t = if bb > 0.0 {
+        ((p[0] * b[0] + p[1] * b[1]) / bb).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p[0] - t * b[0]).hypot(p[1] - t * b[1])
 }
 
 /// Parameters of [`match_scans`].
@@ -322,6 +353,33 @@ mod tests {
         let mut p: Vec<[f64; 2]> = (0..31).map(|i| [3.0, -1.5 + 0.1 * i as f64]).collect();
         p.extend((0..25).map(|i| [0.5 + 0.1 * i as f64, 1.5]));
         p
+    }
+
+    #[test]
+    fn a_path_is_seen_free_only_inside_the_view_and_clear_of_returns() {
+        let scan = Scan::from_points(corner_scan()).unwrap();
+        let (fov, r) = (40f64.to_radians(), 0.2);
+        // 2 m straight ahead: the wall at x = 3 is 1 m beyond the end
+        assert!(scan.path_seen_free([2.0, 0.0], fov, r));
+        // up to the wall: its returns lie within the clearance of the end
+        assert!(!scan.path_seen_free([2.9, 0.0], fov, r));
+        // towards the wall y = 1.5 at 35°: the segment ends 0.1 m short of it
+        let (c, s) = (35f64.to_radians().cos(), 35f64.to_radians().sin());
+        let t = [1.4 / s * c, 1.4];
+        assert!(!scan.path_seen_free(t, fov, r));
+        assert!(scan.path_seen_free([t[0] * 0.5, t[1] * 0.5], fov, r));
+        // outside the field of view or behind: not seen, whatever is there
+        assert!(!scan.path_seen_free([0.3, -0.5], fov, r));
+        assert!(!scan.path_seen_free([-1.0, 0.0], fov, r));
+        // the origin itself needs only clearance
+        assert!(scan.path_seen_free([0.0, 0.0], fov, r));
+        assert!(!scan.path_seen_free([1.0, f64::NAN], fov, r));
+        // nothing returned (an open direction beyond the range): free
+        assert!(
+            Scan::from_points(vec![])
+                .unwrap()
+                .path_seen_free([1.0, 0.2], fov, r)
+        );
     }
 
     #[test]

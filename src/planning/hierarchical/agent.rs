@@ -540,14 +540,22 @@ where
         let Some((best, ..)) = best else {
             return Ok(None);
         };
+        // skip what is already reached: the first location on best's route
+        // the agent has not arrived at (a reached target is a goal inside
+        // the lower level's stride, which no policy can approach)
         let target = if best != goal && self.high.reached(best, evidence)? {
-            plan_route(&self.high, best, goal, &self.cfg.route)?
-                .next()
-                .ok_or_else(|| {
-                    Error::Numerical(format!(
+            let route = plan_route(&self.high, best, goal, &self.cfg.route)?;
+            let mut ahead = route.locations.iter().skip(1);
+            loop {
+                let Some(&l) = ahead.next() else {
+                    return Err(Error::Numerical(format!(
                         "route from location {best} to goal {goal} has no next location"
-                    ))
-                })?
+                    )));
+                };
+                if l == goal || !self.high.reached(l, evidence)? {
+                    break l;
+                }
+            }
         } else {
             best
         };

@@ -627,8 +627,8 @@ fn injection_radius_drops_view_injections_far_from_the_packet() {
 }
 
 /// The corridor map with a metric evidence distance (its pose cells are
-/// unwrapped on x, y), so the lookahead rule applies.
-struct Metric(ExperienceMap);
+/// unwrapped on x, y), so the lookahead rule applies, and an arrival radius.
+struct Metric(ExperienceMap, f64);
 
 impl LocationModel for Metric {
     type Evidence = StatePose;
@@ -666,7 +666,7 @@ impl LocationModel for Metric {
         Ok(Some((p[0] - e.pose[0]).hypot(p[1] - e.pose[1])))
     }
     fn reached(&self, l: usize, e: &StatePose) -> crate::Result<bool> {
-        Ok(self.evidence_distance(l, e)?.is_some_and(|d| d < 0.5))
+        Ok(self.evidence_distance(l, e)?.is_some_and(|d| d < self.1))
     }
 }
 
@@ -679,7 +679,7 @@ fn lookahead_targets_advance_along_the_route_to_the_goal() {
     let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
     let mut agent = HierarchicalAgent::new(
         pose_low(),
-        Metric(corridor()),
+        Metric(corridor(), 0.5),
         Planner::new(eval),
         arcs(6),
         cfg,
@@ -722,7 +722,7 @@ fn lookahead_targets_advance_along_the_route_to_the_goal() {
     assert!(
         HierarchicalAgent::new(
             pose_low(),
-            Metric(corridor()),
+            Metric(corridor(), 0.5),
             Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
             arcs(6),
             bad
@@ -742,7 +742,7 @@ fn falling_back_from_a_short_lookahead_route_keeps_a_next_location() {
     };
     let mut agent = HierarchicalAgent::new(
         pose_low(),
-        Metric(corridor()),
+        Metric(corridor(), 0.5),
         Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
         arcs(6),
         cfg,
@@ -783,4 +783,38 @@ fn falling_back_from_a_short_lookahead_route_keeps_a_next_location() {
     let s = step([12.0, 6.0, 9.0]);
     assert_eq!(s.next, Some(8));
     assert_eq!(*s.route.unwrap().locations.last().unwrap(), 8);
+}
+
+#[test]
+fn the_lookahead_target_skips_every_location_already_reached() {
+    // Regression: when the best candidate was reached, the target was the
+    // next location on its route even when that one was reached too — a goal
+    // inside the lower level's stride. In the demo, with the true pose given,
+    // the robot turned left and right 0.38 m from such a target for nine
+    // whole episodes. An arrival radius (3.5) beyond the lookahead (2.5)
+    // reproduces it on the corridor: at x = 5, places 2 and 3 are candidates,
+    // 3 is best and reached, and so is 4 (3 away); 5 (3.6 away) is not.
+    let cfg = NavigatorConfig {
+        lookahead: 2.5,
+        ..NavigatorConfig::default()
+    };
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        Metric(corridor(), 3.5),
+        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
+        arcs(6),
+        cfg,
+    )
+    .unwrap();
+    agent.set_goal(8).unwrap();
+    let pose = PoseGaussian::new([5.0, 0.0, 0.0], [0.01; 3]).unwrap();
+    let ev = StatePose {
+        state: vec![1.0, 0.0],
+        pose: pose.mean,
+    };
+    let s = agent
+        .step(&StatePoseBelief { state: (), pose }, &ev)
+        .unwrap();
+    assert_eq!(s.next, Some(5));
+    assert_eq!(s.route.unwrap().locations[1..], [5, 6, 7, 8]);
 }
