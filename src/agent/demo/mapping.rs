@@ -106,35 +106,51 @@ pub const SHORTCUT_RADIUS: f64 = 0.75;
 pub const SCAN_HALF_FOV: f64 = 40.0 * std::f64::consts::PI / 180.0;
 
 /// The pose-cell configuration of the demo: the paper's 61 × 61 × 36 cube with
-/// 0.35 m cells, so the cube (21.35 m) spans the 18.2 × 13.2 m warehouse
-/// without the wrap-around aliasing two places.
+/// 0.30 m cells, so the cube (18.3 m) just spans the 18.2 × 13.2 m warehouse
+/// without the wrap-around aliasing two places. Finer than the 0.35 m used
+/// before (session 6): with δ_p = 4 cells the 9000-frame drives of seeds 1–3
+/// make 24 / 23 / 16 wrong closures instead of 57 / 115 / 46, and navigation
+/// given the true pose on the map reaches 0.43 / 0.58 / 0.25 of its image
+/// goals instead of 0.27 / 0.07 / 0.17 (60 episodes each).
 pub fn pose_cell_config() -> PoseCellConfig {
     PoseCellConfig {
-        cell_size: 0.35,
+        cell_size: 0.30,
         ..PoseCellConfig::default()
     }
 }
 
+/// The demo's pose threshold δ_p (pose cells, 1.2 m): tighter than paper 003
+/// §5.2's 6 cells, which on the repeated rack aisles merged places up to
+/// 2.5 m apart along an aisle (see [`pose_cell_config`]).
+pub const POSE_THRESHOLD: f64 = 4.0;
+
+/// The radius (pose cells, 1.8 m) within which a view match may inject
+/// energy into the pose cells.
+pub const INJECTION_RADIUS: f64 = 6.0;
+
 /// The view memory of the demo: OpenRatSLAM's constants with a stricter
 /// match threshold (cosine 0.015 instead of 0.04) — the racks alias, and a
 /// loose view match injects energy at the wrong place — and injections gated
-/// to the experience map's pose radius δ_p (6 cells, 2.1 m): a view corrects
-/// drift within the radius where the map would merge the places anyway, but
-/// cannot teleport the packet to an aliased aisle. Without the gate the
-/// 9000-frame drive's map collapses (278 wrong closures, RMSE 5.2 m after
-/// alignment, vs 57 and 1.5 m with it).
+/// to [`INJECTION_RADIUS`] (paper 003's δ_p of 6 cells): a view corrects
+/// drift within that radius, but cannot teleport the packet to an aliased
+/// aisle. Without the gate the 9000-frame drive's map collapsed (0.35 m
+/// cells: 278 wrong closures, RMSE 5.2 m after alignment, vs 57 and 1.5 m
+/// with it).
 pub fn view_config() -> ViewConfig {
     ViewConfig {
         match_threshold: 0.015,
-        injection_radius: ExperienceConfig::default().pose_threshold,
+        injection_radius: INJECTION_RADIUS,
         ..ViewConfig::default()
     }
 }
 
-/// The experience-map configuration of a variant: paper 003 §5.2 thresholds
-/// (δ_s = 0.04, δ_p = 6 cells); the latent-only ablation ignores the pose.
+/// The experience-map configuration of a variant: δ_s = 0.04 (paper 003
+/// §5.2) and δ_p = [`POSE_THRESHOLD`]; the latent-only ablation ignores the pose.
 pub fn experience_config(v: Variant) -> ExperienceConfig {
-    let mut c = ExperienceConfig::default();
+    let mut c = ExperienceConfig {
+        pose_threshold: POSE_THRESHOLD,
+        ..ExperienceConfig::default()
+    };
     if v == Variant::LatentOnly {
         c.pose_threshold = 1e9;
     }

@@ -131,6 +131,10 @@ pub struct DemoOutcome {
     pub maps: Vec<MapStats>,
     /// Goal episodes.
     pub episodes: Vec<EpisodeResult>,
+    /// The same navigation given the true pose on the map
+    /// ([`Localisation::Oracle`](navigate::Localisation::Oracle); empty when
+    /// that was the main run's localisation).
+    pub oracle_episodes: Vec<EpisodeResult>,
     /// Navigation timings.
     pub nav_timings: NavTimings,
     /// The report file.
@@ -224,8 +228,29 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
             });
         }
     };
-    let (episodes, nav_t) =
+    let (episodes, nav_t, model) =
         navigate::run(&scene, &renderer, &grid, model, &rec, &runs[nav_run], &nav)?;
+    // the same navigation given the true pose on the map: the upper bound
+    // that separates localisation failures from the map's and the planner's
+    let oracle = match nav.localisation {
+        navigate::Localisation::Oracle => Vec::new(),
+        _ => {
+            let on_truth = NavSettings {
+                localisation: navigate::Localisation::Oracle,
+                ..nav
+            };
+            navigate::run(
+                &scene,
+                &renderer,
+                &grid,
+                model,
+                &rec,
+                &runs[nav_run],
+                &on_truth,
+            )?
+            .0
+        }
+    };
     let total_s = t_all.elapsed().as_secs_f64();
     // figures
     let t0 = Instant::now();
@@ -328,12 +353,13 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         args.out.join("map_nodes.csv"),
         mapping::nodes_csv(&runs[nav_run])?.as_bytes(),
     )?;
-    let md = markdown(args, source, &runs, &episodes, &nav_t, &timing);
+    let md = markdown(args, source, &runs, &episodes, &oracle, &nav_t, &timing);
     let report_path = args.out.join("report.md");
     crate::world::fsio::atomic_write(&report_path, md.as_bytes())?;
     Ok(DemoOutcome {
         maps: runs.into_iter().map(|r| r.stats).collect(),
         episodes,
+        oracle_episodes: oracle,
         nav_timings: nav_t,
         report: report_path,
         markdown: md,
@@ -369,6 +395,7 @@ fn markdown(
     source: &ModelSource,
     runs: &[MapRun],
     eps: &[EpisodeResult],
+    oracle: &[EpisodeResult],
     nav: &NavTimings,
     t: &Timing,
 ) -> String {
@@ -438,8 +465,13 @@ fn markdown(
         s,
         "| goals | episodes | SR | SPL | Soft-SPL | mean final distance (m) | goal node created within 1 m of the goal | mean steps | high-level steps | re-plans | mean pose error (m) | turning steps |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
-    for (label, image) in [("images", true), ("locations given", false)] {
-        let sel: Vec<&EpisodeResult> = eps.iter().filter(|e| e.image_goal == image).collect();
+    for (label, image, set) in [
+        ("images", true, eps),
+        ("locations given", false, eps),
+        ("images, true pose on the map", true, oracle),
+        ("locations given, true pose on the map", false, oracle),
+    ] {
+        let sel: Vec<&EpisodeResult> = set.iter().filter(|e| e.image_goal == image).collect();
         if sel.is_empty() {
             continue;
         }
@@ -464,7 +496,7 @@ fn markdown(
     let _ = writeln!(s);
     let _ = writeln!(
         s,
-        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (9 twist policies: straight on, or turning on the spot left/right for one step or ¼, ½, ¾ of the horizon and then straight; horizon {}; 6 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). The map-frame pose is kept on the frozen map (re-localised by the drive's rule, offsets refined by scan alignment); the next node is the one with the least G_high cost-to-go (accrued per metre) within 2 m and 3 moves, held until reached; where the free path to it bends (recent depth scans, local Dijkstra), G_low is handed the point 1 m along that path instead; a chosen turn is carried out before G_low is asked again. It stops when its location posterior puts the goal node first and its decoded pose is within one cell (0.35 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most. Pose error (evaluation only): the distance between the true position and the map-frame estimate mapped to the world by the map's similarity alignment, averaged over the steps (it includes the map's own distortion). Turning steps: turns on the spot among all steps that moved.\n",
+        "Episodes are chained: each starts where the previous one ended (the first where the drive ended). A goal is a pose the drive passed through, 3–14 m away (geodesic); the agent gets only its image, recognises it as the node with the closest latent (cosine), plans the route with G_high and follows it with G_low (9 twist policies: straight on, or turning on the spot left/right for one step or ¼, ½, ¾ of the horizon and then straight; horizon {}; 6 Monte-Carlo trajectories for the latent term, plus the closed-form pose term of eq. 12). The map-frame pose is kept on the frozen map (re-localised by the drive's rule, offsets refined by scan alignment); the next node is the one with the least G_high cost-to-go (accrued per metre) within 2 m and 3 moves, held until reached; where the free path to it bends (recent depth scans, local Dijkstra), G_low is handed the point 1 m along that path instead; a chosen turn is carried out before G_low is asked again. It stops when its location posterior puts the goal node first and its map-frame pose is within one pose cell (0.30 m) of the node's (at most 40 steps of final approach). With the goal location given, the goal node is the one created nearest the goal pose (an evaluation-side choice standing in for paper 003's \"equip the robot with a goal location\"). Success: stopped within 1 m (geodesic) of the goal; {} steps at most. Pose error (evaluation only): the distance between the true position and the map-frame estimate mapped to the world by the map's similarity alignment, averaged over the steps (it includes the map's own distortion). Turning steps: turns on the spot among all steps that moved. True pose on the map (evaluation only, an upper bound): the same navigation run again, its own chained episodes from the drive's end, with the map-frame pose each step the true pose relative to the node created nearest it, composed onto that node's map pose (`--localisation oracle`); what still fails there is the map or the planner, not the pose estimate.\n",
         8, args.max_steps
     );
     let _ = writeln!(
@@ -533,7 +565,7 @@ fn markdown(
     let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
     let _ = writeln!(
         s,
-        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`, `map_no_scan.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: three goal episodes (given locations first): planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run)."
+        "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`, `map_no_scan.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: three goal episodes (given locations first): planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run).\n* `map_nodes.csv`: the navigated map's nodes, true pose where each was created beside its relaxed map pose.\n* `navigation_trace.csv`: one row per navigation step (goal node, true and estimated pose, location, next node, action, collision)."
     );
     s
 }
@@ -545,8 +577,20 @@ pub fn run(args: &DemoArgs) -> Result<String> {
     let m = &out.maps[0];
     let img: Vec<&EpisodeResult> = out.episodes.iter().filter(|e| e.image_goal).collect();
     let loc: Vec<&EpisodeResult> = out.episodes.iter().filter(|e| !e.image_goal).collect();
+    let oracle = match out.oracle_episodes.iter().filter(|e| e.image_goal).count() {
+        0 => String::new(),
+        n => format!(
+            "; image goals with the true pose on the map SR {:.2} ({n})",
+            mean(
+                out.oracle_episodes
+                    .iter()
+                    .filter(|e| e.image_goal)
+                    .map(|e| e.metrics.success)
+            )
+        ),
+    };
     Ok(format!(
-        "hierarchical active inference demo: {} nodes, {} wrong closures, map RMSE {:.2} m; image goals SR {:.2} SPL {:.2} ({} episodes); given locations SR {:.2} SPL {:.2} ({})\nreport: {}",
+        "hierarchical active inference demo: {} nodes, {} wrong closures, map RMSE {:.2} m; image goals SR {:.2} SPL {:.2} ({} episodes); given locations SR {:.2} SPL {:.2} ({}){oracle}\nreport: {}",
         m.nodes,
         m.wrong_closures,
         m.map_rmse,

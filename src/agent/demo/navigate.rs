@@ -277,7 +277,8 @@ fn recognise(map: &ExperienceMap, goal: &[f64]) -> Result<usize> {
     Ok(best.0)
 }
 
-/// Runs chained goal episodes from where the mapping drive ended.
+/// Runs chained goal episodes from where the mapping drive ended; hands the
+/// state-space model back with the episodes and timings.
 #[allow(clippy::too_many_arguments)]
 pub fn run(
     scene: &Scene,
@@ -287,7 +288,7 @@ pub fn run(
     rec: &Recording,
     built: &MapRun,
     s: &NavSettings,
-) -> Result<(Vec<EpisodeResult>, NavTimings)> {
+) -> Result<(Vec<EpisodeResult>, NavTimings, DeepSsm)> {
     let map = built.map.clone();
     if map.is_empty() {
         return Err(Error::Config("cannot navigate on an empty map".into()));
@@ -499,10 +500,10 @@ pub fn run(
                 cosine_distance(&ev.state, &agent.high().map.node(st.location)?.state)?;
             if st.at_goal {
                 // final approach: towards the goal node's own pose until the
-                // decoded pose is within one cell of it (or 40 steps)
+                // map-frame pose is within one pose cell of it (or 40 steps)
                 let near = PoseGaussian::new(goal_cell, [1.0; 3])?;
                 let gap = (est.x - near.mean[0]).hypot(est.y - near.mean[1]);
-                if gap > 0.35 && approach < 40 {
+                if gap > pc.cell_size && approach < 40 {
                     approach += 1;
                     let (_, a) = agent.act_towards(&sb, goal_node)?;
                     st.at_goal = false;
@@ -650,7 +651,7 @@ pub fn run(
             trace,
         });
     }
-    Ok((out, tm))
+    Ok((out, tm, agent.into_low().inner))
 }
 
 /// The route node before `next` (the start of the link being followed).

@@ -38,6 +38,10 @@ fn same_seed_same_map_and_a_complete_report() {
     // memory is the map's: bytes per node times nodes (plus a constant)
     assert!(full.memory_bytes as f64 >= full.bytes_per_node * full.nodes as f64 - 1.0);
     assert_eq!(ra.episodes.len(), 2);
+    // the upper-bound run with the true pose, as many episodes
+    assert_eq!(ra.oracle_episodes.len(), 2);
+    assert!(ra.markdown.contains("| images, true pose on the map | 1 |"));
+    assert!(navigate::Localisation::parse("gps").is_err());
     assert_eq!(
         ra.episodes.iter().map(|e| e.steps).collect::<Vec<_>>(),
         rb.episodes.iter().map(|e| e.steps).collect::<Vec<_>>()
@@ -51,6 +55,8 @@ fn same_seed_same_map_and_a_complete_report() {
         "map_no_scan.png",
         "navigation.svg",
         "navigation.png",
+        "navigation_trace.csv",
+        "map_nodes.csv",
     ] {
         assert!(a.join(f).metadata().unwrap().len() > 100, "{f}");
     }

@@ -210,6 +210,12 @@ where
         &self.low
     }
 
+    /// Takes the agent apart, returning its lower-level model (e.g. to run
+    /// another navigator on the same model).
+    pub fn into_low(self) -> M {
+        self.low
+    }
+
     /// The location model.
     pub fn high(&self) -> &L {
         &self.high
