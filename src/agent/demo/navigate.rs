@@ -29,6 +29,10 @@ use std::time::Instant;
 /// ends when the map-frame pose estimate comes this close to the next node.
 pub const REACH: f64 = 0.5;
 
+/// Final approach (m): at the goal location, the robot keeps heading for the
+/// goal node's map pose until it is this close (at most 40 steps).
+pub const APPROACH: f64 = 0.35;
+
 /// Lookahead (m) of the next-node rule ([`NavigatorConfig::lookahead`]).
 pub const LOOKAHEAD: f64 = 2.0;
 
@@ -500,10 +504,10 @@ pub fn run(
                 cosine_distance(&ev.state, &agent.high().map.node(st.location)?.state)?;
             if st.at_goal {
                 // final approach: towards the goal node's own pose until the
-                // map-frame pose is within one pose cell of it (or 40 steps)
+                // map-frame pose is within APPROACH of it (or 40 steps)
                 let near = PoseGaussian::new(goal_cell, [1.0; 3])?;
                 let gap = (est.x - near.mean[0]).hypot(est.y - near.mean[1]);
-                if gap > pc.cell_size && approach < 40 {
+                if gap > APPROACH && approach < 40 {
                     approach += 1;
                     let (_, a) = agent.act_towards(&sb, goal_node)?;
                     st.at_goal = false;

@@ -45,9 +45,13 @@ pub struct NavigatorConfig {
     #[serde(default)]
     pub lookahead: f64,
     /// The lookahead rule's candidates are also at most this many moves from
-    /// the localisation mode (linked locations were traversed one after the
-    /// other, so a candidate across a wall is excluded even when it is near
-    /// in metres).
+    /// the location nearest the evidence (linked locations were traversed one
+    /// after the other, so a candidate across a wall is excluded even when it
+    /// is near in metres). Counted from the localisation mode instead, a mode
+    /// left behind in the next aisle by the location filter offered that
+    /// aisle's nodes: with the true pose given, the demo's robot then stood
+    /// at a rack face for whole episodes (image-goal SR 0.43 / 0.58 / 0.25
+    /// over seeds 1–3, against 0.57 / 0.70 / 0.68 counted from the nearest).
     #[serde(default = "default_hops")]
     pub lookahead_hops: usize,
     /// Seed of the stochastic action selection (unused when deterministic).
@@ -514,10 +518,24 @@ where
                 return Ok(Some((t, route, false)));
             }
         }
-        // the locations within `lookahead_hops` moves of the mode
+        // the locations within `lookahead_hops` moves of the location
+        // nearest the evidence: a localisation mode that lags behind (the
+        // location filter's transition prior holds it among the neighbours
+        // of the last mode) would offer candidates near it in metres but
+        // across a wall from the agent
+        let mut origin = (location, f64::INFINITY);
+        for l in 0..ctg.len() {
+            let Some(d) = self.high.evidence_distance(l, evidence)? else {
+                return Ok(None);
+            };
+            if d < origin.1 {
+                origin = (l, d);
+            }
+        }
+        let origin = origin.0;
         let mut hops = vec![usize::MAX; ctg.len()];
-        hops[location] = 0;
-        let mut frontier = vec![location];
+        hops[origin] = 0;
+        let mut frontier = vec![origin];
         for h in 1..=self.cfg.lookahead_hops {
             let mut next = Vec::new();
             for &l in &frontier {

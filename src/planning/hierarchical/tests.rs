@@ -818,3 +818,41 @@ fn the_lookahead_target_skips_every_location_already_reached() {
     assert_eq!(s.next, Some(5));
     assert_eq!(s.route.unwrap().locations[1..], [5, 6, 7, 8]);
 }
+
+#[test]
+fn lookahead_candidates_are_counted_from_the_location_nearest_the_pose() {
+    // Regression: the candidates were those within `lookahead_hops` moves of
+    // the localisation mode. A mode held back by the location filter (its
+    // transition prior keeps it among the last mode's neighbours) then
+    // offered nodes next to it, across a wall from the agent.
+    let cfg = NavigatorConfig {
+        lookahead: 2.5,
+        ..NavigatorConfig::default()
+    };
+    let mut agent = HierarchicalAgent::new(
+        pose_low(),
+        Metric(corridor(), 0.5),
+        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
+        arcs(6),
+        cfg,
+    )
+    .unwrap();
+    agent.set_goal(8).unwrap();
+    let mut step = |p: [f64; 3]| {
+        let pose = PoseGaussian::new(p, [0.01; 3]).unwrap();
+        let ev = StatePose {
+            state: vec![1.0, 0.0],
+            pose: pose.mean,
+        };
+        agent
+            .step(&StatePoseBelief { state: (), pose }, &ev)
+            .unwrap()
+    };
+    // on place 1, then 0.3 m from place 6 (4 moves on): the filter's mode
+    // stays behind, near place 1
+    assert_eq!(step([2.0, 0.0, 0.0]).location, 1);
+    let s = step([8.3, 4.0, 9.0]);
+    assert!(s.location < 4, "the mode lags: {}", s.location);
+    // places 5, 6 and 7 are within the lookahead; 7 is nearest the goal
+    assert_eq!(s.next, Some(7));
+}
