@@ -670,22 +670,42 @@ impl LocationModel for Metric {
     }
 }
 
-#[test]
-fn lookahead_targets_advance_along_the_route_to_the_goal() {
+/// The pose-only agent on the metric corridor: lookahead 2.5, arrival
+/// radius `reach`, heading for place 8.
+type CorridorAgent = HierarchicalAgent<WithPose<NoState>, Metric, PoseGoalEvaluator<PoseOnly>>;
+
+fn corridor_agent(reach: f64) -> CorridorAgent {
     let cfg = NavigatorConfig {
         lookahead: 2.5,
         ..NavigatorConfig::default()
     };
-    let eval = PoseGoalEvaluator::new(PoseOnly, 1.0);
     let mut agent = HierarchicalAgent::new(
         pose_low(),
-        Metric(corridor(), 0.5),
-        Planner::new(eval),
+        Metric(corridor(), reach),
+        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
         arcs(6),
         cfg,
     )
     .unwrap();
     agent.set_goal(8).unwrap();
+    agent
+}
+
+/// One step of `agent` at pose `p` (cells), which is also the evidence.
+fn step_at(agent: &mut CorridorAgent, p: [f64; 3]) -> NavStep<[f64; 2]> {
+    let pose = PoseGaussian::new(p, [0.01; 3]).unwrap();
+    let ev = StatePose {
+        state: vec![1.0, 0.0],
+        pose: pose.mean,
+    };
+    agent
+        .step(&StatePoseBelief { state: (), pose }, &ev)
+        .unwrap()
+}
+
+#[test]
+fn lookahead_targets_advance_along_the_route_to_the_goal() {
+    let mut agent = corridor_agent(0.5);
     let low = pose_low();
     let mut p = PoseGaussian::new([0.0, 0.0, 0.0], [0.01; 3]).unwrap();
     let mut targets = Vec::new();
@@ -736,30 +756,9 @@ fn falling_back_from_a_short_lookahead_route_keeps_a_next_location() {
     // Regression: the lookahead rule replaced a long route by a short one but
     // kept the long route's progress, so the next step without a lookahead
     // candidate indexed past the end of the short route (a panic).
-    let cfg = NavigatorConfig {
-        lookahead: 2.5,
-        ..NavigatorConfig::default()
-    };
-    let mut agent = HierarchicalAgent::new(
-        pose_low(),
-        Metric(corridor(), 0.5),
-        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
-        arcs(6),
-        cfg,
-    )
-    .unwrap();
-    agent.set_goal(8).unwrap();
+    let mut agent = corridor_agent(0.5);
     // poses in cells; the second leg of the corridor heads along θ-cell 9
-    let mut step = |p: [f64; 3]| {
-        let pose = PoseGaussian::new(p, [0.01; 3]).unwrap();
-        let ev = StatePose {
-            state: vec![1.0, 0.0],
-            pose: pose.mean,
-        };
-        agent
-            .step(&StatePoseBelief { state: (), pose }, &ev)
-            .unwrap()
-    };
+    let mut step = |p: [f64; 3]| step_at(&mut agent, p);
     // 3 m south of place 2 (nothing within the lookahead): the route 2 → 8
     let s = step([4.0, -3.0, 0.0]);
     assert_eq!(s.route.unwrap().locations, vec![2, 3, 4, 5, 6, 7, 8]);
@@ -794,27 +793,7 @@ fn the_lookahead_target_skips_every_location_already_reached() {
     // whole episodes. An arrival radius (3.5) beyond the lookahead (2.5)
     // reproduces it on the corridor: at x = 5, places 2 and 3 are candidates,
     // 3 is best and reached, and so is 4 (3 away); 5 (3.6 away) is not.
-    let cfg = NavigatorConfig {
-        lookahead: 2.5,
-        ..NavigatorConfig::default()
-    };
-    let mut agent = HierarchicalAgent::new(
-        pose_low(),
-        Metric(corridor(), 3.5),
-        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
-        arcs(6),
-        cfg,
-    )
-    .unwrap();
-    agent.set_goal(8).unwrap();
-    let pose = PoseGaussian::new([5.0, 0.0, 0.0], [0.01; 3]).unwrap();
-    let ev = StatePose {
-        state: vec![1.0, 0.0],
-        pose: pose.mean,
-    };
-    let s = agent
-        .step(&StatePoseBelief { state: (), pose }, &ev)
-        .unwrap();
+    let s = step_at(&mut corridor_agent(3.5), [5.0, 0.0, 0.0]);
     assert_eq!(s.next, Some(5));
     assert_eq!(s.route.unwrap().locations[1..], [5, 6, 7, 8]);
 }
@@ -825,29 +804,8 @@ fn lookahead_candidates_are_counted_from_the_location_nearest_the_pose() {
     // the localisation mode. A mode held back by the location filter (its
     // transition prior keeps it among the last mode's neighbours) then
     // offered nodes next to it, across a wall from the agent.
-    let cfg = NavigatorConfig {
-        lookahead: 2.5,
-        ..NavigatorConfig::default()
-    };
-    let mut agent = HierarchicalAgent::new(
-        pose_low(),
-        Metric(corridor(), 0.5),
-        Planner::new(PoseGoalEvaluator::new(PoseOnly, 1.0)),
-        arcs(6),
-        cfg,
-    )
-    .unwrap();
-    agent.set_goal(8).unwrap();
-    let mut step = |p: [f64; 3]| {
-        let pose = PoseGaussian::new(p, [0.01; 3]).unwrap();
-        let ev = StatePose {
-            state: vec![1.0, 0.0],
-            pose: pose.mean,
-        };
-        agent
-            .step(&StatePoseBelief { state: (), pose }, &ev)
-            .unwrap()
-    };
+    let mut agent = corridor_agent(0.5);
+    let mut step = |p: [f64; 3]| step_at(&mut agent, p);
     // on place 1, then 0.3 m from place 6 (4 moves on): the filter's mode
     // stays behind, near place 1
     assert_eq!(step([2.0, 0.0, 0.0]).location, 1);
