@@ -117,7 +117,7 @@ impl CameraArgs {
 /// `actinf world record`.
 #[derive(Args, Debug, Clone)]
 pub struct RecordArgs {
-    /// Scene name (warehouse, room, apartment-train-<i>, apartment-test-<i>) or a .json file.
+    /// Scene name (warehouse, room, apartment-train-N, apartment-test-N) or a .json file.
     #[arg(long)]
     pub scene: String,
     /// Number of frames.

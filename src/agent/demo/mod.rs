@@ -10,14 +10,18 @@
 //!    similarity only) each build an experience map; wrong loop closures, map
 //!    error after the best similarity transform and memory are measured.
 //! 3. **Navigation** ([`navigate`]): chained goal episodes from where the drive
-//!    ended; each goal is an image, recognised as the node with the closest
+//!    ended (run twice: with the agent's own pose estimate, then given the true
+//!    pose on the map); each goal is an image, recognised as the node with the closest
 //!    latent, reached by the [`HierarchicalAgent`](crate::planning::hierarchical::HierarchicalAgent)
 //!    (G_high route, G_low actions); success and SPL as Habitat defines them.
 //! 4. **Report** ([`report`]): `report.md` with the table, figures as SVG and PNG,
 //!    the map as JSON.
 //!
 //! Ground truth (true poses, geodesic distances) is used only to evaluate and
-//! to draw, never by the agent.
+//! to draw, never by the agent — except in the report's second navigation
+//! pass, which is handed the true pose on the map on purpose
+//! ([`navigate::Localisation::Oracle`]): an upper bound that tells a failure of
+//! the pose estimate from one of the map or the planner.
 
 pub mod drive;
 pub mod latent;

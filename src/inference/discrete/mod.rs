@@ -1,4 +1,4 @@
-//! State inference for [`DiscreteModel`]s, numerically equal to pymdp 1.0.4.
+//! State inference for [`DiscreteModel`](crate::generative::discrete::DiscreteModel)s, numerically equal to pymdp 1.0.4.
 //!
 //! - [`fpi()`]: fixed-point iteration (parallel mean-field sweeps), pymdp's `fpi`/`exact`;
 //! - [`mmp()`]: marginal message passing over a window of observations;

@@ -197,7 +197,7 @@ fn bits_eq(a: &[f64], b: &[f64]) -> bool {
 }
 
 /// Evaluates many policies against one model: a model reference plus the shared,
-/// model-dependent [`EfeTables`] (stacked likelihoods per modality group, preferences,
+/// model-dependent `EfeTables` (stacked likelihoods per modality group, preferences,
 /// augmented transitions; see `tables.rs`). Cloning is cheap (the tables are
 /// reference-counted).
 #[derive(Debug, Clone)]

@@ -17,7 +17,7 @@
 //! "q_pi", "efe", "action_marginals", "action_probs_marginal", "policy_probs_full",
 //! "selected_action_full", "selected_action_marginal"[, "qs_window", "free_energy_t"]}]
 //! [, "smoothing": {"marginals", "joints"}]}`. `neg_efe` is pymdp's score (= −G); each `efe`
-//! entry is the full [`EfeLedger`](crate::planning::discrete::EfeLedger) with `efe` = G.
+//! entry is the full [`crate::planning::discrete::EfeLedger`] with `efe` = G.
 
 use super::{
     EfeEvaluator, EfeLedger, EfeOptions, ParamInfoGainForm, Policies, UtilityForm,

@@ -15,7 +15,7 @@
 //!
 //! Trained models travel as parameters-only [`bundle`]s with the configuration embedded;
 //! [`shipped::warehouse`] loads the pre-trained warehouse model compiled into the crate.
-//! [`places`] measures how well posterior means recognise places; [`bench`] times
+//! [`places`] measures how well posterior means recognise places; [`bench`](mod@bench) times
 //! training against PyTorch and the perception/planning latency.
 //!
 //! ```
