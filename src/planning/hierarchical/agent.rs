@@ -39,7 +39,8 @@ pub struct NavigatorConfig {
     /// from the agent's pose rather than from the localisation mode: among
     /// the locations within `lookahead`, the one with the least `G_high`
     /// cost-to-go ([`cost_to_go`]); if that one is already
-    /// [reached](LocationModel::reached), the location after it on its route.
+    /// [reached](LocationModel::reached), the first location on its route
+    /// that is not.
     /// Co-located locations made at different headings then no longer send
     /// the agent different ways as the mode flickers between them.
     #[serde(default)]
