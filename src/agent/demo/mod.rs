@@ -80,11 +80,12 @@ pub struct DemoArgs {
     /// alignment, in mapping or in tracking).
     #[arg(long, default_value = "full")]
     pub nav_map: String,
-    /// How the navigator knows its map-frame pose: `tracking` (re-localised
-    /// on the frozen map, `ExperienceMap::track`), `dead-reckoning` (the
-    /// ablation) or `oracle` (evaluation-only upper bound: the true pose
-    /// relative to the node created nearest it).
-    #[arg(long, default_value = "tracking")]
+    /// How the navigator knows its map-frame pose: `particles` (Monte-Carlo
+    /// localisation against the node scans), `tracking` (re-localised on the
+    /// frozen map by pose cells and views, `ExperienceMap::track`: RatSLAM's
+    /// way), `dead-reckoning` (the ablation) or `oracle` (evaluation-only
+    /// upper bound: the true pose relative to the node created nearest it).
+    #[arg(long, default_value = "particles")]
     pub localisation: String,
     /// Shortcut links after the drive join nodes closer than this (m, map
     /// frame) whose stored scans saw the straight path free
@@ -109,7 +110,7 @@ impl Default for DemoArgs {
             max_steps: 250,
             state_weight: 0.0,
             nav_map: "full".into(),
-            localisation: "tracking".into(),
+            localisation: "particles".into(),
             shortcut_radius: mapping::SHORTCUT_RADIUS,
             no_free_space: false,
         }

@@ -7,7 +7,10 @@ use super::mapping::{MapRun, pose_cell_config};
 use crate::generative::location::{ExperienceMap, LocationModel};
 use crate::generative::neural::ssm::DeepSsm;
 use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
-use crate::generative::pose::{Pose2 as GPose, ScanMatchConfig, cosine_distance, match_scans};
+use crate::generative::pose::{
+    LikelihoodField, ParticleConfig, ParticleFilter, Pose2 as GPose, Scan, ScanMatchConfig,
+    cosine_distance, match_scans,
+};
 use crate::planning::Planner;
 use crate::planning::hierarchical::{
     FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
@@ -32,6 +35,24 @@ pub const REACH: f64 = 0.5;
 /// Final approach (m): at the goal location, the robot keeps heading for the
 /// goal node's map pose until it is this close (at most 40 steps).
 pub const APPROACH: f64 = 0.35;
+
+/// Scan points (a subsample of the horizon row) weighed per particle.
+pub const MCL_SCAN_POINTS: usize = 16;
+
+/// The likelihood field of the scans stored at the nodes, placed at the nodes'
+/// relaxed map poses: 10 cm cells, σ 15 cm, floor 0.05 (a return the map does
+/// not explain). Errors on a map built without scans.
+pub fn node_scan_field(map: &ExperienceMap, scans: &[Scan]) -> Result<LikelihoodField> {
+    let mut points = Vec::new();
+    for (i, scan) in scans.iter().enumerate().take(map.len()) {
+        let at = map.node(i)?.map_pose;
+        for p in scan.points() {
+            let q = at.compose(&GPose::new(p[0], p[1], 0.0));
+            points.push([q.x, q.y]);
+        }
+    }
+    LikelihoodField::new(&points, 0.1, 0.15, 0.05, 1.0)
+}
 
 /// Lookahead (m) of the next-node rule ([`NavigatorConfig::lookahead`]).
 pub const LOOKAHEAD: f64 = 2.0;
@@ -77,20 +98,28 @@ pub enum Localisation {
     /// onto that node's map pose — perfect localisation on the map as built,
     /// so what still fails is the map or the planner, not the pose estimate.
     Oracle,
+    /// Monte-Carlo localisation in the map frame ([`ParticleFilter`]): the
+    /// odometry moves the particles, the horizon scan weighs them against
+    /// the scans stored at the nodes, placed at their relaxed map poses
+    /// ([`LikelihoodField`]); anchored each step at the node nearest the
+    /// estimate. Several hypotheses survive along an aisle until its end or
+    /// a cross aisle tells them apart.
+    Particles,
 }
 
 impl Localisation {
-    /// Parses `tracking`, `dead-reckoning` or `oracle`.
+    /// Parses `particles`, `tracking`, `dead-reckoning` or `oracle`.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "tracking" => Ok(Self::Tracking),
             "dead-reckoning" => Ok(Self::DeadReckoning),
             "oracle" => Ok(Self::Oracle),
+            "particles" => Ok(Self::Particles),
             other => Err(Error::InvalidValue {
                 what: "--localisation".into(),
                 index: String::new(),
                 value: other.into(),
-                reason: "must be tracking, dead-reckoning or oracle".into(),
+                reason: "must be particles, tracking, dead-reckoning or oracle".into(),
             }),
         }
     }
@@ -334,6 +363,11 @@ pub fn run(
     let scan_cfg = ScanMatchConfig::default();
     // the last ~40 scans, on a 6 × 6 m grid of 10 cm cells
     let mut free = FreeSpace::new(40 * 64, 0.1, 3.0, robot.radius + 0.05)?;
+    let scan_field = match s.localisation {
+        Localisation::Particles => Some(node_scan_field(&map, &built.node_scans)?),
+        _ => None,
+    };
+    let mut mcl: Option<ParticleFilter> = None;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         // route hysteresis: nearby nodes seen from other headings otherwise
@@ -480,7 +514,42 @@ pub fn run(
                     rel = refine(m, GPose::new(0.0, 0.0, phi));
                 }
             }
-            let est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
+            let mut est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
+            if let Some(lf) = &scan_field {
+                // Monte-Carlo localisation in the map frame: odometry moves
+                // the particles, the scan weighs them against the node scans
+                let f = match mcl.as_mut() {
+                    Some(f) => {
+                        f.predict(&odo)?;
+                        f
+                    }
+                    None => mcl.insert(ParticleFilter::new(
+                        ParticleConfig {
+                            seed: s.seed ^ 0x6d63_6c00,
+                            ..ParticleConfig::default()
+                        },
+                        est,
+                    )?),
+                };
+                let pts = scan.points();
+                let sub: Vec<[f64; 2]> = pts
+                    .iter()
+                    .step_by((pts.len() / MCL_SCAN_POINTS).max(1))
+                    .copied()
+                    .collect();
+                est = f.update(|p| lf.scan_log_likelihood(p, &sub))?;
+                // anchored at the node nearest the estimate
+                let map = &agent.high().map;
+                let mut near = (anchor, f64::INFINITY);
+                for i in 0..map.len() {
+                    let d = map.node(i)?.map_pose.distance(&est);
+                    if d < near.1 {
+                        near = (i, d);
+                    }
+                }
+                anchor = near.0;
+                rel = est.relative_to(&map.node(anchor)?.map_pose);
+            }
             if s.free_space {
                 // points seen under an estimate that has since jumped no longer line up
                 if predicted.distance(&est) > 0.3 {

@@ -12,7 +12,7 @@ fn short_args(out: &Path) -> DemoArgs {
         max_steps: 15,
         state_weight: 1.0,
         nav_map: "full".into(),
-        localisation: "tracking".into(),
+        localisation: "particles".into(),
         shortcut_radius: mapping::SHORTCUT_RADIUS,
         no_free_space: false,
     }

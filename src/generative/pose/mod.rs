@@ -30,13 +30,17 @@
 //! ```
 
 mod cells;
+mod correlative;
 mod grid;
 mod odometry;
+mod particles;
 mod scan;
 mod view;
 
 pub use cells::{Injection, PoseCellConfig, PoseCells, PoseStep};
+pub use correlative::{CorrelativeConfig, LikelihoodField, ScanPosterior, scan_posterior};
 pub use odometry::{Pose2, Twist, wrap_angle};
+pub use particles::{ParticleConfig, ParticleFilter};
 pub use scan::{Scan, ScanMatch, ScanMatchConfig, match_scans};
 pub use view::{
     ViewConfig, ViewMatch, ViewMemory, ViewTemplate, cosine_distance, cosine_distance_with_norms,
