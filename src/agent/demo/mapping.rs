@@ -212,23 +212,15 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64, shortcut_radius: f64) -
     // shortcut links between nearby nodes whose stored scans saw the
     // straight path between them free (from either end)
     let clearance = robot_config().radius + 0.05;
-    let mut shortcut_pairs = Vec::new();
+    let mut wrong_shortcuts = 0;
     let shortcuts = map.link_nearby(shortcut_radius, |i, j, t| {
         let back = Pose2::default().relative_to(t);
         let free = node_scans[i].path_seen_free([t.x, t.y], SCAN_HALF_FOV, clearance)
             || node_scans[j].path_seen_free([back.x, back.y], SCAN_HALF_FOV, clearance);
-        if free {
-            shortcut_pairs.push((i, j));
-        }
+        let (a, b) = (node_truth[i], node_truth[j]);
+        wrong_shortcuts += usize::from(free && (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0);
         free
     })?;
-    let wrong_shortcuts = shortcut_pairs
-        .iter()
-        .filter(|(i, j)| {
-            let (a, b) = (node_truth[*i], node_truth[*j]);
-            (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0
-        })
-        .count();
     let pts: Vec<[f64; 2]> = (0..map.len())
         .map(|i| map.node(i).map(|n| [n.map_pose.x, n.map_pose.y]))
         .collect::<Result<_>>()?;

@@ -101,13 +101,30 @@ pub enum Localisation {
     /// Monte-Carlo localisation in the map frame ([`ParticleFilter`]): the
     /// odometry moves the particles, the horizon scan weighs them against
     /// the scans stored at the nodes, placed at their relaxed map poses
-    /// ([`LikelihoodField`]); anchored each step at the node nearest the
-    /// estimate. Several hypotheses survive along an aisle until its end or
+    /// ([`LikelihoodField`]). Several hypotheses survive along an aisle until its end or
     /// a cross aisle tells them apart.
     Particles,
 }
 
 impl Localisation {
+    /// One sentence for the report on how the map-frame pose is kept.
+    pub fn describe(&self) -> &'static str {
+        match self {
+            Self::Particles => {
+                "The map-frame pose comes from Monte-Carlo localisation on the frozen map (300 particles moved by the odometry and weighed by 16 points of the horizon scan against the scans stored at the nodes)."
+            }
+            Self::Tracking => {
+                "The map-frame pose is kept on the frozen map by the drive's rule (re-localised when the pose cells and the view match a node, offsets refined by scan alignment)."
+            }
+            Self::DeadReckoning => {
+                "The map-frame pose is dead-reckoned from where the drive ended (the ablation)."
+            }
+            Self::Oracle => {
+                "The map-frame pose is the true pose relative to the node created nearest it (evaluation only, an upper bound)."
+            }
+        }
+    }
+
     /// Parses `particles`, `tracking`, `dead-reckoning` or `oracle`.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
@@ -538,17 +555,7 @@ pub fn run(
                     .copied()
                     .collect();
                 est = f.update(|p| lf.scan_log_likelihood(p, &sub))?;
-                // anchored at the node nearest the estimate
-                let map = &agent.high().map;
-                let mut near = (anchor, f64::INFINITY);
-                for i in 0..map.len() {
-                    let d = map.node(i)?.map_pose.distance(&est);
-                    if d < near.1 {
-                        near = (i, d);
-                    }
-                }
-                anchor = near.0;
-                rel = est.relative_to(&map.node(anchor)?.map_pose);
+                rel = est.relative_to(&agent.high().map.node(anchor)?.map_pose);
             }
             if s.free_space {
                 // points seen under an estimate that has since jumped no longer line up

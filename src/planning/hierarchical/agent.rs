@@ -524,11 +524,15 @@ where
         // location filter's transition prior holds it among the neighbours
         // of the last mode) would offer candidates near it in metres but
         // across a wall from the agent
-        let mut origin = (location, f64::INFINITY);
+        let mut dist = Vec::with_capacity(ctg.len());
         for l in 0..ctg.len() {
             let Some(d) = self.high.evidence_distance(l, evidence)? else {
                 return Ok(None);
             };
+            dist.push(d);
+        }
+        let mut origin = (location, f64::INFINITY);
+        for (l, &d) in dist.iter().enumerate() {
             if d < origin.1 {
                 origin = (l, d);
             }
@@ -550,13 +554,10 @@ where
             frontier = next;
         }
         let mut best: Option<(usize, f64, f64)> = None;
-        for (l, &c) in ctg.iter().enumerate() {
+        for (l, (&c, &d)) in ctg.iter().zip(&dist).enumerate() {
             if hops[l] == usize::MAX {
                 continue;
             }
-            let Some(d) = self.high.evidence_distance(l, evidence)? else {
-                return Ok(None);
-            };
             if d <= self.cfg.lookahead && c.is_finite() && best.is_none_or(|b| (c, d) < (b.1, b.2))
             {
                 best = Some((l, c, d));
