@@ -3,7 +3,6 @@ use clap::{Parser, Subcommand};
 use std::io::Write;
 use std::process::ExitCode;
 
-#[path = "cli/bench.rs"]
 mod bench;
 
 /// actinf: active inference, from tabular POMDPs to robot navigation.

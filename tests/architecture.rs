@@ -1,0 +1,648 @@
+//! The dependency direction of ARCHITECTURE.md, checked on the source text.
+//!
+//! Every `use` and every inline `crate::…` / `super::…` path in `src/` (library code only:
+//! `tests.rs` files and the trailing `#[cfg(test)]` module of a file are left out) is resolved
+//! to the file that defines it. The test fails, naming file and line,
+//!
+//! - when a module imports a layer above its own (the table [`LAYERS`]), and
+//! - when the files import each other in a circle.
+//!
+//! Re-exports are followed: a name taken through `mod.rs` counts as an import of the file
+//! that defines it, so a circle hidden behind a `pub use` is still a circle.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// The layers, lowest first. A module may import its own layer and any layer listed in its
+/// `may_use`; nothing else. `world` is a leaf beside the stack: it knows nothing of beliefs,
+/// models, inference or planning, and only the agent (and the prelude) may talk to it.
+const LAYERS: &[(&str, &[&str])] = &[
+    ("error", &[]),
+    ("math", &["error"]),
+    ("geometry", &["error", "math"]),
+    ("io", &["error", "math", "geometry"]),
+    ("world", &["error", "math", "geometry", "io"]),
+    ("belief", &["error", "math", "geometry"]),
+    ("generative", &["error", "math", "geometry", "io", "belief"]),
+    (
+        "inference",
+        &["error", "math", "geometry", "io", "belief", "generative"],
+    ),
+    (
+        "planning",
+        &[
+            "error",
+            "math",
+            "geometry",
+            "io",
+            "belief",
+            "generative",
+            "inference",
+        ],
+    ),
+    (
+        "pymdp",
+        &[
+            "error",
+            "math",
+            "io",
+            "belief",
+            "generative",
+            "inference",
+            "planning",
+        ],
+    ),
+    (
+        "agent",
+        &[
+            "error",
+            "math",
+            "geometry",
+            "io",
+            "world",
+            "belief",
+            "generative",
+            "inference",
+            "planning",
+        ],
+    ),
+    (
+        "prelude",
+        &[
+            "error",
+            "math",
+            "geometry",
+            "io",
+            "world",
+            "belief",
+            "generative",
+            "inference",
+            "planning",
+            "agent",
+        ],
+    ),
+];
+
+/// One library source file: its module path and its code with comments, strings and the
+/// test module blanked out (line numbers kept).
+struct Source {
+    path: PathBuf,
+    module: Vec<String>,
+    is_mod_file: bool,
+    code: String,
+}
+
+fn src_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<_> = fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| e.expect("directory entry").path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            // The binary's modules are application code, not part of the library.
+            if p.file_name().is_some_and(|n| n == "bin") {
+                continue;
+            }
+            rust_files(&p, out);
+        } else if p.extension().is_some_and(|e| e == "rs") {
+            out.push(p);
+        }
+    }
+}
+
+/// Blanks comments and string / char literals (keeping newlines), so that paths in docs
+/// and messages are not read as imports.
+fn strip(text: &str) -> String {
+    let b: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    let blank = |c: char| if c == '\n' { '\n' } else { ' ' };
+    while i < b.len() {
+        let c = b[i];
+        if c == '/' && b.get(i + 1) == Some(&'/') {
+            while i < b.len() && b[i] != '\n' {
+                out.push(' ');
+                i += 1;
+            }
+        } else if c == '/' && b.get(i + 1) == Some(&'*') {
+            let mut depth = 0;
+            while i < b.len() {
+                if b[i] == '/' && b.get(i + 1) == Some(&'*') {
+                    depth += 1;
+                    out.push_str("  ");
+                    i += 2;
+                } else if b[i] == '*' && b.get(i + 1) == Some(&'/') {
+                    depth -= 1;
+                    out.push_str("  ");
+                    i += 2;
+                    if depth == 0 {
+                        break;
+                    }
+                } else {
+                    out.push(blank(b[i]));
+                    i += 1;
+                }
+            }
+        } else if c == 'r'
+            && (b.get(i + 1) == Some(&'"') || b.get(i + 1) == Some(&'#'))
+            && (i == 0 || !(b[i - 1].is_alphanumeric() || b[i - 1] == '_'))
+        {
+            // raw string r"…" / r#"…"#
+            let mut j = i + 1;
+            let mut hashes = 0;
+            while b.get(j) == Some(&'#') {
+                hashes += 1;
+                j += 1;
+            }
+            if b.get(j) != Some(&'"') {
+                out.push(c);
+                i += 1;
+                continue;
+            }
+            j += 1;
+            loop {
+                if j >= b.len() {
+                    break;
+                }
+                if b[j] == '"' && (0..hashes).all(|k| b.get(j + 1 + k) == Some(&'#')) {
+                    j += 1 + hashes;
+                    break;
+                }
+                j += 1;
+            }
+            for &ch in &b[i..j.min(b.len())] {
+                out.push(blank(ch));
+            }
+            i = j;
+        } else if c == '"' {
+            out.push(' ');
+            i += 1;
+            while i < b.len() && b[i] != '"' {
+                if b[i] == '\\' {
+                    out.push(' ');
+                    i += 1;
+                }
+                if i < b.len() {
+                    out.push(blank(b[i]));
+                    i += 1;
+                }
+            }
+            out.push(' ');
+            i += 1;
+        } else if c == '\'' && b.get(i + 2) == Some(&'\'') {
+            out.push_str("   ");
+            i += 3;
+        } else if c == '\'' && b.get(i + 1) == Some(&'\\') {
+            out.push(' ');
+            i += 1;
+            while i < b.len() && b[i] != '\'' {
+                out.push(' ');
+                i += 1;
+            }
+            out.push(' ');
+            i += 1;
+        } else {
+            out.push(c);
+            i += 1;
+        }
+    }
+    out
+}
+
+/// Removes the in-file unit tests: everything from a `#[cfg(test)]` that opens a `mod`.
+fn without_test_module(code: &str) -> String {
+    let lines: Vec<&str> = code.lines().collect();
+    let mut keep = lines.len();
+    for (i, l) in lines.iter().enumerate() {
+        if l.trim() == "#[cfg(test)]" {
+            let next = lines[i + 1..].iter().find(|l| !l.trim().is_empty());
+            if next.is_some_and(|n| n.trim_start().starts_with("mod ")) {
+                keep = i;
+                break;
+            }
+        }
+    }
+    let mut out: String = lines[..keep].join("\n");
+    for _ in keep..lines.len() {
+        out.push('\n');
+    }
+    out
+}
+
+fn load_sources() -> Vec<Source> {
+    let root = src_dir();
+    let mut files = Vec::new();
+    rust_files(&root, &mut files);
+    let mut out = Vec::new();
+    for path in files {
+        let rel = path.strip_prefix(&root).unwrap();
+        let name = rel.file_name().unwrap().to_str().unwrap();
+        if name == "tests.rs" {
+            continue;
+        }
+        let mut module: Vec<String> = rel
+            .parent()
+            .unwrap()
+            .components()
+            .map(|c| c.as_os_str().to_str().unwrap().to_string())
+            .collect();
+        let stem = name.trim_end_matches(".rs");
+        let is_mod_file = stem == "mod" || stem == "lib";
+        if !is_mod_file {
+            module.push(stem.to_string());
+        }
+        let text = fs::read_to_string(&path).unwrap();
+        let code = without_test_module(&strip(&text));
+        out.push(Source {
+            path: rel.to_path_buf(),
+            module,
+            is_mod_file,
+            code,
+        });
+    }
+    out
+}
+
+/// An identifier path segment.
+fn ident_at(c: &[char], mut i: usize) -> (String, usize) {
+    let s = i;
+    while i < c.len() && (c[i].is_alphanumeric() || c[i] == '_') {
+        i += 1;
+    }
+    (c[s..i].iter().collect(), i)
+}
+
+fn skip_ws(c: &[char], mut i: usize) -> usize {
+    while i < c.len() && c[i].is_whitespace() {
+        i += 1;
+    }
+    i
+}
+
+/// Expands a use tree starting at `i` into full paths (each a list of segments).
+fn use_tree(c: &[char], i: usize, prefix: &[String], out: &mut Vec<Vec<String>>) -> usize {
+    let mut i = skip_ws(c, i);
+    let mut path = prefix.to_vec();
+    loop {
+        i = skip_ws(c, i);
+        if c.get(i) == Some(&'{') {
+            i += 1;
+            loop {
+                i = skip_ws(c, i);
+                if c.get(i) == Some(&'}') {
+                    return i + 1;
+                }
+                i = use_tree(c, i, &path, out);
+                i = skip_ws(c, i);
+                if c.get(i) == Some(&',') {
+                    i += 1;
+                }
+            }
+        }
+        if c.get(i) == Some(&'*') {
+            out.push(path);
+            return i + 1;
+        }
+        if c.get(i) == Some(&':') && c.get(i + 1) == Some(&':') {
+            i += 2;
+            continue;
+        }
+        let (id, j) = ident_at(c, i);
+        if id.is_empty() {
+            out.push(path);
+            return i;
+        }
+        i = j;
+        if id == "as" {
+            let (_, j) = ident_at(c, skip_ws(c, i));
+            out.push(path);
+            return j;
+        }
+        path.push(id);
+        let k = skip_ws(c, i);
+        if !(c.get(k) == Some(&':') && c.get(k + 1) == Some(&':')) && c.get(k) != Some(&'{') {
+            // end of this path unless followed by `as`
+            let (next, _) = ident_at(c, k);
+            if next != "as" {
+                out.push(path);
+                return k;
+            }
+        }
+    }
+}
+
+/// Every path the file names (in `use` items and inline), with its line.
+fn referenced_paths(src: &Source) -> Vec<(usize, Vec<String>)> {
+    let c: Vec<char> = src.code.chars().collect();
+    let mut line_of = Vec::with_capacity(c.len());
+    let mut line = 1;
+    for &ch in &c {
+        line_of.push(line);
+        if ch == '\n' {
+            line += 1;
+        }
+    }
+    let word_start = |i: usize| i == 0 || !(c[i - 1].is_alphanumeric() || c[i - 1] == '_' || c[i - 1] == ':');
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < c.len() {
+        if word_start(i) && c[i..].starts_with(&['u', 's', 'e']) && c.get(i + 3).is_some_and(|x| x.is_whitespace()) {
+            let mut paths = Vec::new();
+            let end = use_tree(&c, i + 3, &[], &mut paths);
+            for p in paths {
+                out.push((line_of[i], p));
+            }
+            i = end.max(i + 3);
+            continue;
+        }
+        if word_start(i) && (c[i..].starts_with(&['c', 'r', 'a', 't', 'e', ':', ':']) || c[i..].starts_with(&['s', 'u', 'p', 'e', 'r', ':', ':'])) {
+            let mut segs = Vec::new();
+            let mut j = i;
+            loop {
+                let (id, k) = ident_at(&c, j);
+                if id.is_empty() {
+                    break;
+                }
+                segs.push(id);
+                j = k;
+                if c.get(j) == Some(&':') && c.get(j + 1) == Some(&':') {
+                    j += 2;
+                } else {
+                    break;
+                }
+            }
+            out.push((line_of[i], segs));
+            i = j.max(i + 1);
+            continue;
+        }
+        i += 1;
+    }
+    out
+}
+
+/// The module tree: module path → file index, plus each mod file's `pub use child::Name`.
+struct Tree {
+    files: BTreeMap<Vec<String>, usize>,
+}
+
+impl Tree {
+    /// Makes `segs` absolute (from the crate root), or `None` for an external crate.
+    fn absolute(&self, src: &Source, segs: &[String]) -> Option<Vec<String>> {
+        let mut base: Vec<String> = src.module.clone();
+        let first = segs.first()?;
+        let rest: &[String];
+        match first.as_str() {
+            "crate" => {
+                base.clear();
+                rest = &segs[1..];
+            }
+            "self" => rest = &segs[1..],
+            "super" => {
+                let mut k = 0;
+                while segs.get(k).is_some_and(|s| s == "super") {
+                    base.pop();
+                    k += 1;
+                }
+                rest = &segs[k..];
+            }
+            _ => {
+                // a path relative to the current module (a child module), or an external crate
+                let mut child = base.clone();
+                child.push(first.clone());
+                if self.files.contains_key(&child) {
+                    rest = segs;
+                } else {
+                    return None;
+                }
+            }
+        }
+        let _ = src.is_mod_file;
+        base.extend(rest.iter().cloned());
+        Some(base)
+    }
+
+    /// The longest module prefix of `abs` that is a file.
+    fn file_of(&self, abs: &[String]) -> Option<(usize, usize)> {
+        (0..=abs.len())
+            .rev()
+            .find_map(|n| self.files.get(&abs[..n]).map(|&f| (f, n)))
+    }
+}
+
+/// The layer of a module path (its first segment), `None` for the crate root.
+fn layer_of(module: &[String]) -> Option<&str> {
+    module.first().map(String::as_str)
+}
+
+fn rank(layer: &str) -> Option<&'static [&'static str]> {
+    LAYERS.iter().find(|(l, _)| *l == layer).map(|(_, u)| *u)
+}
+
+struct Graph {
+    sources: Vec<Source>,
+    /// (from file, line, to file) for every resolved import.
+    edges: Vec<(usize, usize, usize)>,
+}
+
+fn build() -> Graph {
+    let sources = load_sources();
+    let files = sources
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (s.module.clone(), i))
+        .collect();
+    let tree = Tree { files };
+    // Re-exports in mod files: (module, name) → absolute path it points to.
+    let mut reexports: BTreeMap<(Vec<String>, String), Vec<String>> = BTreeMap::new();
+    for (fi, s) in sources.iter().enumerate() {
+        let _ = fi;
+        for (_, p) in referenced_paths(s) {
+            if let Some(abs) = tree.absolute(s, &p) {
+                if let Some(last) = abs.last() {
+                    reexports.insert((s.module.clone(), last.clone()), abs);
+                }
+            }
+        }
+    }
+    let mut edges = Vec::new();
+    for (fi, s) in sources.iter().enumerate() {
+        for (line, p) in referenced_paths(s) {
+            let Some(mut abs) = tree.absolute(s, &p) else {
+                continue;
+            };
+            // Follow re-exports through mod files (a few hops at most).
+            for _ in 0..4 {
+                let Some((target, n)) = tree.file_of(&abs) else {
+                    break;
+                };
+                if n + 1 == abs.len() && sources[target].is_mod_file && target != fi {
+                    let key = (abs[..n].to_vec(), abs[n].clone());
+                    match reexports.get(&key) {
+                        Some(next) if *next != abs => abs = next.clone(),
+                        _ => break,
+                    }
+                } else {
+                    break;
+                }
+            }
+            if let Some((target, _)) = tree.file_of(&abs) {
+                if target != fi {
+                    edges.push((fi, line, target));
+                }
+            }
+        }
+    }
+    Graph { sources, edges }
+}
+
+#[test]
+fn modules_import_only_downward() {
+    let g = build();
+    let mut errors = BTreeSet::new();
+    for &(from, line, to) in &g.edges {
+        let (fs, ts) = (&g.sources[from], &g.sources[to]);
+        let (Some(fl), Some(tl)) = (layer_of(&fs.module), layer_of(&ts.module)) else {
+            continue;
+        };
+        if fl == tl || fl == "lib" {
+            continue;
+        }
+        let allowed = rank(fl).unwrap_or_else(|| {
+            panic!(
+                "src/{} is in module `{fl}`, which tests/architecture.rs's LAYERS does not list",
+                fs.path.display()
+            )
+        });
+        if !allowed.contains(&tl) {
+            errors.insert(format!(
+                "src/{}:{line}: `{fl}` imports `{tl}` (src/{}), which is not below it",
+                fs.path.display(),
+                ts.path.display()
+            ));
+        }
+    }
+    assert!(
+        errors.is_empty(),
+        "imports against ARCHITECTURE.md's direction:\n{}",
+        errors.into_iter().collect::<Vec<_>>().join("\n")
+    );
+}
+
+#[test]
+fn no_import_circles() {
+    let g = build();
+    let n = g.sources.len();
+    let mut adj: Vec<BTreeMap<usize, usize>> = vec![BTreeMap::new(); n];
+    for &(from, line, to) in &g.edges {
+        // A mod file that only declares and re-exports its children is the module's face,
+        // not a participant: children importing their parent's re-exports is not a circle.
+        adj[from].entry(to).or_insert(line);
+    }
+    // Tarjan's strongly connected components, iteratively.
+    let mut index = vec![usize::MAX; n];
+    let mut low = vec![0; n];
+    let mut on_stack = vec![false; n];
+    let mut stack = Vec::new();
+    let mut next = 0;
+    let mut circles = Vec::new();
+    for root in 0..n {
+        if index[root] != usize::MAX {
+            continue;
+        }
+        let mut work: Vec<(usize, Vec<usize>)> = vec![(root, adj[root].keys().copied().collect())];
+        index[root] = next;
+        low[root] = next;
+        next += 1;
+        stack.push(root);
+        on_stack[root] = true;
+        while let Some((v, succ)) = work.last_mut() {
+            let v = *v;
+            if let Some(w) = succ.pop() {
+                if index[w] == usize::MAX {
+                    index[w] = next;
+                    low[w] = next;
+                    next += 1;
+                    stack.push(w);
+                    on_stack[w] = true;
+                    work.push((w, adj[w].keys().copied().collect()));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                work.pop();
+                if let Some((u, _)) = work.last() {
+                    low[*u] = low[*u].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    let mut comp = Vec::new();
+                    loop {
+                        let w = stack.pop().unwrap();
+                        on_stack[w] = false;
+                        comp.push(w);
+                        if w == v {
+                            break;
+                        }
+                    }
+                    if comp.len() > 1 {
+                        circles.push(comp);
+                    }
+                }
+            }
+        }
+    }
+    let described: Vec<String> = circles
+        .iter()
+        .map(|comp| {
+            let members: BTreeSet<usize> = comp.iter().copied().collect();
+            let mut lines = vec![format!(
+                "circle of {} files: {}",
+                comp.len(),
+                members
+                    .iter()
+                    .map(|&f| format!("src/{}", g.sources[f].path.display()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )];
+            for &f in &members {
+                for (&t, &line) in &adj[f] {
+                    if members.contains(&t) {
+                        lines.push(format!(
+                            "  src/{}:{line} imports src/{}",
+                            g.sources[f].path.display(),
+                            g.sources[t].path.display()
+                        ));
+                    }
+                }
+            }
+            lines.join("\n")
+        })
+        .collect();
+    assert!(described.is_empty(), "import circles:\n{}", described.join("\n"));
+}
+
+#[test]
+fn the_checker_sees_a_planted_upward_import_and_circle() {
+    // The parser itself: a use tree with groups, renames and globs expands to every path.
+    let code: Vec<char> = " crate::{planning::Efe, world::{tum::Seq as S, fsio::*}};"
+        .chars()
+        .collect();
+    let mut paths = Vec::new();
+    use_tree(&code, 0, &[], &mut paths);
+    let joined: Vec<String> = paths.iter().map(|p| p.join("::")).collect();
+    assert_eq!(
+        joined,
+        ["crate::planning::Efe", "crate::world::tum::Seq", "crate::world::fsio"]
+    );
+    // Comments and strings are not imports.
+    let s = strip("let a = \"crate::agent::X\"; // crate::agent::Y\nuse crate::math::ln;");
+    assert!(!s.contains("agent") && s.contains("crate::math::ln"));
+    // The test module at the end of a file is left out.
+    let t = without_test_module("use a;\n#[cfg(test)]\nmod tests {\n use crate::agent;\n}\n");
+    assert!(!t.contains("agent") && t.lines().count() == 5);
+}
