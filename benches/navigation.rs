@@ -17,7 +17,8 @@ use actinf::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, RelaxationSchedule, StatePose, relax_links,
     relax_links_jacobi, relax_links_reference,
 };
-use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist};
+use actinf::generative::pose::{PoseCellConfig, PoseCells};
+use actinf::geometry::{Pose2, Twist};
 use criterion::{Criterion, criterion_group, criterion_main};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -7,7 +7,7 @@
 //! (headless Mesa llvmpipe, one thread). `examples/render_timing.rs` also reports
 //! frames per CPU-second, which does not depend on other load on the machine.
 
-use actinf::world::geometry::Pose2;
+use actinf::geometry::Pose2;
 use actinf::world::{CameraConfig, Frame, OccupancyGrid, Renderer, scenes};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use rand::{Rng, SeedableRng};

@@ -18,7 +18,8 @@ use actinf::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, StatePose, relax_links, relax_links_jacobi,
     relax_links_reference,
 };
-use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist};
+use actinf::generative::pose::{PoseCellConfig, PoseCells};
+use actinf::geometry::{Pose2, Twist};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};

@@ -1,6 +1,7 @@
 //! Quick render timing (frames/s) for the built-in scenes at 64 x 80:
 //! `cargo run --release --example render_timing`.
-use actinf::world::{CameraConfig, Frame, OccupancyGrid, Pose2, Renderer, scenes};
+use actinf::geometry::Pose2;
+use actinf::world::{CameraConfig, Frame, OccupancyGrid, Renderer, scenes};
 use rand::{Rng, SeedableRng};
 
 /// CPU time of this process (user + system) in seconds, from /proc (Linux), so the

@@ -30,15 +30,14 @@
 
 use actinf::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
+use actinf::geometry::Pose2;
 use actinf::planning::PolicyEvaluator;
 use actinf::planning::policies::repeated;
 use actinf::world::episode::{Difficulty, sample_free_pose, sample_goal_from};
 use actinf::world::fmm::FmmOrder;
 use actinf::world::render::Renderer;
 use actinf::world::robot::{self, Command, DiscreteAction, RobotConfig};
-use actinf::world::{
-    CameraConfig, GeodesicField, OccupancyGrid, Pose2, ShortestPathExpert, scenes,
-};
+use actinf::world::{CameraConfig, GeodesicField, OccupancyGrid, ShortestPathExpert, scenes};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;

@@ -12,7 +12,7 @@ use actinf::generative::neural::ssm::training::{
     SsmTrainConfig, evaluate, load_sequence, sequence_dirs,
 };
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
-use actinf::world::image::{ImageData, write_png};
+use actinf::io::image::{ImageData, write_png};
 use std::path::{Path, PathBuf};
 
 /// Tiles images (all `w × h`) in a grid of `cols` columns.

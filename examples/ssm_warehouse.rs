@@ -9,38 +9,27 @@
 use actinf::generative::neural::ssm::planning::{GLow, StatePreference};
 use actinf::generative::neural::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
+use actinf::io::image::{ImageData, write_png};
 use actinf::planning::PolicyEvaluator;
 use actinf::planning::policies::repeated;
-use actinf::world::cli::{
-    ActionKind, CameraArgs, DifficultyArg, NoiseLevel, Policy, RecordArgs, WorldArgs, WorldCommand,
-};
-use actinf::world::image::{ImageData, write_png};
+use actinf::world::record::{self, DrivePolicy, RecordConfig};
+use actinf::world::{CameraConfig, Difficulty};
 use std::time::Instant;
 
 fn record(out: &std::path::Path, frames: usize, seed: u64) -> actinf::Result<()> {
-    actinf::world::cli::run(&WorldArgs {
-        command: WorldCommand::Record(RecordArgs {
-            scene: "warehouse".into(),
-            frames,
-            out: out.to_path_buf(),
-            policy: Policy::Random,
-            actions: ActionKind::Discrete,
-            difficulty: DifficultyArg::Easy,
-            noise: NoiseLevel::Moderate,
-            turn_deg: 30.0,
-            dt: 0.1,
-            seed,
-            map: None,
-            waypoints: None,
-            camera: CameraArgs {
-                width: 80,
-                height: 64,
-                hfov: 90.0,
-                camera_height: 0.88,
-            },
-        }),
-    })
-    .map(|_| ())
+    let cfg = RecordConfig {
+        frames,
+        policy: DrivePolicy::Random,
+        difficulty: Difficulty::Easy,
+        seed,
+        camera: CameraConfig {
+            width: 80,
+            height: 64,
+            ..CameraConfig::default()
+        },
+        ..RecordConfig::default()
+    };
+    record::record(&actinf::world::scenes::warehouse(), &cfg, out).map(|_| ())
 }
 
 fn main() -> actinf::Result<()> {

@@ -1,9 +1,10 @@
 //! Renders a gallery of views and top-down maps of the built-in scenes into `out/gallery/`.
 //!
 //! `cargo run --example world_gallery`
-use actinf::world::image::{ImageData, write_png};
+use actinf::geometry::Pose2;
+use actinf::io::image::{ImageData, write_png};
 use actinf::world::topdown::{Overlay, save};
-use actinf::world::{CameraConfig, Pose2, Renderer, scenes};
+use actinf::world::{CameraConfig, Renderer, scenes};
 
 fn main() -> actinf::Result<()> {
     let dir = std::path::Path::new("out/gallery");

@@ -22,7 +22,9 @@ pub mod agent;
 pub mod belief;
 pub mod error;
 pub mod generative;
+pub mod geometry;
 pub mod inference;
+pub mod io;
 pub mod math;
 pub mod planning;
 

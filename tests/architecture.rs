@@ -228,10 +228,13 @@ fn without_test_module(code: &str) -> String {
             }
         }
     }
-    let mut out: String = lines[..keep].join("\n");
-    for _ in keep..lines.len() {
-        out.push('\n');
-    }
+    let mut out: String = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| if i < keep { *l } else { "" })
+        .collect::<Vec<_>>()
+        .join("\n");
+    out.push('\n');
     out
 }
 
@@ -337,8 +340,31 @@ fn use_tree(c: &[char], i: usize, prefix: &[String], out: &mut Vec<Vec<String>>)
     }
 }
 
+/// One path a file names: its line, its segments, and whether it is a re-export
+/// (`pub use`), which makes a name visible without depending on it.
+struct Reference {
+    line: usize,
+    segments: Vec<String>,
+    reexport: bool,
+}
+
+/// True when the `use` at `i` is preceded by `pub` or `pub(…)`.
+fn is_pub_use(c: &[char], i: usize) -> bool {
+    let mut j = i;
+    while j > 0 && c[j - 1].is_whitespace() {
+        j -= 1;
+    }
+    if j > 0 && c[j - 1] == ')' {
+        while j > 0 && c[j - 1] != '(' {
+            j -= 1;
+        }
+        j = j.saturating_sub(1);
+    }
+    j >= 3 && c[j - 3..j] == ['p', 'u', 'b']
+}
+
 /// Every path the file names (in `use` items and inline), with its line.
-fn referenced_paths(src: &Source) -> Vec<(usize, Vec<String>)> {
+fn referenced_paths(src: &Source) -> Vec<Reference> {
     let c: Vec<char> = src.code.chars().collect();
     let mut line_of = Vec::with_capacity(c.len());
     let mut line = 1;
@@ -348,20 +374,32 @@ fn referenced_paths(src: &Source) -> Vec<(usize, Vec<String>)> {
             line += 1;
         }
     }
-    let word_start = |i: usize| i == 0 || !(c[i - 1].is_alphanumeric() || c[i - 1] == '_' || c[i - 1] == ':');
+    let word_start =
+        |i: usize| i == 0 || !(c[i - 1].is_alphanumeric() || c[i - 1] == '_' || c[i - 1] == ':');
     let mut out = Vec::new();
     let mut i = 0;
     while i < c.len() {
-        if word_start(i) && c[i..].starts_with(&['u', 's', 'e']) && c.get(i + 3).is_some_and(|x| x.is_whitespace()) {
+        if word_start(i)
+            && c[i..].starts_with(&['u', 's', 'e'])
+            && c.get(i + 3).is_some_and(|x| x.is_whitespace())
+        {
             let mut paths = Vec::new();
             let end = use_tree(&c, i + 3, &[], &mut paths);
-            for p in paths {
-                out.push((line_of[i], p));
+            let reexport = is_pub_use(&c, i);
+            for segments in paths {
+                out.push(Reference {
+                    line: line_of[i],
+                    segments,
+                    reexport,
+                });
             }
             i = end.max(i + 3);
             continue;
         }
-        if word_start(i) && (c[i..].starts_with(&['c', 'r', 'a', 't', 'e', ':', ':']) || c[i..].starts_with(&['s', 'u', 'p', 'e', 'r', ':', ':'])) {
+        if word_start(i)
+            && (c[i..].starts_with(&['c', 'r', 'a', 't', 'e', ':', ':'])
+                || c[i..].starts_with(&['s', 'u', 'p', 'e', 'r', ':', ':']))
+        {
             let mut segs = Vec::new();
             let mut j = i;
             loop {
@@ -377,7 +415,11 @@ fn referenced_paths(src: &Source) -> Vec<(usize, Vec<String>)> {
                     break;
                 }
             }
-            out.push((line_of[i], segs));
+            out.push(Reference {
+                line: line_of[i],
+                segments: segs,
+                reexport: false,
+            });
             i = j.max(i + 1);
             continue;
         }
@@ -422,7 +464,6 @@ impl Tree {
                 }
             }
         }
-        let _ = src.is_mod_file;
         base.extend(rest.iter().cloned());
         Some(base)
     }
@@ -446,12 +487,11 @@ fn rank(layer: &str) -> Option<&'static [&'static str]> {
 
 struct Graph {
     sources: Vec<Source>,
-    /// (from file, line, to file) for every resolved import.
-    edges: Vec<(usize, usize, usize)>,
+    /// (from file, line, to file, is a re-export) for every resolved import.
+    edges: Vec<(usize, usize, usize, bool)>,
 }
 
-fn build() -> Graph {
-    let sources = load_sources();
+fn build(sources: Vec<Source>) -> Graph {
     let files = sources
         .iter()
         .enumerate()
@@ -460,10 +500,9 @@ fn build() -> Graph {
     let tree = Tree { files };
     // Re-exports in mod files: (module, name) → absolute path it points to.
     let mut reexports: BTreeMap<(Vec<String>, String), Vec<String>> = BTreeMap::new();
-    for (fi, s) in sources.iter().enumerate() {
-        let _ = fi;
-        for (_, p) in referenced_paths(s) {
-            if let Some(abs) = tree.absolute(s, &p) {
+    for s in &sources {
+        for r in referenced_paths(s) {
+            if let Some(abs) = tree.absolute(s, &r.segments) {
                 if let Some(last) = abs.last() {
                     reexports.insert((s.module.clone(), last.clone()), abs);
                 }
@@ -472,8 +511,8 @@ fn build() -> Graph {
     }
     let mut edges = Vec::new();
     for (fi, s) in sources.iter().enumerate() {
-        for (line, p) in referenced_paths(s) {
-            let Some(mut abs) = tree.absolute(s, &p) else {
+        for r in referenced_paths(s) {
+            let Some(mut abs) = tree.absolute(s, &r.segments) else {
                 continue;
             };
             // Follow re-exports through mod files (a few hops at most).
@@ -493,7 +532,7 @@ fn build() -> Graph {
             }
             if let Some((target, _)) = tree.file_of(&abs) {
                 if target != fi {
-                    edges.push((fi, line, target));
+                    edges.push((fi, r.line, target, r.reexport));
                 }
             }
         }
@@ -501,11 +540,10 @@ fn build() -> Graph {
     Graph { sources, edges }
 }
 
-#[test]
-fn modules_import_only_downward() {
-    let g = build();
+/// Every import against the layer order, one line each.
+fn violations(g: &Graph) -> Vec<String> {
     let mut errors = BTreeSet::new();
-    for &(from, line, to) in &g.edges {
+    for &(from, line, to, _) in &g.edges {
         let (fs, ts) = (&g.sources[from], &g.sources[to]);
         let (Some(fl), Some(tl)) = (layer_of(&fs.module), layer_of(&ts.module)) else {
             continue;
@@ -527,22 +565,29 @@ fn modules_import_only_downward() {
             ));
         }
     }
-    assert!(
-        errors.is_empty(),
-        "imports against ARCHITECTURE.md's direction:\n{}",
-        errors.into_iter().collect::<Vec<_>>().join("\n")
-    );
+    errors.into_iter().collect()
 }
 
 #[test]
-fn no_import_circles() {
-    let g = build();
+fn modules_import_only_downward() {
+    let errors = violations(&build(load_sources()));
+    assert!(
+        errors.is_empty(),
+        "imports against ARCHITECTURE.md's direction:\n{}",
+        errors.join("\n")
+    );
+}
+
+/// Every import circle among the files, described with the lines that close it.
+fn circles(g: &Graph) -> Vec<String> {
     let n = g.sources.len();
     let mut adj: Vec<BTreeMap<usize, usize>> = vec![BTreeMap::new(); n];
-    for &(from, line, to) in &g.edges {
-        // A mod file that only declares and re-exports its children is the module's face,
-        // not a participant: children importing their parent's re-exports is not a circle.
-        adj[from].entry(to).or_insert(line);
+    for &(from, line, to, reexport) in &g.edges {
+        // A re-export (`pub use child::Name` in a mod file) makes a name visible, it does
+        // not depend on it: children using their parent's items is not a circle.
+        if !reexport {
+            adj[from].entry(to).or_insert(line);
+        }
     }
     // Tarjan's strongly connected components, iteratively.
     let mut index = vec![usize::MAX; n];
@@ -623,11 +668,85 @@ fn no_import_circles() {
             lines.join("\n")
         })
         .collect();
-    assert!(described.is_empty(), "import circles:\n{}", described.join("\n"));
+    described
+}
+
+#[test]
+fn no_import_circles() {
+    let described = circles(&build(load_sources()));
+    assert!(
+        described.is_empty(),
+        "import circles:\n{}",
+        described.join("\n")
+    );
+}
+
+/// A source file made from text, as [`load_sources`] would read it.
+fn planted(path: &str, text: &str) -> Source {
+    let rel = PathBuf::from(path);
+    let stem = rel.file_stem().unwrap().to_str().unwrap().to_string();
+    let mut module: Vec<String> = rel
+        .parent()
+        .unwrap()
+        .components()
+        .map(|c| c.as_os_str().to_str().unwrap().to_string())
+        .collect();
+    let is_mod_file = stem == "mod";
+    if !is_mod_file {
+        module.push(stem);
+    }
+    Source {
+        path: rel,
+        module,
+        is_mod_file,
+        code: without_test_module(&strip(text)),
+    }
 }
 
 #[test]
 fn the_checker_sees_a_planted_upward_import_and_circle() {
+    let tree = vec![
+        planted("generative/mod.rs", "pub mod location;\npub mod model;"),
+        planted(
+            "generative/location/mod.rs",
+            "mod a;\nmod b;\npub use a::Alpha;\npub use b::Beta;\npub struct Shared;",
+        ),
+        // a ↔ b through the parent's re-export: a circle
+        planted(
+            "generative/location/a.rs",
+            "use super::Beta;\npub struct Alpha;",
+        ),
+        planted(
+            "generative/location/b.rs",
+            "use super::a::Alpha;\nuse super::Shared;\npub struct Beta;",
+        ),
+        // an upward import, inline and in a group; and one only in a doc comment
+        planted(
+            "generative/model.rs",
+            "/// [`x`](crate::agent::Agent)\nuse crate::{belief::Categorical, planning::Efe};\nfn f() { crate::world::scenes::room(); }",
+        ),
+        planted("planning/mod.rs", "pub struct Efe;"),
+        planted("belief/mod.rs", "pub struct Categorical;"),
+        planted("world/scenes.rs", "pub fn room() {}"),
+        planted("agent/mod.rs", "pub struct Agent;"),
+    ];
+    let g = build(tree);
+    assert_eq!(
+        violations(&g),
+        [
+            "src/generative/model.rs:2: `generative` imports `planning` (src/planning/mod.rs), which is not below it",
+            "src/generative/model.rs:3: `generative` imports `world` (src/world/scenes.rs), which is not below it",
+        ]
+    );
+    let c = circles(&g);
+    assert_eq!(c.len(), 1, "{c:?}");
+    assert!(
+        c[0].starts_with(
+            "circle of 2 files: src/generative/location/a.rs, src/generative/location/b.rs"
+        ),
+        "{}",
+        c[0]
+    );
     // The parser itself: a use tree with groups, renames and globs expands to every path.
     let code: Vec<char> = " crate::{planning::Efe, world::{tum::Seq as S, fsio::*}};"
         .chars()
@@ -637,7 +756,11 @@ fn the_checker_sees_a_planted_upward_import_and_circle() {
     let joined: Vec<String> = paths.iter().map(|p| p.join("::")).collect();
     assert_eq!(
         joined,
-        ["crate::planning::Efe", "crate::world::tum::Seq", "crate::world::fsio"]
+        [
+            "crate::planning::Efe",
+            "crate::world::tum::Seq",
+            "crate::world::fsio"
+        ]
     );
     // Comments and strings are not imports.
     let s = strip("let a = \"crate::agent::X\"; // crate::agent::Y\nuse crate::math::ln;");

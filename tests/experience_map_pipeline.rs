@@ -8,7 +8,8 @@
 use actinf::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, StatePose, align_similarity,
 };
-use actinf::generative::pose::{Pose2, PoseCellConfig, PoseCells, Twist, ViewConfig, ViewMemory};
+use actinf::generative::pose::{PoseCellConfig, PoseCells, ViewConfig, ViewMemory};
+use actinf::geometry::{Pose2, Twist};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};

@@ -1,9 +1,10 @@
 //! End-to-end navigation tests: episodes in every scene, the shortest-path expert
 //! reaching image goals (success, SPL), exploration coverage, determinism, typed errors.
 
+use actinf::geometry::Pose2;
 use actinf::world::robot::{Command, DiscreteAction};
 use actinf::world::{
-    Difficulty, Environment, NavConfig, NavEnv, Pose2, ShortestPathExpert, TaskConfig, scenes,
+    Difficulty, Environment, NavConfig, NavEnv, ShortestPathExpert, TaskConfig, scenes,
 };
 
 fn run_expert(env: &mut NavEnv, seed: u64) -> actinf::world::metrics::NavMetrics {

@@ -2,12 +2,12 @@
 //! sequence with real-style timestamps, typed errors on corrupt input, atomicity,
 //! and a property test over the text parsers.
 
-use actinf::world::image::{ImageData, write_png};
+use actinf::geometry::Pose2;
+use actinf::io::image::{ImageData, write_png};
+use actinf::io::tum::{TumSequence, parse_file_list, parse_trajectory, yaw_from_quat};
 use actinf::world::robot::{Command, DiscreteAction};
-use actinf::world::tum::{
-    TumSequence, TumWriter, parse_file_list, parse_trajectory, yaw_from_quat,
-};
-use actinf::world::{Environment, NavConfig, NavEnv, Pose2, TaskConfig, scenes};
+use actinf::world::tum_writer::TumWriter;
+use actinf::world::{Environment, NavConfig, NavEnv, TaskConfig, scenes};
 use proptest::prelude::*;
 
 fn record(dir: &std::path::Path, n: usize) -> (Vec<actinf::world::Frame>, Vec<Pose2>) {
@@ -212,7 +212,7 @@ proptest! {
     fn trajectories_roundtrip(poses in proptest::collection::vec((0.0f64..1e6, -50.0f64..50.0, -50.0f64..50.0, -3.1f64..3.1), 1..30)) {
         let mut text = String::from("# timestamp tx ty tz qx qy qz qw\n");
         for (t, x, y, th) in &poses {
-            let q = actinf::world::tum::quat_from_yaw(*th);
+            let q = actinf::io::tum::quat_from_yaw(*th);
             text += &format!("{t:.6} {x:.6} {y:.6} 0.88 {} {} {} {}\n", q[0], q[1], q[2], q[3]);
         }
         let got = parse_trajectory(&text, "gen").unwrap();

@@ -45,8 +45,6 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
-#[cfg(feature = "neural")]
-pub mod demo;
 mod observer;
 
 pub use observer::{LogObserver, Observer, Recorder};

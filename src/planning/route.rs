@@ -16,7 +16,7 @@
 //!
 //! ```
 //! use actinf::generative::location::{ExperienceMap, ExperienceConfig, LocationModel, StatePose};
-//! use actinf::generative::pose::Pose2;
+//! use actinf::geometry::Pose2;
 //! use actinf::planning::route::{plan_route, RouteConfig};
 //! let mut map = ExperienceMap::new(ExperienceConfig::default())?;
 //! for i in 0..4 {
@@ -265,7 +265,8 @@ mod tests {
     use crate::generative::location::{
         ExperienceConfig, ExperienceMap, LocationModel, MapUpdate, Move, StatePose,
     };
-    use crate::generative::pose::Pose2;
+    use crate::geometry::Pose2;
+
     use rand::{Rng, SeedableRng};
 
     /// A location model with explicit positions, ambiguities and undirected

@@ -8,9 +8,9 @@
 
 use super::fmm::FmmOrder;
 use super::geodesic::GeodesicField;
-use super::geometry::Pose2;
 use super::occupancy::OccupancyGrid;
 use super::scene::Scene;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -137,7 +137,7 @@ fn random_free_pose<R: Rng + ?Sized>(
             continue;
         }
         let p = grid.center(r, c);
-        let pose = Pose2::new(
+        let pose = Pose2::unwrapped(
             p.x,
             p.y,
             rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),
@@ -216,7 +216,7 @@ fn try_goal_from<R: Rng + ?Sized>(
     }
     let i = cands[rng.random_range(0..cands.len())];
     let p = grid.center(i / grid.cols, i % grid.cols);
-    let goal = Pose2::new(
+    let goal = Pose2::unwrapped(
         p.x,
         p.y,
         rng.random_range(-std::f64::consts::PI..std::f64::consts::PI),

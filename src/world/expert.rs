@@ -9,9 +9,9 @@
 //! `ω = clamp(k_ω e, ±ω_max)`, `v = v_max · max(0, cos e)` for `|e| < 60°` (else 0).
 
 use super::geodesic::GeodesicField;
-use super::geometry::{Pose2, Vec2, wrap_angle};
 use super::robot::{DiscreteAction, RobotConfig, Twist};
 use super::scene::Scene;
+use crate::geometry::{Pose2, Vec2, wrap_angle};
 
 /// The expert.
 #[derive(Clone, Debug)]

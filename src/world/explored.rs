@@ -3,9 +3,9 @@
 //! obstacle (as the ANS ground-truth coverage is computed from depth).
 
 use super::camera::{CameraConfig, Frame};
-use super::geometry::{Pose2, Vec2};
 use super::material::SemanticClass;
 use super::occupancy::OccupancyGrid;
+use crate::geometry::{Pose2, Vec2};
 
 /// Accumulates which cells of a grid have been seen.
 #[derive(Clone, Debug)]

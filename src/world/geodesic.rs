@@ -6,8 +6,8 @@
 //! collision-free path between cell centres (approximated by the eikonal solution).
 
 use super::fmm::{FmmOrder, distance};
-use super::geometry::Vec2;
 use super::occupancy::OccupancyGrid;
+use crate::geometry::Vec2;
 use crate::{Error, Result};
 
 /// Distance-to-goal field over the free cells of a grid.

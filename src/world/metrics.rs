@@ -10,7 +10,7 @@
 //! * Coverage: explored free area in m² and as a fraction of the explorable area
 //!   (ANS, Chaplot et al. 2020).
 
-use super::geometry::Vec2;
+use crate::geometry::Vec2;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 

@@ -13,7 +13,7 @@
 //!   7 × 7 m room with five obstacles (paper 001). [`OccupancyGrid`] rasterises them.
 //! * Rendering — [`Renderer`] ([`render`]): a 2.5-D ray caster giving RGB, metric
 //!   z-depth and semantic labels ([`Frame`]) for a [`CameraConfig`] (default 64 × 80,
-//!   90° HFOV, camera at 0.88 m); [`image`] reads/writes PNG; [`topdown`] draws maps.
+//!   90° HFOV, camera at 0.88 m); [`topdown`] draws maps.
 //! * Robot — [`robot`]: unicycle kinematics from twists and Habitat's discrete actions,
 //!   collision handling, seeded actuation and odometry noise.
 //! * Geodesics — [`fmm`]: the Fast Marching Method (first/second order, equal to
@@ -21,8 +21,8 @@
 //! * Tasks — [`episode`] (image-goal Easy/Medium/Hard, exploration), [`NavEnv`] (the
 //!   [`Environment`]), [`metrics`] (success, SPL, Soft-SPL, DTS, coverage), [`explored`],
 //!   and the [`ShortestPathExpert`].
-//! * Datasets — [`tum`]: TUM RGB-D sequences, read and (atomically) written.
-//! * Command line — [`cli`]: `actinf world record | render | export-scene`.
+//! * Datasets — [`record`] drives a robot and writes a TUM RGB-D sequence ([`tum_writer`];
+//!   reading is [`crate::io::tum`]).
 //!
 //! # Scene file format (JSON)
 //!
@@ -71,11 +71,11 @@
 //! let room = scenes::room();
 //! let back = Scene::from_json_str(&room.to_json(), "room.json")?;
 //! assert_eq!(back.objects.len(), 9); // four walls, five obstacles
-//! assert!(back.check_pose(&Pose2::new(2.0, 2.0, 0.0), 0.18).is_err()); // inside the table
+//! assert!(back.check_pose(&Pose2::unwrapped(2.0, 2.0, 0.0), 0.18).is_err()); // inside the table
 //! assert_eq!(OccupancyGrid::from_scene(&back, 0.05, 0.18)?.count_components(), 1);
 //!
 //! // An egocentric frame: RGB, metric depth, semantic labels.
-//! let frame = Renderer::new(&room, CameraConfig::default())?.render(&Pose2::new(3.0, 3.0, 0.0));
+//! let frame = Renderer::new(&room, CameraConfig::default())?.render(&Pose2::unwrapped(3.0, 3.0, 0.0));
 //! assert_eq!((frame.height, frame.width), (64, 80));
 //! assert!((frame.depth[31 * 80 + 40] - 4.1).abs() < 1e-4); // east wall 4.1 m ahead
 //!
@@ -102,34 +102,30 @@
 //! substrate those papers' experiments run on.
 
 pub mod camera;
-pub mod cli;
 pub mod drive;
 pub mod env;
 pub mod episode;
 pub mod expert;
 pub mod explored;
 pub mod fmm;
-pub mod fsio;
 pub mod geodesic;
-pub mod geometry;
-pub mod image;
 pub mod material;
 pub mod metrics;
 pub mod nav_env;
 pub mod occupancy;
+pub mod record;
 pub mod render;
 pub mod robot;
 pub mod scene;
 pub mod scenes;
 pub mod topdown;
-pub mod tum;
+pub mod tum_writer;
 
 pub use camera::{CameraConfig, Frame};
 pub use env::{Environment, StepResult};
 pub use episode::{Difficulty, Episode, TaskConfig};
 pub use expert::ShortestPathExpert;
 pub use geodesic::GeodesicField;
-pub use geometry::{Pose2, Vec2};
 pub use material::{Material, Pattern, SemanticClass};
 pub use nav_env::{NavConfig, NavEnv, NavInfo, NavObservation};
 pub use occupancy::OccupancyGrid;

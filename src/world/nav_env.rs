@@ -11,12 +11,12 @@ use super::episode::{Episode, TaskConfig, check_episode, sample_episode};
 use super::explored::ExploredMap;
 use super::fmm::FmmOrder;
 use super::geodesic::GeodesicField;
-use super::geometry::Pose2;
 use super::metrics::{self, Coverage, EpisodeLog, NavMetrics};
 use super::occupancy::OccupancyGrid;
 use super::render::Renderer;
 use super::robot::{self, Command, DiscreteAction, RobotConfig};
 use super::scene::Scene;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -90,7 +90,7 @@ pub struct NavEnv {
     goal_image: Option<Arc<Frame>>,
     explored: ExploredMap,
     pose: Pose2,
-    positions: Vec<super::geometry::Vec2>,
+    positions: Vec<crate::geometry::Vec2>,
     step: usize,
     called_stop: bool,
     done: bool,
@@ -163,7 +163,7 @@ impl NavEnv {
         self.field.as_ref()
     }
     /// True trajectory so far (ground truth, for logs and maps).
-    pub fn trajectory(&self) -> &[super::geometry::Vec2] {
+    pub fn trajectory(&self) -> &[crate::geometry::Vec2] {
         &self.positions
     }
 

@@ -6,8 +6,8 @@
 //! centre may take (configuration space), which is what planning and geodesic
 //! distances use.
 
-use super::geometry::{Vec2, convex_distance};
 use super::scene::Scene;
+use crate::geometry::{Vec2, convex_distance};
 use crate::{Error, Result};
 
 /// A row-major occupancy grid; row `r` covers `y ∈ [y0 + r·res, y0 + (r+1)·res)`.
@@ -188,7 +188,7 @@ mod tests {
         // 7 x 7 m interior minus the five obstacles' footprints.
         let obstacles: f64 = s.objects[4..]
             .iter()
-            .map(|o| crate::world::geometry::signed_area(&o.vertices()))
+            .map(|o| crate::geometry::signed_area(&o.vertices()))
             .sum();
         assert!((free - (49.0 - obstacles)).abs() < 0.6, "free {free}");
         let inflated = OccupancyGrid::from_scene(&s, 0.05, 0.2).unwrap();

@@ -21,10 +21,10 @@
 //! Complexity per frame: O(W · cells traversed · faces per cell + W · H).
 
 use super::camera::{CameraConfig, Frame};
-use super::geometry::{Pose2, Vec2};
 use super::material::{Material, SemanticClass};
 use super::scene::Scene;
 use crate::Result;
+use crate::geometry::{Pose2, Vec2};
 
 #[derive(Clone, Copy, Debug)]
 struct Face {
@@ -446,7 +446,7 @@ mod tests {
         let s = scenes::room();
         let cam = CameraConfig::default();
         let r = Renderer::new(&s, cam).unwrap();
-        let pose = Pose2::new(3.0, 3.0, 0.0); // facing +x towards the east wall at x = 7.1
+        let pose = Pose2::unwrapped(3.0, 3.0, 0.0); // facing +x towards the east wall at x = 7.1
         let fr = r.render(&pose);
         let (w, h) = (fr.width, fr.height);
         // Centre columns, row just above the horizon: east wall at z-depth 4.1 m.
@@ -470,7 +470,7 @@ mod tests {
         let s = scenes::room();
         let r = Renderer::new(&s, CameraConfig::default()).unwrap();
         // The table spans x in [1.5, 2.7], y in [1.5, 2.3], height 0.75 (< camera 0.88).
-        let fr = r.render(&Pose2::new(4.0, 1.9, std::f64::consts::PI));
+        let fr = r.render(&Pose2::unwrapped(4.0, 1.9, std::f64::consts::PI));
         let (w, h) = (fr.width, fr.height);
         let c = w / 2;
         let labels: Vec<u8> = (0..h).map(|r| fr.semantic[r * w + c]).collect();
@@ -494,9 +494,9 @@ mod tests {
         let s = scenes::warehouse();
         let r = Renderer::new(&s, CameraConfig::default()).unwrap();
         // Facing a rack row from the aisle at the same relative offset, two different racks.
-        let a = r.render(&Pose2::new(4.25, 2.3, std::f64::consts::FRAC_PI_2));
-        let b = r.render(&Pose2::new(11.25, 2.3, std::f64::consts::FRAC_PI_2));
-        let c = r.render(&Pose2::new(9.0, 2.3, -std::f64::consts::FRAC_PI_2));
+        let a = r.render(&Pose2::unwrapped(4.25, 2.3, std::f64::consts::FRAC_PI_2));
+        let b = r.render(&Pose2::unwrapped(11.25, 2.3, std::f64::consts::FRAC_PI_2));
+        let c = r.render(&Pose2::unwrapped(9.0, 2.3, -std::f64::consts::FRAC_PI_2));
         assert!(a.rgb_mad(&b) < 8.0, "racks differ: {}", a.rgb_mad(&b));
         assert!(a.rgb_mad(&c) > 2.0 * a.rgb_mad(&b).max(1.0));
         let rack = a

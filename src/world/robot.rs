@@ -22,8 +22,8 @@
 //! Thrun et al., *Probabilistic Robotics* §5.4): `σ_rot = α₁|Δθ| + α₂|Δs|`,
 //! `σ_trans = α₃|Δs| + α₄|Δθ|`.
 
-use super::geometry::{Pose2, wrap_angle};
 use super::scene::Scene;
+use crate::geometry::{Pose2, wrap_angle};
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 use serde::{Deserialize, Serialize};
@@ -192,13 +192,13 @@ pub fn apply<R: Rng + ?Sized>(
         }
     };
     let (new_pose, collided) = end;
-    let truth = pose.between(&new_pose);
+    let truth = new_pose.relative_to(&pose);
     let ds = truth.x.hypot(truth.y);
     let dr = truth.theta.abs();
     let a = nz.odom_alpha;
     let s_rot = a[0] * dr + a[1] * ds;
     let s_tr = a[2] * ds + a[3] * dr;
-    let odometry = Pose2::new(
+    let odometry = Pose2::unwrapped(
         truth.x + normal(s_tr).sample(rng),
         truth.y + normal(s_tr).sample(rng),
         wrap_angle(truth.theta + normal(s_rot).sample(rng)),
@@ -234,7 +234,7 @@ fn move_straight(
     let mut collided = false;
     for k in 1..=n {
         let s = k as f64 / n as f64;
-        let cand = pose.compose(&Pose2::new(f * s, l * s, 0.0));
+        let cand = pose.compose(&Pose2::unwrapped(f * s, l * s, 0.0));
         if dist > 0.0 && !free(scene, cfg, &cand) {
             collided = true;
             break;
@@ -270,7 +270,7 @@ fn move_arc(
         } else {
             (v * h * th.cos(), v * h * th.sin())
         };
-        let cand = Pose2::new(cur.x + dx, cur.y + dy, wrap_angle(th + dth));
+        let cand = Pose2::unwrapped(cur.x + dx, cur.y + dy, wrap_angle(th + dth));
         if !collided && (dist == 0.0 || free(scene, cfg, &cand)) {
             cur = cand;
         } else {
@@ -294,7 +294,7 @@ mod tests {
         let cfg = RobotConfig::default();
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         // Quarter circle of radius 1 m: v = 0.5, ω = 0.5, t = π (ωt = π/2).
-        let p = Pose2::new(1.5, 1.5, 0.0);
+        let p = Pose2::unwrapped(1.5, 1.5, 0.0);
         let tw = Twist {
             v: 0.5,
             omega: 0.5,
@@ -316,7 +316,7 @@ mod tests {
         let s = scenes::room();
         let cfg = RobotConfig::default();
         let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let p = Pose2::new(6.0, 3.0, 0.0);
+        let p = Pose2::unwrapped(6.0, 3.0, 0.0);
         let m = apply(
             &s,
             &cfg,
@@ -359,7 +359,7 @@ mod tests {
             noise: NoiseConfig::moderate(),
             ..RobotConfig::default()
         };
-        let p = Pose2::new(1.5, 1.5, 0.0);
+        let p = Pose2::unwrapped(1.5, 1.5, 0.0);
         let cmd = Command::Discrete(DiscreteAction::MoveForward);
         let run = |seed| {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -382,7 +382,7 @@ mod tests {
         assert!((sd - 0.025).abs() < 0.005, "{sd}");
         let odo_err = a
             .iter()
-            .map(|m| (m.odometry.x - p.between(&m.pose).x).abs())
+            .map(|m| (m.odometry.x - m.pose.relative_to(&p).x).abs())
             .sum::<f64>()
             / n;
         assert!(odo_err > 0.001 && odo_err < 0.05, "{odo_err}");

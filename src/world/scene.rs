@@ -5,8 +5,8 @@
 //! Loading validates everything and reports the first problem as a typed error that
 //! names the object, the field and the offending value.
 
-use super::geometry::{Pose2, Vec2, convex_distance, signed_area};
 use super::material::{Material, SemanticClass};
+use crate::geometry::{Pose2, Vec2, convex_distance, signed_area};
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -85,7 +85,7 @@ impl Scene {
     /// Loads a scene from a JSON file.
     pub fn load(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = super::fsio::read_string(path)?;
+        let text = crate::io::fsio::read_string(path)?;
         Scene::from_json_str(&text, &path.display().to_string())
     }
 
@@ -96,7 +96,7 @@ impl Scene {
 
     /// Saves to a JSON file atomically.
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
-        super::fsio::atomic_write(path, self.to_json().as_bytes())
+        crate::io::fsio::atomic_write(path, self.to_json().as_bytes())
     }
 
     /// Validates the scene and orients every polygon counter-clockwise.
@@ -310,11 +310,19 @@ mod tests {
     #[test]
     fn poses_inside_obstacles_rejected() {
         let s = tiny();
-        assert!(s.check_pose(&Pose2::new(3.0, 3.0, 0.0), 0.2).is_ok());
-        let e = s.check_pose(&Pose2::new(1.5, 1.5, 0.0), 0.2).unwrap_err();
+        assert!(s.check_pose(&Pose2::unwrapped(3.0, 3.0, 0.0), 0.2).is_ok());
+        let e = s
+            .check_pose(&Pose2::unwrapped(1.5, 1.5, 0.0), 0.2)
+            .unwrap_err();
         assert!(e.to_string().contains("objects[0]"));
-        assert!(s.check_pose(&Pose2::new(2.1, 1.5, 0.0), 0.2).is_err());
-        assert!(s.check_pose(&Pose2::new(-1.0, 1.5, 0.0), 0.2).is_err());
-        assert!(s.check_pose(&Pose2::new(f64::NAN, 1.5, 0.0), 0.2).is_err());
+        assert!(s.check_pose(&Pose2::unwrapped(2.1, 1.5, 0.0), 0.2).is_err());
+        assert!(
+            s.check_pose(&Pose2::unwrapped(-1.0, 1.5, 0.0), 0.2)
+                .is_err()
+        );
+        assert!(
+            s.check_pose(&Pose2::unwrapped(f64::NAN, 1.5, 0.0), 0.2)
+                .is_err()
+        );
     }
 }

@@ -1,9 +1,9 @@
 //! Top-down maps of a scene with a trajectory, start and goal, as SVG or PNG.
 
-use super::geometry::{Vec2, in_convex_ccw};
-use super::image::{ImageData, write_png};
 use super::scene::Scene;
 use crate::Result;
+use crate::geometry::{Vec2, in_convex_ccw};
+use crate::io::image::{ImageData, write_png};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -173,7 +173,7 @@ pub fn save(scene: &Scene, ov: &Overlay, path: impl AsRef<Path>) -> Result<()> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
     {
-        super::fsio::atomic_write(path, svg(scene, ov).as_bytes())
+        crate::io::fsio::atomic_write(path, svg(scene, ov).as_bytes())
     } else {
         let (w, h, rgb) = raster(scene, ov, 40.0);
         write_png(path, w, h, &ImageData::Rgb8(rgb))

@@ -4,6 +4,11 @@ use std::io::Write;
 use std::process::ExitCode;
 
 mod bench;
+#[cfg(feature = "neural")]
+mod demo;
+#[cfg(feature = "neural")]
+mod train_ssm;
+mod world;
 
 /// actinf: active inference, from tabular POMDPs to robot navigation.
 ///
@@ -20,14 +25,22 @@ enum Command {
     /// The hierarchical active-inference demo of paper 003 in the warehouse
     /// (mapping drive, ablations, image-goal navigation, report).
     #[cfg(feature = "neural")]
-    Demo(actinf::agent::demo::DemoArgs),
+    Demo(demo::DemoArgs),
+    /// Map-building diagnostics on the demo's mapping drive: dead-reckoning drift, per-node
+    /// error and the wrong re-localisations of the maps built without scan alignment.
+    #[cfg(feature = "neural")]
+    DemoLab {
+        /// Frames of the mapping drive.
+        #[arg(long, default_value_t = 9000)]
+        frames: usize,
+    },
     /// Discrete (categorical POMDP) models.
     Pomdp {
         #[command(subcommand)]
         command: PomdpCommand,
     },
     /// Simulated indoor worlds: record datasets, render views, export scenes.
-    World(actinf::world::cli::WorldArgs),
+    World(world::WorldArgs),
     /// Train learned models.
     #[cfg(feature = "neural")]
     Train {
@@ -45,7 +58,7 @@ enum Command {
 #[derive(Subcommand, Debug)]
 enum TrainCommand {
     /// The deep state-space model (paper 003, eq. 13) on TUM-layout sequences.
-    Ssm(actinf::generative::neural::ssm::cli::TrainSsmArgs),
+    Ssm(train_ssm::TrainSsmArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -61,7 +74,7 @@ fn run(cli: Cli) -> actinf::Result<String> {
     #[cfg(feature = "neural")]
     let command = cli
         .command
-        .unwrap_or_else(|| Command::Demo(actinf::agent::demo::DemoArgs::default()));
+        .unwrap_or_else(|| Command::Demo(demo::DemoArgs::default()));
     #[cfg(not(feature = "neural"))]
     let Some(command) = cli.command else {
         return Err(actinf::Error::Config(
@@ -70,15 +83,17 @@ fn run(cli: Cli) -> actinf::Result<String> {
     };
     match command {
         #[cfg(feature = "neural")]
-        Command::Demo(a) => actinf::agent::demo::run(&a),
+        Command::Demo(a) => demo::run(&a),
+        #[cfg(feature = "neural")]
+        Command::DemoLab { frames } => demo::lab::run(frames),
         Command::Pomdp {
             command: PomdpCommand::Replay { file },
         } => actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string()),
-        Command::World(args) => actinf::world::cli::run(&args).map(|r| r.to_string()),
+        Command::World(args) => world::run(&args).map(|r| r.to_string()),
         #[cfg(feature = "neural")]
         Command::Train {
             which: TrainCommand::Ssm(a),
-        } => actinf::generative::neural::ssm::cli::run(&a),
+        } => train_ssm::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

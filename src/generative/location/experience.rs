@@ -4,7 +4,8 @@
 use super::relax::{RelaxationSchedule, relax_links_with};
 use super::{LocationModel, MapUpdate, Move};
 use crate::belief::Categorical;
-use crate::generative::pose::{Pose2, cosine_distance_with_norms, state_norm, wrap_angle};
+use crate::generative::pose::{cosine_distance_with_norms, state_norm};
+use crate::geometry::{Pose2, wrap_angle};
 use crate::{Error, Result};
 use petgraph::Direction;
 use petgraph::graph::{DiGraph, NodeIndex};

@@ -2,7 +2,8 @@
 //! field validated on load.
 
 use super::experience::{Experience, ExperienceConfig, ExperienceMap, Link};
-use crate::generative::pose::{Pose2, state_norm};
+use crate::generative::pose::state_norm;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 use petgraph::graph::{DiGraph, NodeIndex};
 use petgraph::visit::EdgeRef;
@@ -168,7 +169,7 @@ impl ExperienceMap {
                     .compose(&e.weight().transform);
                 let q = self.graph[e.target()].map_pose;
                 p.distance(&q)
-                    .max(crate::generative::pose::wrap_angle(q.theta - p.theta).abs())
+                    .max(crate::geometry::wrap_angle(q.theta - p.theta).abs())
             })
             .fold(0.0, f64::max)
     }

@@ -17,7 +17,7 @@
 //!
 //! ```
 //! use actinf::generative::location::{ExperienceMap, ExperienceConfig, LocationModel, StatePose};
-//! use actinf::generative::pose::Pose2;
+//! use actinf::geometry::Pose2;
 //! let mut map = ExperienceMap::new(ExperienceConfig::default())?;
 //! let here = StatePose { state: vec![1.0, 0.0, 0.0], pose: [30.0, 30.0, 18.0] };
 //! map.learn(&here, &Pose2::default())?;

@@ -1,7 +1,8 @@
 //! Graph relaxation of the experience map (paper 003 eq. 16; RatSLAM).
 
 use super::relax_jacobi::relax_links_jacobi;
-use crate::generative::pose::{Pose2, wrap_angle};
+use crate::geometry::{Pose2, wrap_angle};
+
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 

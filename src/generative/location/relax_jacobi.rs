@@ -3,7 +3,7 @@
 
 use super::relax::{check_links, sin_cos_fill, wrap_near};
 use crate::Result;
-use crate::generative::pose::Pose2;
+use crate::geometry::Pose2;
 
 /// Passes between exact recomputations of the cached `sin θ`, `cos θ`.
 const REFRESH: usize = 64;
@@ -67,7 +67,7 @@ const REFRESH: usize = 64;
 ///
 /// ```
 /// use actinf::generative::location::relax_links_jacobi;
-/// use actinf::generative::pose::Pose2;
+/// use actinf::geometry::Pose2;
 /// // a square whose last corner is 0.4 m off: relaxation pulls it into shape
 /// let t = Pose2::new(1.0, 0.0, std::f64::consts::FRAC_PI_2);
 /// let links = [(0, 1, t), (1, 2, t), (2, 3, t), (3, 0, t)];
@@ -364,7 +364,7 @@ fn wrap_once(a: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::generative::location::relax_links;
-    use crate::generative::pose::wrap_angle;
+    use crate::geometry::wrap_angle;
 
     /// Largest disagreement of any link: position distance or heading.
     fn worst_link(p: &[Pose2], links: &[(usize, usize, Pose2)]) -> f64 {

@@ -1,7 +1,8 @@
 //! Tests of the experience map.
 
 use super::*;
-use crate::generative::pose::{Pose2, cosine_distance};
+use crate::generative::pose::cosine_distance;
+use crate::geometry::Pose2;
 use petgraph::visit::EdgeRef;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};

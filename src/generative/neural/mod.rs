@@ -1,5 +1,5 @@
 //! Neural building blocks on candle (CPU): fast differentiable ops, layers, training
-//! utilities and benchmarks.
+//! utilities.
 //!
 //! candle 0.11's CPU backend is slow or wrong in the places the papers' models need:
 //! convolution backward (a direct loop; errors for stride 2 on mixed-parity sizes), layer
@@ -20,7 +20,6 @@
 //! # Ok::<(), candle_core::Error>(())
 //! ```
 
-pub mod bench;
 pub mod gradcheck;
 pub mod layers;
 pub mod ops;

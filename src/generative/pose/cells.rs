@@ -2,7 +2,8 @@
 //! RatSLAM's dynamics as in OpenRatSLAM.
 
 use super::grid::{Arc, convolve_axis, gaussian_kernel};
-use super::odometry::{Pose2, Twist, wrap_angle};
+use crate::geometry::{Pose2, Twist, wrap_angle};
+
 use crate::belief::Categorical;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};

@@ -19,7 +19,7 @@
 //! search does not depend on a basin of convergence, so a prediction that
 //! is off by most of the window is still pulled back.
 
-use super::Pose2;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 
 /// Obstacle-point likelihood on a regular grid (map frame).

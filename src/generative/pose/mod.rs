@@ -2,7 +2,8 @@
 //! attractor network that represents the pose posterior `Q(p_t)` (paper 003
 //! §4.2, eq. 14–15; RatSLAM / OpenRatSLAM dynamics).
 //!
-//! * [`Pose2`], [`Twist`] — planar poses, twist commands, eq. 14 integration.
+//! * Poses and twists are [`crate::geometry`]'s [`Pose2`](crate::geometry::Pose2) and
+//!   [`Twist`](crate::geometry::Twist) (eq. 14 integration).
 //! * [`PoseCells`] — the wrapping `(x, y, θ)` attractor network (default
 //!   61 × 61 × 36): path integration with sub-cell shifts, view-energy
 //!   injection, excitation/inhibition, packet decoding; exposes `Q(p_t)` as a
@@ -12,7 +13,8 @@
 //!   energy when the current latent state matches a stored one.
 //!
 //! ```
-//! use actinf::generative::pose::{PoseCells, PoseCellConfig, Twist};
+//! use actinf::generative::pose::{PoseCells, PoseCellConfig};
+//! use actinf::geometry::Twist;
 //! let mut pc = PoseCells::new(PoseCellConfig::default())?;   // packet at (30, 30, 18)
 //! // θ-layer 18 of 36 heads along π: drive 1 m/s for 2 s at 1 m per cell.
 //! for _ in 0..4 {
@@ -32,14 +34,12 @@
 mod cells;
 mod correlative;
 mod grid;
-mod odometry;
 mod particles;
 mod scan;
 mod view;
 
 pub use cells::{Injection, PoseCellConfig, PoseCells, PoseStep};
 pub use correlative::{CorrelativeConfig, LikelihoodField, ScanPosterior, scan_posterior};
-pub use odometry::{Pose2, Twist, wrap_angle};
 pub use particles::{ParticleConfig, ParticleFilter};
 pub use scan::{Scan, ScanMatch, ScanMatchConfig, match_scans};
 pub use view::{

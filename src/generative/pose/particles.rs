@@ -10,7 +10,7 @@
 //! hypotheses while repeated geometry (parallel aisles) cannot tell them
 //! apart, and lets the motion and the next distinctive view decide.
 
-use super::Pose2;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

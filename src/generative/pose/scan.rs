@@ -8,7 +8,7 @@
 //! robot up to δ_p off. The scan offset replaces it where the scan
 //! constrains it (see [`match_scans`]).
 
-use super::Pose2;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::belief::{Categorical, KlDivergence};
+use crate::geometry::Twist;
 use std::f64::consts::TAU;
 
 fn small() -> PoseCellConfig {

@@ -10,7 +10,8 @@
 //! local occupancy grid (as paper 001 plans on its map) feeding the
 //! active-inference controller, not a replacement for it.
 
-use crate::generative::pose::{Pose2, Scan};
+use crate::generative::pose::Scan;
+use crate::geometry::Pose2;
 use crate::{Error, Result};
 use std::cmp::Ordering;
 use std::collections::{BinaryHeap, VecDeque};

@@ -24,7 +24,7 @@
 //!
 //! ```
 //! use actinf::generative::location::{ExperienceConfig, ExperienceMap, LocationModel, StatePose};
-//! use actinf::generative::pose::Pose2;
+//! use actinf::geometry::Pose2;
 //! use actinf::planning::hierarchical::{HierarchicalAgent, NavigatorConfig, PoseGoalEvaluator,
 //!     PoseGaussian, StatePoseBelief, WithPose, PoseOnly, NoState};
 //! use actinf::planning::{Planner, policies::ActionPlan};

@@ -3,8 +3,9 @@
 
 use crate::generative::location::StatePose;
 use crate::generative::pose::{
-    Pose2, PoseCellConfig, PoseCells, PoseStep, Twist, ViewConfig, ViewMatch, ViewMemory,
+    PoseCellConfig, PoseCells, PoseStep, ViewConfig, ViewMatch, ViewMemory,
 };
+use crate::geometry::{Pose2, Twist};
 use crate::{Error, Result};
 
 /// What one frame of path integration produced.

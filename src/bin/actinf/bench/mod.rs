@@ -1,5 +1,10 @@
 //! `actinf bench <what>`: ours against the reference implementation, side by side.
 use clap::Subcommand;
+
+#[cfg(feature = "neural")]
+mod neural;
+#[cfg(feature = "neural")]
+mod ssm;
 use std::path::PathBuf;
 
 /// What to benchmark.
@@ -111,7 +116,7 @@ fn neural(
     no_torch: bool,
     python: String,
 ) -> actinf::Result<String> {
-    use actinf::generative::neural::bench::{BenchOptions, bench_neural};
+    use self::neural::{BenchOptions, bench_neural};
     let opts = BenchOptions {
         reps,
         rounds,
@@ -145,7 +150,7 @@ fn ssm(
     no_torch: bool,
     python: String,
 ) -> actinf::Result<String> {
-    use actinf::generative::neural::ssm::bench::{SsmBenchOptions, bench_ssm};
+    use self::ssm::{SsmBenchOptions, bench_ssm};
     bench_ssm(&SsmBenchOptions {
         steps,
         rounds,

@@ -15,8 +15,7 @@
 //!
 //! Trained models travel as parameters-only [`bundle`]s with the configuration embedded;
 //! [`shipped::warehouse`] loads the pre-trained warehouse model compiled into the crate.
-//! [`places`] measures how well posterior means recognise places; [`bench`](mod@bench) times
-//! training against PyTorch and the perception/planning latency.
+//! [`places`] measures how well posterior means recognise places.
 //!
 //! ```
 //! use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
@@ -26,9 +25,7 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
-pub mod bench;
 pub mod bundle;
-pub mod cli;
 mod config;
 mod image;
 mod model;

@@ -316,7 +316,7 @@ impl DeepSsm {
     pub fn save(&self, opt: &AdamW, path: &Path) -> Result<()> {
         let json = serde_json::to_vec_pretty(&self.cfg)
             .map_err(|e| Error::Config(format!("serialising SSM config: {e}")))?;
-        crate::world::fsio::atomic_write(config_path(path), &json)?;
+        crate::io::fsio::atomic_write(config_path(path), &json)?;
         save_checkpoint(opt, path)
     }
 

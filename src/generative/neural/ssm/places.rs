@@ -6,7 +6,7 @@
 
 use super::training::SsmSequence;
 use super::{DeepSsm, planning::SsmBelief};
-use crate::world::tum::{TumSequence, yaw_from_quat};
+use crate::io::tum::{TumSequence, yaw_from_quat};
 use crate::{Error, Result};
 use std::path::Path;
 

@@ -66,8 +66,9 @@ mod tests {
     use super::*;
     use crate::generative::neural::ssm::SsmImage;
     use crate::generative::neural::ssm::places::cosine_distance;
+    use crate::geometry::Pose2;
     use crate::world::render::Renderer;
-    use crate::world::{CameraConfig, Pose2, scenes};
+    use crate::world::{CameraConfig, scenes};
 
     fn view(r: &Renderer, p: Pose2) -> SsmImage {
         let f = r.render(&p);

@@ -9,38 +9,27 @@ use crate::generative::{GenerativeModel, SampleModel};
 use crate::planning::PolicyEvaluator;
 use crate::planning::monte_carlo::{MonteCarloConfig, SampleBased};
 use crate::planning::policies::repeated;
-use crate::world::cli::{
-    ActionKind, CameraArgs, DifficultyArg, NoiseLevel, Policy, RecordArgs, WorldArgs, WorldCommand,
-};
+use crate::world::record::{self, DrivePolicy, RecordConfig};
+use crate::world::{CameraConfig, Difficulty};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::Path;
 
 /// Records `frames` warehouse frames at 20×16 with a random-walk policy.
 pub(crate) fn record(dir: &Path, frames: usize, seed: u64) {
-    let args = WorldArgs {
-        command: WorldCommand::Record(RecordArgs {
-            scene: "warehouse".into(),
-            frames,
-            out: dir.to_path_buf(),
-            policy: Policy::Random,
-            actions: ActionKind::Discrete,
-            difficulty: DifficultyArg::Easy,
-            noise: NoiseLevel::Moderate,
-            turn_deg: 30.0,
-            dt: 0.1,
-            seed,
-            map: None,
-            waypoints: None,
-            camera: CameraArgs {
-                width: 20,
-                height: 16,
-                hfov: 90.0,
-                camera_height: 0.88,
-            },
-        }),
+    let cfg = RecordConfig {
+        frames,
+        policy: DrivePolicy::Random,
+        difficulty: Difficulty::Easy,
+        seed,
+        camera: CameraConfig {
+            width: 20,
+            height: 16,
+            ..CameraConfig::default()
+        },
+        ..RecordConfig::default()
     };
-    crate::world::cli::run(&args).unwrap();
+    record::record(&crate::world::scenes::warehouse(), &cfg, dir).unwrap();
 }
 
 fn short_cfg(steps: usize) -> SsmTrainConfig {

@@ -8,7 +8,7 @@ use crate::generative::neural::train::{
     AdamWConfig, LrSchedule, TrainConfig, TrainReport, Trainer,
 };
 use crate::inference::FreeEnergy;
-use crate::world::tum::TumSequence;
+use crate::io::tum::TumSequence;
 use crate::{Error, Result};
 use candle_core::{Device, Tensor};
 use rand::{Rng, SeedableRng};

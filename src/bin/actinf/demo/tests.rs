@@ -1,5 +1,6 @@
 use super::*;
-use crate::generative::neural::ssm::SsmConfig;
+use actinf::generative::neural::ssm::SsmConfig;
+use actinf::geometry::Pose2;
 
 fn short_args(out: &Path) -> DemoArgs {
     DemoArgs {
@@ -104,8 +105,8 @@ fn bad_arguments_are_typed_errors() {
 
 #[test]
 fn map_frame_arrival_and_blocked_links() {
-    use crate::generative::location::{ExperienceConfig, LocationModel, StatePose};
-    use crate::generative::pose::Pose2 as P;
+    use actinf::generative::location::{ExperienceConfig, LocationModel, StatePose};
+    use actinf::geometry::Pose2 as P;
     let mut map = ExperienceMap::new(ExperienceConfig {
         pose_threshold: 1.0,
         pose_periods: [None, None, None],
@@ -151,8 +152,8 @@ fn map_frame_arrival_and_blocked_links() {
 
 #[test]
 fn horizon_scans_of_the_warehouse_recover_a_known_offset() {
-    use crate::generative::pose::{Pose2 as GPose, ScanMatchConfig, match_scans};
-    use crate::world::{CameraConfig, Pose2, Renderer, scenes};
+    use actinf::generative::pose::{ScanMatchConfig, match_scans};
+    use actinf::world::{CameraConfig, Renderer, scenes};
     let scene = scenes::warehouse();
     let renderer = Renderer::new(
         &scene,
@@ -173,13 +174,13 @@ fn horizon_scans_of_the_warehouse_recover_a_known_offset() {
         (2.4, 1.6, 0.3),
         (9.0, 11.6, 3.0),
     ] {
-        let at = Pose2::new(x, y, th);
+        let at = Pose2::unwrapped(x, y, th);
         let reference = super::drive::horizon_scan(&renderer.render(&at), focal).unwrap();
         // the robot 0.3 m on, 0.1 m to the left, turned by 0.1 rad
-        let truth = GPose::new(0.3, 0.1, 0.1);
-        let moved = at.compose(&Pose2::new(truth.x, truth.y, truth.theta));
+        let truth = Pose2::new(0.3, 0.1, 0.1);
+        let moved = at.compose(&Pose2::unwrapped(truth.x, truth.y, truth.theta));
         let current = super::drive::horizon_scan(&renderer.render(&moved), focal).unwrap();
-        let Some(m) = match_scans(&current, &reference, GPose::default(), &cfg) else {
+        let Some(m) = match_scans(&current, &reference, Pose2::default(), &cfg) else {
             continue;
         };
         checked += 1;
@@ -218,7 +219,7 @@ fn episode_pose_error_and_turn_share_come_from_the_trace() {
         action,
         collided: false,
     };
-    let metrics = crate::world::metrics::NavMetrics {
+    let metrics = actinf::world::metrics::NavMetrics {
         success: 0.0,
         spl: 0.0,
         soft_spl: 0.0,

@@ -3,11 +3,12 @@
 //! the agent's map-frame pose estimate, so the pose goal of eq. 12 is the next
 //! node's relaxed map pose rather than its (drifting, view-reset) pose cell.
 
-use crate::belief::Categorical;
-use crate::generative::location::{ExperienceMap, LocationModel, MapUpdate, Move};
-use crate::generative::pose::{Pose2, cosine_distance};
-use crate::planning::hierarchical::{GoalConditioned, PoseGoalEvaluator};
-use crate::{Error, Result};
+use actinf::belief::Categorical;
+use actinf::generative::location::{ExperienceMap, LocationModel, MapUpdate, Move};
+use actinf::generative::pose::cosine_distance;
+use actinf::geometry::Pose2;
+use actinf::planning::hierarchical::{GoalConditioned, PoseGoalEvaluator};
+use actinf::{Error, Result};
 
 /// Evidence in the map frame: latent state and map-frame pose `(x, y, θ)` (m, rad).
 #[derive(Debug, Clone, PartialEq)]

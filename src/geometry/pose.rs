@@ -1,5 +1,6 @@
-//! Odometry: planar poses, twists and their integration (paper 003, eq. 14).
+//! Planar poses `(x, y, θ)` in SE(2), twists and their integration (paper 003, eq. 14).
 
+use super::Vec2;
 use crate::{Error, Result};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::{PI, TAU};
@@ -66,6 +67,22 @@ impl Pose2 {
             y,
             theta: wrap_angle(theta),
         }
+    }
+
+    /// A pose whose heading is kept exactly as given (not wrapped), for kinematics that
+    /// track the heading themselves (the simulated robot of `world`).
+    pub const fn unwrapped(x: f64, y: f64, theta: f64) -> Self {
+        Self { x, y, theta }
+    }
+
+    /// The position part.
+    pub fn position(&self) -> Vec2 {
+        Vec2::new(self.x, self.y)
+    }
+
+    /// Unit heading vector `(cos θ, sin θ)`.
+    pub fn forward(&self) -> Vec2 {
+        Vec2::new(self.theta.cos(), self.theta.sin())
     }
 
     /// Integrates a twist over `dt` seconds, paper 003 eq. 14:

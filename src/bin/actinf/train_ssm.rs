@@ -1,9 +1,11 @@
 //! `actinf train ssm`: train the deep state-space model on TUM-layout sequences and report
 //! held-out reconstruction error, KL and free energy per frame.
 
-use super::training::{SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train, train_prior};
-use super::{DeepSsm, SsmConfig};
-use crate::{Error, Result};
+use actinf::generative::neural::ssm::training::{
+    SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train, train_prior,
+};
+use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
+use actinf::{Error, Result};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -102,7 +104,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         ));
     }
     let dirs = sequence_dirs(&a.data)?;
-    let first = crate::world::tum::TumSequence::open(&dirs[0], 0.02)?;
+    let first = actinf::io::tum::TumSequence::open(&dirs[0], 0.02)?;
     let f0 = first.frame(0)?;
     let base = if a.tiny {
         SsmConfig::tiny()
@@ -154,12 +156,12 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     } else {
         let s = seqs.pop().expect("one sequence");
         let cut = s.frames.len() * 4 / 5;
-        let test = super::training::SsmSequence {
+        let test = actinf::generative::neural::ssm::training::SsmSequence {
             source: format!("{} [{cut}..]", s.source),
             frames: s.frames[cut..].to_vec(),
             actions: s.actions[cut..].to_vec(),
         };
-        let tr = super::training::SsmSequence {
+        let tr = actinf::generative::neural::ssm::training::SsmSequence {
             source: format!("{} [..{cut}]", s.source),
             frames: s.frames[..cut].to_vec(),
             actions: s.actions[..cut].to_vec(),
@@ -200,7 +202,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     if let Some(b) = &a.bundle {
         model.save_bundle(b)?;
     }
-    let fe = |e: &super::training::SsmEvaluation| {
+    let fe = |e: &actinf::generative::neural::ssm::training::SsmEvaluation| {
         format!(
             "KL {:.3}  NLL {:.3}  F {:.3} nats/frame, pixel MSE {:.5} ({} frames)",
             e.free_energy.complexity,

@@ -4,12 +4,12 @@
 //! Workloads (f32; 3×3 convolutions, padding 1, bias, LeakyReLU(0.01)):
 //! * `encoder-train`: the paper-003 encoder (8 convs 32,32,64,64,128,128,256,256, strides
 //!   2/1), batch 8 of 3×64×80, loss `mean(y²)`, backward, AdamW step;
-//! * `encoder-infer`: the same encoder, forward only under [`no_grad`](super::ops::no_grad), batch 30;
+//! * `encoder-infer`: the same encoder, forward only under [`no_grad`](actinf::generative::neural::ops::no_grad), batch 30;
 //! * `decoder-train`: the paper-003 decoder from a 32-d latent through a 256×4×5 base to
 //!   3×64×80, batch 8, MSE loss, backward, AdamW;
 //! * `lstm-forward` / `lstm-train`: `LSTMCell(512, 512)`, 10 steps, batch 30. Forward runs
 //!   step by step under `no_grad`; training runs the 10 steps as one
-//!   [`sequence`](super::layers::LstmCell::sequence) (BPTT inside one op), loss `mean(h_10²)`,
+//!   [`sequence`](actinf::generative::neural::layers::LstmCell::sequence) (BPTT inside one op), loss `mean(h_10²)`,
 //!   backward and AdamW. PyTorch runs `LSTMCell` step by step in both.
 //!
 //! Run it from a release build (`cargo run --release -- bench neural`): in the dev profile
@@ -21,12 +21,12 @@
 //! and CPU time is the steadier comparison there. The PyTorch side is
 //! `scripts/bench_neural_torch.py`, run as a subprocess that prints JSON.
 
-use super::layers::{
+use actinf::generative::neural::layers::{
     ConvEncoder, ConvEncoderConfig, LstmCell, LstmConfig, UpsampleDecoder, UpsampleDecoderConfig,
 };
-use super::params::ParamStore;
-use super::train::{AdamW, AdamWConfig};
-use crate::{Error, Result};
+use actinf::generative::neural::params::ParamStore;
+use actinf::generative::neural::train::{AdamW, AdamWConfig};
+use actinf::{Error, Result};
 use candle_core::{DType, Device, Module, Tensor};
 use std::path::PathBuf;
 use std::time::Instant;
@@ -223,7 +223,7 @@ pub fn bench_ours(reps: usize) -> Result<Vec<(String, Timing)>> {
     out.push((
         "lstm-forward".into(),
         time_ms(reps, || {
-            let _g = super::ops::no_grad();
+            let _g = actinf::generative::neural::ops::no_grad();
             let mut s = cell.zero_state(30, DType::F32)?;
             for x in &xs {
                 s = cell.step(x, &s)?;
@@ -300,7 +300,7 @@ fn bench_torch(
 /// [`Error::Config`] when the thread count cannot be applied; backend errors.
 pub fn bench_neural(opts: &BenchOptions) -> Result<BenchReport> {
     if opts.threads > 0 {
-        super::set_num_threads(opts.threads)?;
+        actinf::generative::neural::set_num_threads(opts.threads)?;
     }
     fn keep_best(acc: &mut Vec<(String, Timing)>, new: Vec<(String, Timing)>) {
         for (name, t) in new {

@@ -2,14 +2,13 @@
 //! ablations), with the map-quality metrics of the report.
 
 use super::drive::{Recording, robot_config};
-use crate::Result;
-use crate::generative::location::{
+use actinf::Result;
+use actinf::generative::location::{
     ExperienceConfig, ExperienceMap, LocationModel, align_similarity,
 };
-use crate::generative::pose::{
-    Pose2, PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans,
-};
-use crate::planning::hierarchical::PathIntegrator;
+use actinf::generative::pose::{PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans};
+use actinf::geometry::Pose2;
+use actinf::planning::hierarchical::PathIntegrator;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -91,7 +90,7 @@ pub struct MapRun {
     /// True pose `(x, y, θ)` (m, rad) where each node was created.
     pub node_truth: Vec<[f64; 3]>,
     /// The alignment map frame → world.
-    pub align: crate::generative::location::Similarity2,
+    pub align: actinf::generative::location::Similarity2,
     /// The range scan taken where each node was created.
     pub node_scans: Vec<Scan>,
 }

@@ -4,25 +4,26 @@ use super::drive::{Recording, robot_config};
 use super::latent;
 use super::map_frame::{MapEvidence, MapFrame};
 use super::mapping::{MapRun, pose_cell_config};
-use crate::generative::location::{ExperienceMap, LocationModel};
-use crate::generative::neural::ssm::DeepSsm;
-use crate::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
-use crate::generative::pose::{
-    LikelihoodField, ParticleConfig, ParticleFilter, Pose2 as GPose, Scan, ScanMatchConfig,
-    cosine_distance, match_scans,
+use actinf::generative::location::{ExperienceMap, LocationModel};
+use actinf::generative::neural::ssm::DeepSsm;
+use actinf::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
+use actinf::generative::pose::{
+    LikelihoodField, ParticleConfig, ParticleFilter, Scan, ScanMatchConfig, cosine_distance,
+    match_scans,
 };
-use crate::planning::Planner;
-use crate::planning::hierarchical::{
+use actinf::geometry::{Pose2, Vec2};
+use actinf::planning::Planner;
+use actinf::planning::hierarchical::{
     FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
     PoseGoalEvaluator, StatePoseBelief, WithPose,
 };
-use crate::planning::policies::ActionPlan;
-use crate::planning::route::{RouteConfig, plan_route};
-use crate::world::fmm::FmmOrder;
-use crate::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
-use crate::world::robot::{self, Command, Twist};
-use crate::world::{GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, Vec2};
-use crate::{Error, Result};
+use actinf::planning::policies::ActionPlan;
+use actinf::planning::route::{RouteConfig, plan_route};
+use actinf::world::fmm::FmmOrder;
+use actinf::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
+use actinf::world::robot::{self, Command, Twist};
+use actinf::world::{GeodesicField, OccupancyGrid, Renderer, Scene};
+use actinf::{Error, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
@@ -47,7 +48,7 @@ pub fn node_scan_field(map: &ExperienceMap, scans: &[Scan]) -> Result<Likelihood
     for (i, scan) in scans.iter().enumerate().take(map.len()) {
         let at = map.node(i)?.map_pose;
         for p in scan.points() {
-            let q = at.compose(&GPose::new(p[0], p[1], 0.0));
+            let q = at.compose(&Pose2::new(p[0], p[1], 0.0));
             points.push([q.x, q.y]);
         }
     }
@@ -421,7 +422,7 @@ pub fn run(
     let mut integ: PathIntegrator = built.integrator.clone();
     let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ 0x6e61_7669);
     let mut pose = rec.end_pose;
-    let mut odo: GPose = rec.end_odometry;
+    let mut odo: Pose2 = rec.end_odometry;
     let mut action = rec.end_action;
     let mut belief: Option<SsmBelief> = rec.last_belief.clone();
     let mut frame = renderer.render(&pose);
@@ -513,12 +514,12 @@ pub fn run(
                     })
                     .ok_or_else(|| Error::Config("no node truth for the oracle".into()))?;
                 anchor = i;
-                rel = GPose::new(pose.x, pose.y, pose.theta)
-                    .relative_to(&GPose::new(t[0], t[1], t[2]));
+                rel = Pose2::new(pose.x, pose.y, pose.theta)
+                    .relative_to(&Pose2::new(t[0], t[1], t[2]));
             } else if s.localisation == Localisation::Tracking {
                 // the robot's pose relative to node `i` from the scan stored
                 // there (maps built without scans keep the guess)
-                let refine = |i: usize, guess: GPose| {
+                let refine = |i: usize, guess: Pose2| {
                     built
                         .node_scans
                         .get(i)
@@ -528,7 +529,7 @@ pub fn run(
                 if let Some((m, phi)) = agent.high().map.track(&fe.evidence, anchor)? {
                     // re-localised (the mapping drive's rule, on the frozen map)
                     anchor = m;
-                    rel = refine(m, GPose::new(0.0, 0.0, phi));
+                    rel = refine(m, Pose2::new(0.0, 0.0, phi));
                 }
             }
             let mut est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
@@ -647,7 +648,7 @@ pub fn run(
             if st.at_goal {
                 trace.push(row);
                 called_stop = true;
-                odo = GPose::default();
+                odo = Pose2::default();
                 action = [0.0, 0.0];
                 break;
             }
@@ -658,7 +659,7 @@ pub fn run(
             if let Some(q) = turn_queue.pop() {
                 a = q;
             } else if a[0] == 0.0
-                && let Some(i) = crate::math::argmax_first(&st.q_pi)
+                && let Some(i) = actinf::math::argmax_first(&st.q_pi)
             {
                 let acts = agent.policies()[i].actions();
                 let k = acts.iter().take_while(|x| x[0] == 0.0).count();
@@ -677,7 +678,7 @@ pub fn run(
             };
             let m = robot::apply(scene, &robot, &pose, &Command::Twist(tw), &mut rng);
             pose = m.pose;
-            odo = GPose::new(m.odometry.x, m.odometry.y, m.odometry.theta);
+            odo = Pose2::new(m.odometry.x, m.odometry.y, m.odometry.theta);
             action = a;
             row.action = a;
             row.collided = m.collided;
@@ -735,14 +736,9 @@ pub fn run(
 }
 
 /// The route node before `next` (the start of the link being followed).
-fn route_from<A>(st: &crate::planning::hierarchical::NavStep<A>) -> Option<usize> {
+fn route_from<A>(st: &actinf::planning::hierarchical::NavStep<A>) -> Option<usize> {
     let r = st.route.as_ref()?;
     let n = st.next?;
     let i = r.locations.iter().position(|&l| l == n)?;
     (i > 0).then(|| r.locations[i - 1])
-}
-
-/// Where the goal poses came from (for the figures).
-pub fn goal_pose(e: &EpisodeResult) -> Pose2 {
-    Pose2::new(e.goal[0], e.goal[1], 0.0)
 }

@@ -3,13 +3,14 @@
 //! evaluation only) the true poses.
 
 use super::latent;
-use crate::generative::neural::ssm::planning::SsmBelief;
-use crate::generative::neural::ssm::{DeepSsm, SsmImage};
-use crate::generative::pose::{Pose2 as GPose, Scan};
-use crate::world::fmm::FmmOrder;
-use crate::world::robot::{self, Command, NoiseConfig, RobotConfig, Twist};
-use crate::world::{Frame, GeodesicField, OccupancyGrid, Pose2, Renderer, Scene, Vec2};
-use crate::{Error, Result};
+use actinf::generative::neural::ssm::planning::SsmBelief;
+use actinf::generative::neural::ssm::{DeepSsm, SsmImage};
+use actinf::generative::pose::Scan;
+use actinf::geometry::{Pose2, Vec2};
+use actinf::world::fmm::FmmOrder;
+use actinf::world::robot::{self, Command, NoiseConfig, RobotConfig, Twist};
+use actinf::world::{Frame, GeodesicField, OccupancyGrid, Renderer, Scene};
+use actinf::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::time::Instant;
@@ -40,7 +41,7 @@ pub struct Recording {
     /// True pose at each frame (evaluation only).
     pub true_poses: Vec<Pose2>,
     /// Noisy body-frame odometry from the previous frame (zero at frame 0).
-    pub odometry: Vec<GPose>,
+    pub odometry: Vec<Pose2>,
     /// The twist `(v, ω)` commanded before each frame (zero at frame 0).
     pub actions: Vec<[f64; 2]>,
     /// Posterior mean latent state at each frame.
@@ -52,7 +53,7 @@ pub struct Recording {
     /// True pose after the last command (where the robot is now).
     pub end_pose: Pose2,
     /// Odometry of the last command (not yet seen by any frame).
-    pub end_odometry: GPose,
+    pub end_odometry: Pose2,
     /// The last command.
     pub end_action: [f64; 2],
     /// Seconds spent rendering.
@@ -120,7 +121,7 @@ pub fn pursue(field: &GeodesicField, pose: &Pose2, dt: f64) -> Option<Twist> {
             dt,
         });
     };
-    let e = crate::world::geometry::wrap_angle(phi - pose.theta);
+    let e = actinf::geometry::wrap_angle(phi - pose.theta);
     let omega = (2.0 * e).clamp(-1.0, 1.0);
     let v = if e.abs() < 60f64.to_radians() {
         SPEED * e.cos()
@@ -184,7 +185,7 @@ pub fn record(
     }
     let robot = robot_config();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut pose = Pose2::new(START.0, START.1, START.2);
+    let mut pose = Pose2::unwrapped(START.0, START.1, START.2);
     scene.check_pose(&pose, robot.radius)?;
     let route: Vec<(f64, f64)> = LAPS.iter().flat_map(|l| l.iter().copied()).collect();
     let mut wp = 0usize;
@@ -196,13 +197,13 @@ pub fn record(
         scans: Vec::with_capacity(frames),
         last_belief: None,
         end_pose: pose,
-        end_odometry: GPose::default(),
+        end_odometry: Pose2::default(),
         end_action: [0.0, 0.0],
         render_s: 0.0,
         ssm_s: 0.0,
         drive_s: 0.0,
     };
-    let mut odo = GPose::default();
+    let mut odo = Pose2::default();
     let mut action = [0.0, 0.0];
     let mut pending: Vec<SsmImage> = Vec::with_capacity(batch);
     let mut pending_actions: Vec<[f64; 2]> = Vec::with_capacity(batch);
@@ -262,7 +263,7 @@ pub fn record(
         });
         let m = robot::apply(scene, &robot, &pose, &Command::Twist(tw), &mut rng);
         pose = m.pose;
-        odo = GPose::new(m.odometry.x, m.odometry.y, m.odometry.theta);
+        odo = Pose2::new(m.odometry.x, m.odometry.y, m.odometry.theta);
         action = [tw.v, tw.omega];
         rec.drive_s += t.elapsed().as_secs_f64();
     }

@@ -12,7 +12,7 @@
 //! 3. **Navigation** ([`navigate`]): chained goal episodes from where the drive
 //!    ended (run twice: with the agent's own pose estimate, then given the true
 //!    pose on the map); each goal is an image, recognised as the node with the closest
-//!    latent, reached by the [`HierarchicalAgent`](crate::planning::hierarchical::HierarchicalAgent)
+//!    latent, reached by the [`HierarchicalAgent`](actinf::planning::hierarchical::HierarchicalAgent)
 //!    (G_high route, G_low actions); success and SPL as Habitat defines them.
 //! 4. **Report** ([`report`]): `report.md` with the table, figures as SVG and PNG,
 //!    the map as JSON.
@@ -24,6 +24,7 @@
 //! the pose estimate from one of the map or the planner.
 
 pub mod drive;
+pub mod lab;
 pub mod latent;
 pub mod map_frame;
 pub mod mapping;
@@ -32,10 +33,10 @@ pub mod report;
 #[cfg(test)]
 mod tests;
 
-use crate::generative::location::{ExperienceMap, LocationModel};
-use crate::generative::neural::ssm::DeepSsm;
-use crate::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
-use crate::{Error, Result};
+use actinf::generative::location::{ExperienceMap, LocationModel};
+use actinf::generative::neural::ssm::DeepSsm;
+use actinf::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
+use actinf::{Error, Result};
 use mapping::{MapRun, MapStats, Variant};
 use navigate::{EpisodeResult, NavSettings, NavTimings};
 use std::fmt::Write as _;
@@ -121,11 +122,13 @@ impl Default for DemoArgs {
 #[derive(Debug, Clone)]
 pub enum ModelSource {
     /// The pre-trained warehouse model embedded in the crate
-    /// ([`shipped::warehouse`](crate::generative::neural::ssm::shipped::warehouse)).
+    /// ([`shipped::warehouse`](actinf::generative::neural::ssm::shipped::warehouse)).
     Shipped,
     /// A checkpoint file.
     File(PathBuf),
-    /// Freshly initialised weights (no training): a random-projection encoder.
+    /// Freshly initialised weights (no training): a random-projection encoder (the
+    /// demo's tests use it to run the whole pipeline fast).
+    #[cfg_attr(not(test), expect(dead_code, reason = "constructed by the tests"))]
     Untrained(u64),
 }
 
@@ -140,11 +143,10 @@ pub struct DemoOutcome {
     /// ([`Localisation::Oracle`](navigate::Localisation::Oracle); empty when
     /// that was the main run's localisation).
     pub oracle_episodes: Vec<EpisodeResult>,
-    /// Navigation timings.
-    pub nav_timings: NavTimings,
     /// The report file.
     pub report: PathBuf,
     /// The markdown text.
+    #[cfg_attr(not(test), expect(dead_code, reason = "read by the tests"))]
     pub markdown: String,
 }
 
@@ -153,7 +155,7 @@ pub fn load_model(args: &DemoArgs) -> Result<(DeepSsm, ModelSource)> {
     match &args.model {
         Some(p) => Ok((DeepSsm::load(p)?, ModelSource::File(p.clone()))),
         None => Ok((
-            crate::generative::neural::ssm::shipped::warehouse()?,
+            actinf::generative::neural::ssm::shipped::warehouse()?,
             ModelSource::Shipped,
         )),
     }
@@ -350,22 +352,21 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         total_s,
         fig_s,
     };
-    crate::world::fsio::atomic_write(
+    actinf::io::fsio::atomic_write(
         args.out.join("navigation_trace.csv"),
         navigate::trace_csv(&episodes).as_bytes(),
     )?;
-    crate::world::fsio::atomic_write(
+    actinf::io::fsio::atomic_write(
         args.out.join("map_nodes.csv"),
         mapping::nodes_csv(&runs[nav_run])?.as_bytes(),
     )?;
     let md = markdown(args, source, &runs, &episodes, &oracle, &nav_t, &timing);
     let report_path = args.out.join("report.md");
-    crate::world::fsio::atomic_write(&report_path, md.as_bytes())?;
+    actinf::io::fsio::atomic_write(&report_path, md.as_bytes())?;
     Ok(DemoOutcome {
         maps: runs.into_iter().map(|r| r.stats).collect(),
         episodes,
         oracle_episodes: oracle,
-        nav_timings: nav_t,
         report: report_path,
         markdown: md,
     })

@@ -3,10 +3,10 @@
 //! without the decoder (the map and the planner need states, not images), and
 //! with the convolutional encoder batched over frames during mapping.
 
-use crate::generative::neural::ssm::planning::SsmBelief;
-use crate::generative::neural::ssm::{DeepSsm, SsmImage};
-use crate::world::Frame;
-use crate::{Error, Result};
+use actinf::generative::neural::ssm::planning::SsmBelief;
+use actinf::generative::neural::ssm::{DeepSsm, SsmImage};
+use actinf::world::Frame;
+use actinf::{Error, Result};
 use candle_core::{DType, Device, Tensor};
 
 fn terr(what: &'static str) -> impl Fn(candle_core::Error) -> Error {
@@ -32,7 +32,7 @@ pub fn frame_image(model: &DeepSsm, frame: &Frame) -> Result<SsmImage> {
 
 /// Encoder features `(N, F)` of a batch of images.
 pub fn encode(model: &DeepSsm, imgs: &[&SsmImage]) -> Result<Tensor> {
-    let _g = crate::generative::neural::ops::no_grad();
+    let _g = actinf::generative::neural::ops::no_grad();
     let x = model.images_tensor(imgs)?;
     model.encode(&x).map_err(terr("SSM encoder"))
 }
@@ -48,14 +48,14 @@ pub fn filter_features(
     features: &Tensor,
     row: usize,
 ) -> Result<SsmBelief> {
-    let _g = crate::generative::neural::ops::no_grad();
+    let _g = actinf::generative::neural::ops::no_grad();
     let e = terr("SSM filter step");
     let d = model.config().state_dim;
     let f = features.narrow(0, row, 1).map_err(&e)?;
     let (s, mem, a) = match prev {
         Some(b) => (
             Tensor::from_slice(&b.mean, (1, d), &Device::Cpu).map_err(&e)?,
-            crate::generative::neural::layers::LstmState {
+            actinf::generative::neural::layers::LstmState {
                 h: Tensor::from_slice(&b.h, (1, b.h.len()), &Device::Cpu).map_err(&e)?,
                 c: Tensor::from_slice(&b.c, (1, b.c.len()), &Device::Cpu).map_err(&e)?,
             },

@@ -1,25 +1,17 @@
 //! The `actinf world …` command line: record TUM-layout sequences, render views and
-//! maps, export scenes. [`WorldArgs`] is a clap `Args` struct the binary mounts as a
-//! subcommand; [`run`] executes it and returns a short report (no printing here).
+//! maps, export scenes. [`WorldArgs`] is the clap `Args` struct mounted as a subcommand;
+//! [`run`] executes it and returns a short report.
 
-use super::camera::CameraConfig;
-use super::drive::MixedDriver;
-use super::episode::{Difficulty, sample_free_pose, sample_goal_from};
-use super::expert::ShortestPathExpert;
-use super::fmm::FmmOrder;
-use super::geodesic::GeodesicField;
-use super::geometry::{Pose2, Vec2};
-use super::image::{ImageData, depth_to_u16, write_png};
-use super::occupancy::OccupancyGrid;
-use super::render::Renderer;
-use super::robot::{self, Command, DiscreteAction, NoiseConfig, RobotConfig};
-use super::scene::Scene;
-use super::scenes;
-use super::topdown::{self, Overlay};
-use super::tum::TumWriter;
-use crate::{Error, Result};
+use actinf::geometry::{Pose2, Vec2};
+use actinf::io::image::{ImageData, depth_to_u16, write_png};
+use actinf::world::episode::{Difficulty, sample_free_pose};
+use actinf::world::record::{self, DrivePolicy, RecordConfig};
+use actinf::world::robot::{NoiseConfig, RobotConfig};
+use actinf::world::topdown::{self, Overlay};
+use actinf::world::{CameraConfig, OccupancyGrid, Renderer, Scene, scenes};
+use actinf::{Error, Result};
 use clap::{Args, Subcommand, ValueEnum};
-use rand::{Rng, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 
@@ -53,7 +45,7 @@ pub enum Policy {
     /// Random walk: forward 70 %, turns otherwise, turn after collisions.
     Random,
     /// Action-diverse twist segments (turn in place, arcs, straight; turn after collisions):
-    /// [`super::drive::MixedDriver`], for training action-conditioned models.
+    /// `actinf::world::drive::MixedDriver`, for training action-conditioned models.
     Mixed,
 }
 
@@ -230,7 +222,7 @@ fn parse_pose(s: &str) -> Result<Pose2> {
             message: format!("expected x,y,theta, found '{s}'"),
         })?;
     match v.as_slice() {
-        [x, y, t] => Ok(Pose2::new(*x, *y, *t)),
+        [x, y, t] => Ok(Pose2::unwrapped(*x, *y, *t)),
         _ => Err(Error::Parse {
             source_name: "--pose".into(),
             message: format!("expected 3 numbers x,y,theta, found {}", v.len()),
@@ -311,193 +303,54 @@ fn parse_waypoints(s: &str) -> Result<Vec<Vec2>> {
         .collect()
 }
 
-/// Waypoints of the scripted loop, each snapped to the nearest free cell: the given
-/// ones, else the warehouse's [`scenes::AISLE_LOOP`], else points 1.2 m inside the
-/// four corners of the bounds, counter-clockwise.
-fn loop_waypoints(scene: &Scene, grid: &OccupancyGrid, given: Option<&str>) -> Result<Vec<Vec2>> {
-    let [x0, y0, x1, y1] = scene.bounds;
-    let m = 1.2;
-    let targets: Vec<Vec2> = match given {
-        Some(s) => parse_waypoints(s)?,
-        None if scene.name == "warehouse" => scenes::AISLE_LOOP
-            .iter()
-            .map(|&(x, y)| Vec2::new(x, y))
-            .collect(),
-        None => vec![
-            Vec2::new(x0 + m, y0 + m),
-            Vec2::new(x1 - m, y0 + m),
-            Vec2::new(x1 - m, y1 - m),
-            Vec2::new(x0 + m, y1 - m),
-        ],
-    };
-    Ok(targets
-        .iter()
-        .filter_map(|&c| {
-            (0..grid.occupied.len())
-                .filter(|&i| !grid.occupied[i])
-                .map(|i| grid.center(i / grid.cols, i % grid.cols))
-                .min_by(|a, b| a.dist(c).total_cmp(&b.dist(c)))
+impl RecordArgs {
+    /// The library's recording configuration for these arguments.
+    fn config(&self) -> Result<RecordConfig> {
+        Ok(RecordConfig {
+            frames: self.frames,
+            policy: match self.policy {
+                Policy::Expert => DrivePolicy::Expert,
+                Policy::Loop => DrivePolicy::Loop,
+                Policy::Random => DrivePolicy::Random,
+                Policy::Mixed => DrivePolicy::Mixed,
+            },
+            actions: match self.actions {
+                ActionKind::Discrete => record::ActionKind::Discrete,
+                ActionKind::Twist => record::ActionKind::Twist,
+            },
+            difficulty: match self.difficulty {
+                DifficultyArg::Easy => Difficulty::Easy,
+                DifficultyArg::Medium => Difficulty::Medium,
+                DifficultyArg::Hard => Difficulty::Hard,
+            },
+            noise: match self.noise {
+                NoiseLevel::None => NoiseConfig::default(),
+                NoiseLevel::Moderate => NoiseConfig::moderate(),
+            },
+            turn_deg: self.turn_deg,
+            dt: self.dt,
+            seed: self.seed,
+            waypoints: self.waypoints.as_deref().map(parse_waypoints).transpose()?,
+            map: self.map.clone(),
+            camera: self.camera.config(),
         })
-        .collect())
+    }
 }
 
 fn record(a: &RecordArgs) -> Result<String> {
     let scene = load_scene(&a.scene)?;
-    let cam = a.camera.config();
-    let renderer = Renderer::new(&scene, cam)?;
-    if a.frames == 0 {
-        return Err(Error::InvalidValue {
-            what: "--frames".into(),
-            index: "-".into(),
-            value: "0".into(),
-            reason: "must be at least 1".into(),
-        });
-    }
-    if !(a.dt.is_finite() && a.dt > 0.0) {
-        return Err(Error::InvalidValue {
-            what: "--dt".into(),
-            index: "-".into(),
-            value: format!("{}", a.dt),
-            reason: "must be finite and > 0".into(),
-        });
-    }
-    let robot_cfg = RobotConfig {
-        turn_deg: a.turn_deg,
-        noise: match a.noise {
-            NoiseLevel::None => NoiseConfig::default(),
-            NoiseLevel::Moderate => NoiseConfig::moderate(),
-        },
-        ..RobotConfig::default()
-    };
-    let grid = OccupancyGrid::from_scene(&scene, 0.05, robot_cfg.radius)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(a.seed);
-    let range = match a.difficulty {
-        DifficultyArg::Easy => Difficulty::Easy,
-        DifficultyArg::Medium => Difficulty::Medium,
-        DifficultyArg::Hard => Difficulty::Hard,
-    }
-    .range();
-    let mut pose = sample_free_pose(&scene, &grid, robot_cfg.radius, &mut rng)?;
-    let start = pose;
-    let mut odo = pose;
-    let waypoints = loop_waypoints(&scene, &grid, a.waypoints.as_deref())?;
-    let mut wp_index = 0usize;
-    let mut goals_reached = 0usize;
-    let mut expert: Option<ShortestPathExpert> = None;
-    let new_expert = |target: Vec2| -> Result<ShortestPathExpert> {
-        let f = GeodesicField::new(&grid, target, FmmOrder::Second)?;
-        Ok(ShortestPathExpert::new(&scene, f, robot_cfg, 0.5))
-    };
-    let mut writer = TumWriter::create(&a.out, cam.height_m)?;
-    let mut traj = Vec::with_capacity(a.frames);
-    let mut collided = false;
-    let mut frame = renderer.render(&pose);
-    let mut mixed = MixedDriver::default();
-    for k in 0..a.frames {
-        renderer.render_into(&pose, &mut frame);
-        traj.push(pose.position());
-        // Choose the command.
-        let cmd = match a.policy {
-            Policy::Random => {
-                let u: f64 = rng.random();
-                let act = if collided || u > 0.7 {
-                    if rng.random_bool(0.5) {
-                        DiscreteAction::TurnLeft
-                    } else {
-                        DiscreteAction::TurnRight
-                    }
-                } else {
-                    DiscreteAction::MoveForward
-                };
-                Command::Discrete(act)
-            }
-            Policy::Mixed => Command::Twist(mixed.next_twist(collided, a.dt, &mut rng)),
-            Policy::Expert | Policy::Loop => {
-                let mut cmd = None;
-                for _ in 0..3 {
-                    if expert.is_none() {
-                        let target = if a.policy == Policy::Expert {
-                            sample_goal_from(
-                                &scene,
-                                &grid,
-                                robot_cfg.radius,
-                                pose,
-                                range,
-                                &mut rng,
-                            )?
-                            .goal
-                            .map(|g| g.position())
-                            .unwrap_or(pose.position())
-                        } else {
-                            if waypoints.is_empty() {
-                                return Err(Error::Config(
-                                    "scene has no free space for loop waypoints".into(),
-                                ));
-                            }
-                            wp_index = (wp_index + 1) % waypoints.len();
-                            waypoints[wp_index]
-                        };
-                        expert = Some(new_expert(target)?);
-                    }
-                    let ex = expert.as_ref().expect("set above");
-                    let c = match a.actions {
-                        ActionKind::Discrete => match ex.action(&pose) {
-                            DiscreteAction::Stop => None,
-                            act => Some(Command::Discrete(act)),
-                        },
-                        ActionKind::Twist => ex.twist(&pose, a.dt).map(Command::Twist),
-                    };
-                    match c {
-                        Some(c) => {
-                            cmd = Some(c);
-                            break;
-                        }
-                        None => {
-                            goals_reached += 1;
-                            expert = None;
-                        }
-                    }
-                }
-                cmd.unwrap_or(Command::Discrete(DiscreteAction::TurnLeft))
-            }
-        };
-        writer.push(
-            k as f64 * a.dt,
-            &frame,
-            &pose,
-            &odo,
-            Some((
-                &cmd,
-                robot_cfg.forward_step,
-                robot_cfg.turn_deg.to_radians(),
-            )),
-        )?;
-        let m = robot::apply(&scene, &robot_cfg, &pose, &cmd, &mut rng);
-        pose = m.pose;
-        odo = odo.compose(&m.odometry);
-        collided = m.collided;
-    }
-    let n = writer.len();
-    let out = writer.finish()?;
-    if let Some(p) = &a.map {
-        let ov = Overlay {
-            trajectory: traj.clone(),
-            start: Some(start.position()),
-            goal: None,
-            goal_radius: 0.0,
-        };
-        topdown::save(&scene, &ov, p)?;
-    }
-    let length: f64 = traj.windows(2).map(|w| w[0].dist(w[1])).sum();
+    let cfg = a.config()?;
+    let s = record::record(&scene, &cfg, &a.out)?;
     Ok(format!(
-        "recorded {n} frames of '{}' ({}x{}) to {}: path {:.1} m, {} goals reached, odometry drift {:.2} m",
+        "recorded {} frames of '{}' ({}x{}) to {}: path {:.1} m, {} goals reached, odometry drift {:.2} m",
+        s.frames,
         scene.name,
-        cam.height,
-        cam.width,
-        out.display(),
-        length,
-        goals_reached,
-        odo.position().dist(pose.position())
+        cfg.camera.height,
+        cfg.camera.width,
+        s.out.display(),
+        s.path_length,
+        s.goals_reached,
+        s.odometry_drift
     ))
 }
 
@@ -545,7 +398,7 @@ mod tests {
         ]);
         let report = run(&w).unwrap();
         assert!(report.contains("25 frames"), "{report}");
-        let seq = crate::world::tum::TumSequence::open(&out, 0.02).unwrap();
+        let seq = actinf::io::tum::TumSequence::open(&out, 0.02).unwrap();
         assert_eq!(seq.len(), 25);
         assert!(std::fs::read_to_string(&map).unwrap().contains("<polyline"));
         // Same seed twice: identical ground truth.
@@ -574,7 +427,7 @@ mod tests {
             "3,3,-1.2",
         ]);
         run(&w).unwrap();
-        let img = crate::world::image::read_png(&png).unwrap();
+        let img = actinf::io::image::read_png(&png).unwrap();
         assert_eq!((img.width, img.height), (80, 64));
         // Custom loop waypoints; malformed ones are a typed error, nothing written.
         let out3 = tmp.path().join("seq3");

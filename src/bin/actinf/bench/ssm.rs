@@ -7,15 +7,15 @@
 //!   step with the free-energy ledger (`filter`), and one G_low evaluation (eq. 12,
 //!   N = 10 samples × 3 policies × horizon 10).
 //!
-//! The configuration is the shipped warehouse model's ([`super::shipped::warehouse_config`]).
+//! The configuration is the shipped warehouse model's ([`actinf::generative::neural::ssm::shipped::warehouse_config`]).
 
-use super::planning::{GLow, StatePreference};
-use super::{DeepSsm, SsmConfig, SsmImage, model::terr};
-use crate::generative::neural::layers::standard_normal;
-use crate::generative::neural::train::AdamWConfig;
-use crate::planning::PolicyEvaluator;
-use crate::planning::policies::repeated;
-use crate::{Error, Result};
+use actinf::generative::neural::layers::standard_normal;
+use actinf::generative::neural::ssm::planning::{GLow, StatePreference};
+use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
+use actinf::generative::neural::train::AdamWConfig;
+use actinf::planning::PolicyEvaluator;
+use actinf::planning::policies::repeated;
+use actinf::{Error, Result};
 use candle_core::DType;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -23,6 +23,12 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 /// Options of [`bench_ssm`].
+
+/// Maps a candle error to a typed [`Error::Numerical`] naming the operation.
+fn terr(what: &str) -> impl Fn(candle_core::Error) -> Error + '_ {
+    move |e| Error::Numerical(format!("{what}: {e}"))
+}
+
 #[derive(Clone, Debug)]
 pub struct SsmBenchOptions {
     /// Timed training steps per round (after 2 warm-up steps).
@@ -154,9 +160,9 @@ fn time_ms<F: FnMut() -> Result<()>>(reps: usize, mut f: F) -> Result<f64> {
 /// [`Error::Config`] when the thread count cannot be applied; model errors.
 pub fn bench_ssm(opts: &SsmBenchOptions) -> Result<String> {
     if opts.threads > 0 {
-        crate::generative::neural::set_num_threads(opts.threads)?;
+        actinf::generative::neural::set_num_threads(opts.threads)?;
     }
-    let model = super::shipped::warehouse()?;
+    let model = actinf::generative::neural::ssm::shipped::warehouse()?;
     let cfg = model.config().clone();
     let (mut ours, mut torch): (f64, Option<f64>) = (0.0, None);
     let mut note = String::new();

@@ -2,11 +2,10 @@
 //! directory next to the destination, which is renamed into place by
 //! [`TumWriter::finish`]; dropping an unfinished writer removes the temporary directory.
 
-use super::DEPTH_SCALE;
-use super::list::quat_from_yaw;
+use crate::geometry::Pose2;
+use crate::io::image::{ImageData, depth_to_u16, write_png};
+use crate::io::tum::{DEPTH_SCALE, quat_from_yaw};
 use crate::world::camera::Frame;
-use crate::world::geometry::Pose2;
-use crate::world::image::{ImageData, depth_to_u16, write_png};
 use crate::world::robot::{Command, DiscreteAction};
 use crate::{Error, Result};
 use std::fmt::Write as _;
@@ -57,7 +56,7 @@ impl TumWriter {
                 dest.display()
             )));
         }
-        let tmp = crate::world::fsio::temp_sibling(&dest);
+        let tmp = crate::io::fsio::temp_sibling(&dest);
         for sub in ["rgb", "depth", "semantic"] {
             let d = tmp.join(sub);
             std::fs::create_dir_all(&d).map_err(|e| Error::io(&d, e))?;
@@ -165,7 +164,7 @@ impl TumWriter {
             ("actions.txt", &self.actions),
         ];
         for (name, text) in files {
-            crate::world::fsio::atomic_write(self.tmp.join(name), text.as_bytes())?;
+            crate::io::fsio::atomic_write(self.tmp.join(name), text.as_bytes())?;
         }
         std::fs::rename(&self.tmp, &self.dest).map_err(|e| Error::io(&self.dest, e))?;
         self.finished = true;

@@ -1,7 +1,7 @@
 //! PNG encoding and decoding for RGB (8-bit), depth (16-bit grey) and label (8-bit grey)
 //! images. Writes are atomic; decoding errors are typed and name the file.
 
-use super::fsio;
+use crate::io::fsio;
 use crate::{Error, Result};
 use std::path::Path;
 

@@ -2,14 +2,18 @@
 //! and, for the map variants without scan alignment, the per-node error and
 //! the wrong relocalisations (where, how similar).
 //!
-//! `cargo run --release --example map_lab -- [frames]`
-use actinf::agent::demo::{drive, mapping};
-use actinf::generative::location::LocationModel;
-use actinf::generative::pose::{Pose2 as GPose, cosine_distance};
-use actinf::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
+//! `cargo run --release -- demo-lab --frames N` (default 9000).
 
-fn main() -> actinf::Result<()> {
-    let frames: usize = std::env::args().nth(1).map_or(9000, |s| s.parse().unwrap());
+use super::drive::{self, Recording};
+use super::mapping;
+use actinf::generative::location::LocationModel;
+use actinf::generative::pose::cosine_distance;
+use actinf::geometry::Pose2;
+use actinf::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
+use std::fmt::Write as _;
+
+/// Replays the demo's mapping drive of `frames` frames and reports the diagnostics.
+pub fn run(frames: usize) -> actinf::Result<String> {
     let model = actinf::generative::neural::ssm::shipped::warehouse()?;
     let scene = scenes::warehouse();
     let camera = CameraConfig {
@@ -22,9 +26,19 @@ fn main() -> actinf::Result<()> {
     let grid = OccupancyGrid::from_scene(&scene, 0.05, robot.radius)?;
     let experts = drive::WaypointExperts::new(&scene, &grid, robot)?;
     let rec = drive::record(&scene, &renderer, &experts, &model, frames, 0.2, 1, 32)?;
-    // dead reckoning from the true start
+    let mut out = dead_reckoning(&rec);
+    // the replay uses `learn` (no scan refinement): the variants without scans
+    for v in [mapping::Variant::NoScan, mapping::Variant::OdometryOnly] {
+        variant_report(&rec, v, &mut out)?;
+    }
+    Ok(out)
+}
+
+/// Dead-reckoning error from the true start, every 1000 frames.
+fn dead_reckoning(rec: &Recording) -> String {
+    let mut out = String::new();
     let s = rec.true_poses[0];
-    let mut est = GPose::new(s.x, s.y, s.theta);
+    let mut est = Pose2::new(s.x, s.y, s.theta);
     let mut worst = 0.0f64;
     for (t, o) in rec.odometry.iter().enumerate() {
         est = est.compose(o);
@@ -32,13 +46,22 @@ fn main() -> actinf::Result<()> {
         let e = (est.x - p.x).hypot(est.y - p.y);
         worst = worst.max(e);
         if t % 1000 == 999 {
-            println!("dead reckoning t={t}: error {e:.2} m (max so far {worst:.2})");
+            let _ = writeln!(
+                out,
+                "dead reckoning t={t}: error {e:.2} m (max so far {worst:.2})"
+            );
         }
     }
-    // the replay uses `learn` (no scan refinement): the variants without scans
-    for v in [mapping::Variant::NoScan, mapping::Variant::OdometryOnly] {
+    out
+}
+
+/// One map variant: its figures, the per-node error after alignment and the wrong
+/// re-localisations of a replay.
+fn variant_report(rec: &Recording, v: mapping::Variant, out: &mut String) -> actinf::Result<()> {
+    {
         let run = mapping::build(&rec, v, 0.2, mapping::SHORTCUT_RADIUS)?;
-        println!(
+        let _ = writeln!(
+            out,
             "{:?}: nodes {} wrong {} rmse {:.2}",
             v, run.stats.nodes, run.stats.wrong_closures, run.stats.map_rmse
         );
@@ -63,11 +86,10 @@ fn main() -> actinf::Result<()> {
             let n = run.map.node(i)?;
             let a = run.align.apply([n.map_pose.x, n.map_pose.y]);
             let p = rec.true_poses[t];
-            let dth = actinf::generative::pose::wrap_angle(
-                n.map_pose.theta + run.align.rotation - p.theta,
-            );
+            let dth = actinf::geometry::wrap_angle(n.map_pose.theta + run.align.rotation - p.theta);
             if i % 3 == 0 {
-                println!(
+                let _ = writeln!(
+                    out,
                     "  node {i} t={t} true ({:.1},{:.1},{:.0}°) map ({:.1},{:.1}) err {:.2} dθ {:.0}°",
                     p.x,
                     p.y,
@@ -103,7 +125,8 @@ fn main() -> actinf::Result<()> {
                     shown += 1;
                     let node = map.node(up.location)?;
                     let ds = cosine_distance(&fe.evidence.state, &node.state)?;
-                    println!(
+                    let _ = writeln!(
+                        out,
                         "  t={t} at ({:.1},{:.1}) -> node {} made at ({:.1},{:.1}) d={d:.1} ds={ds:.4} closure={}",
                         p.x, p.y, up.location, n[0], n[1], up.loop_closure
                     );

@@ -1,5 +1,5 @@
 //! Datasets in the TUM RGB-D layout (Sturm et al., IROS 2012), readable from any TUM
-//! sequence on disk and written atomically by [`TumWriter`].
+//! sequence on disk (the simulated worlds write them with `world::tum_writer::TumWriter`).
 //!
 //! ```text
 //! DIR/rgb/<t>.png        8-bit RGB
@@ -23,14 +23,12 @@
 mod associate;
 mod list;
 mod reader;
-mod writer;
 
 pub use associate::associate;
 pub use list::{
     FileList, Trajectory, parse_file_list, parse_trajectory, quat_from_yaw, yaw_from_quat,
 };
 pub use reader::{TumFrame, TumSequence};
-pub use writer::TumWriter;
 
 /// TUM depth scale: 16-bit units per metre.
 pub const DEPTH_SCALE: f64 = 5000.0;

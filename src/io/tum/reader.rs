@@ -3,8 +3,8 @@
 use super::DEPTH_SCALE;
 use super::associate::associate;
 use super::list::{FileList, Trajectory, parse_file_list, parse_trajectory};
-use crate::world::fsio::read_string;
-use crate::world::image::{ImageData, read_png};
+use crate::io::fsio::read_string;
+use crate::io::image::{ImageData, read_png};
 use crate::{Error, Result};
 use std::path::{Path, PathBuf};
 

@@ -2,11 +2,11 @@
 
 use super::mapping::MapRun;
 use super::navigate::EpisodeResult;
-use crate::Result;
-use crate::generative::location::LocationModel;
-use crate::world::image::{ImageData, write_png};
-use crate::world::topdown::{self, Overlay};
-use crate::world::{Scene, Vec2};
+use actinf::Result;
+use actinf::generative::location::LocationModel;
+use actinf::io::image::{ImageData, write_png};
+use actinf::world::Scene;
+use actinf::world::topdown::{self, Overlay};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -134,7 +134,7 @@ fn png_with(scene: &Scene, layers: &[Layer], path: &Path) -> Result<()> {
 
 /// Writes `name.svg` and `name.png` under `dir`.
 pub fn figure(scene: &Scene, layers: &[Layer], dir: &Path, name: &str) -> Result<()> {
-    crate::world::fsio::atomic_write(
+    actinf::io::fsio::atomic_write(
         dir.join(format!("{name}.svg")),
         svg_with(scene, layers).as_bytes(),
     )?;
@@ -142,16 +142,11 @@ pub fn figure(scene: &Scene, layers: &[Layer], dir: &Path, name: &str) -> Result
 }
 
 /// The ground-truth trajectory of the mapping drive as a polyline (subsampled).
-pub fn truth_line(poses: &[crate::world::Pose2]) -> Vec<[f64; 2]> {
+pub fn truth_line(poses: &[actinf::geometry::Pose2]) -> Vec<[f64; 2]> {
     poses.iter().step_by(2).map(|p| [p.x, p.y]).collect()
 }
 
 /// The planned route of an episode as aligned node positions.
 pub fn route_line(pts: &[[f64; 2]], ep: &EpisodeResult) -> Vec<[f64; 2]> {
     ep.first_route.iter().map(|&l| pts[l]).collect()
-}
-
-/// `Vec2` to an array.
-pub fn xy(v: Vec2) -> [f64; 2] {
-    [v.x, v.y]
 }

@@ -1,0 +1,7 @@
+//! File formats and file I/O that several layers share: atomic writes ([`fsio`]), PNG
+//! images ([`image`]) and TUM RGB-D sequences ([`tum`]). A leaf module: it imports
+//! nothing of the crate but [`crate::error`].
+
+pub mod fsio;
+pub mod image;
+pub mod tum;
