@@ -13,7 +13,7 @@
 //! mixed`, see README "Shipped model", H = 5, stride 3). A model path may be a bundle or a
 //! training checkpoint with its `.config.json` sidecar.
 
-use actinf::generative::neural::ssm::training::load_sequence;
+use actinf::inference::ssm::training::load_sequence;
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
 use std::path::{Path, PathBuf};
 

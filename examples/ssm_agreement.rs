@@ -28,7 +28,8 @@
 //! A model path may be a bundle (`--bundle` of `actinf train ssm`) or a training checkpoint
 //! with its `.config.json` sidecar.
 
-use actinf::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
+use actinf::generative::neural::ssm::SsmBelief;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
 use actinf::geometry::Pose2;
 use actinf::planning::PolicyEvaluator;

@@ -9,7 +9,7 @@
 use actinf::generative::neural::ssm::places::{
     PlaceCriteria, PlacedState, filter_sequence, place_stats, sequence_poses,
 };
-use actinf::generative::neural::ssm::training::{load_sequence, sequence_dirs};
+use actinf::inference::ssm::training::{load_sequence, sequence_dirs};
 use actinf::generative::neural::ssm::{DeepSsm, shipped};
 use std::path::{Path, PathBuf};
 

@@ -8,7 +8,7 @@
 //! (out_dir default target/ssm_report).
 
 use actinf::generative::neural::ssm::places::filter_sequence;
-use actinf::generative::neural::ssm::training::{
+use actinf::inference::ssm::training::{
     SsmTrainConfig, evaluate, load_sequence, sequence_dirs,
 };
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};

@@ -19,6 +19,8 @@ use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
 
 pub mod kalman;
+#[cfg(feature = "neural")]
+pub mod ssm;
 
 /// The variational free-energy ledger of one inference step.
 ///

@@ -24,6 +24,8 @@
 
 mod efe;
 mod evaluator;
+#[cfg(feature = "neural")]
+pub mod g_low;
 pub mod gaussian_efe;
 pub mod monte_carlo;
 mod planner;

@@ -1,7 +1,7 @@
 //! `actinf train ssm`: train the deep state-space model on TUM-layout sequences and report
 //! held-out reconstruction error, KL and free energy per frame.
 
-use actinf::generative::neural::ssm::training::{
+use actinf::inference::ssm::training::{
     SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train, train_prior,
 };
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
@@ -156,12 +156,12 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     } else {
         let s = seqs.pop().expect("one sequence");
         let cut = s.frames.len() * 4 / 5;
-        let test = actinf::generative::neural::ssm::training::SsmSequence {
+        let test = actinf::inference::ssm::training::SsmSequence {
             source: format!("{} [{cut}..]", s.source),
             frames: s.frames[cut..].to_vec(),
             actions: s.actions[cut..].to_vec(),
         };
-        let tr = actinf::generative::neural::ssm::training::SsmSequence {
+        let tr = actinf::inference::ssm::training::SsmSequence {
             source: format!("{} [..{cut}]", s.source),
             frames: s.frames[..cut].to_vec(),
             actions: s.actions[..cut].to_vec(),
@@ -202,7 +202,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     if let Some(b) = &a.bundle {
         model.save_bundle(b)?;
     }
-    let fe = |e: &actinf::generative::neural::ssm::training::SsmEvaluation| {
+    let fe = |e: &actinf::inference::ssm::training::SsmEvaluation| {
         format!(
             "KL {:.3}  NLL {:.3}  F {:.3} nats/frame, pixel MSE {:.5} ({} frames)",
             e.free_energy.complexity,

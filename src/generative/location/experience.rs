@@ -1,7 +1,7 @@
 //! The experience map: RatSLAM's topological-metric map as paper 003's
 //! higher-level location model (§4.3, eq. 16).
 
-use super::relax::{RelaxationSchedule, relax_links_with};
+use super::relax_schedule::{RelaxationSchedule, relax_links_with};
 use super::{LocationModel, MapUpdate, Move};
 use crate::belief::Categorical;
 use crate::generative::pose::{cosine_distance_with_norms, state_norm};

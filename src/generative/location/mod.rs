@@ -36,10 +36,12 @@ mod experience;
 mod io;
 mod relax;
 mod relax_jacobi;
+mod relax_schedule;
 
 pub use align::{Similarity2, align_similarity};
 pub use experience::{Experience, ExperienceConfig, ExperienceMap, Link, StatePose};
-pub use relax::{RelaxationSchedule, relax_links, relax_links_reference, relax_links_with};
+pub use relax::{relax_links, relax_links_reference};
+pub use relax_schedule::{RelaxationSchedule, relax_links_with};
 pub use relax_jacobi::relax_links_jacobi;
 
 use crate::belief::Categorical;

@@ -1,43 +1,8 @@
 //! Graph relaxation of the experience map (paper 003 eq. 16; RatSLAM).
 
-use super::relax_jacobi::relax_links_jacobi;
 use crate::geometry::{Pose2, wrap_angle};
 
 use crate::{Error, Result};
-use serde::{Deserialize, Serialize};
-
-/// Order in which a relaxation pass applies eq. 16's corrections.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-pub enum RelaxationSchedule {
-    /// Link by link, each correction seeing the ones before it in the same
-    /// pass (RatSLAM's order): [`relax_links`]. The default.
-    #[default]
-    GaussSeidel,
-    /// All nodes at once from the poses of the previous pass, each node moved
-    /// by `correction` times the mean of its links' residuals:
-    /// [`relax_links_jacobi`]. Independent of the link order, least-squares
-    /// fixed point, cheaper passes (they vectorise) but slower to spread a
-    /// correction along a chain.
-    Jacobi,
-}
-
-/// Relaxes map poses with the given schedule: [`relax_links`] or
-/// [`relax_links_jacobi`] (same arguments, returns and errors).
-pub fn relax_links_with(
-    schedule: RelaxationSchedule,
-    poses: &mut [Pose2],
-    links: &[(usize, usize, Pose2)],
-    correction: f64,
-    loops: usize,
-    tolerance: f64,
-) -> Result<f64> {
-    match schedule {
-        RelaxationSchedule::GaussSeidel => relax_links(poses, links, correction, loops, tolerance),
-        RelaxationSchedule::Jacobi => {
-            relax_links_jacobi(poses, links, correction, loops, tolerance)
-        }
-    }
-}
 
 /// Relaxes map poses so that they agree with the odometric link transforms.
 ///
@@ -66,11 +31,10 @@ pub fn relax_links_with(
 /// [`relax_links_reference`] to 1e-12 (tested). Each link's correction
 /// depends on the one before it (on a chain, node `k + 1`'s pose is written by
 /// link `k` and read by link `k + 1`), so a pass is one long dependency chain
-/// and does not vectorise: 1.1–1.3 ms (median) for 5000 links × 20 passes on
-/// the shared 2-core machine in a quiet spell (1.7–2.1 ms under load), about
-/// 2× faster than the reference in the same run. The all-at-once alternative
-/// [`relax_links_jacobi`] (see [`RelaxationSchedule`]) runs the same work in
-/// 0.40–0.49 ms there (0.6–0.7 ms under load; `examples/location_speed.rs`).
+/// and does not vectorise; the all-at-once alternative
+/// [`relax_links_jacobi`](super::relax_links_jacobi)(super::relax_links_jacobi) (see
+/// [`RelaxationSchedule`](super::RelaxationSchedule)) does. Timings:
+/// `cargo run --release --example location_speed`.
 pub fn relax_links(
     poses: &mut [Pose2],
     links: &[(usize, usize, Pose2)],

@@ -259,7 +259,7 @@ impl GoalConditioned<[f64]> for PoseOnly {
 ///
 /// The state risk and the observation ambiguity come from the inner evaluator
 /// `V` (for the deep state-space model, the Monte-Carlo
-/// [`GLow`](crate::generative::neural::ssm::planning::GLow)); the pose risk is
+/// [`GLow`](crate::planning::g_low::GLow)); the pose risk is
 /// closed form, since eq. 14 propagates a Gaussian pose through a twist
 /// exactly in the mean (the variance grows by the model's process noise). The
 /// preferred pose `P̃(p) = N(p_l, goal_var)` is the next location's pose.
@@ -401,7 +401,7 @@ impl<V: GoalConditioned<[f64]>> GoalConditioned<StatePose> for PoseGoalEvaluator
 }
 
 #[cfg(feature = "neural")]
-impl GoalConditioned<[f64]> for crate::generative::neural::ssm::planning::GLow {
+impl GoalConditioned<[f64]> for crate::planning::g_low::GLow {
     /// The preferred latent mean becomes `goal`; the variances are kept when
     /// the dimension matches (else set to 1).
     fn set_goal(&mut self, goal: &[f64]) -> Result<()> {

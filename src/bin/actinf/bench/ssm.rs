@@ -10,7 +10,7 @@
 //! The configuration is the shipped warehouse model's ([`actinf::generative::neural::ssm::shipped::warehouse_config`]).
 
 use actinf::generative::neural::layers::standard_normal;
-use actinf::generative::neural::ssm::planning::{GLow, StatePreference};
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
 use actinf::generative::neural::train::AdamWConfig;
 use actinf::planning::PolicyEvaluator;

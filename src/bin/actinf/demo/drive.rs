@@ -3,7 +3,7 @@
 //! evaluation only) the true poses.
 
 use super::latent;
-use actinf::generative::neural::ssm::planning::SsmBelief;
+use actinf::generative::neural::ssm::dynamics::SsmBelief;
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage};
 use actinf::generative::pose::Scan;
 use actinf::geometry::{Pose2, Vec2};

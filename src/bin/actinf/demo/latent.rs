@@ -3,7 +3,7 @@
 //! without the decoder (the map and the planner need states, not images), and
 //! with the convolutional encoder batched over frames during mapping.
 
-use actinf::generative::neural::ssm::planning::SsmBelief;
+use actinf::generative::neural::ssm::dynamics::SsmBelief;
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage};
 use actinf::world::Frame;
 use actinf::{Error, Result};

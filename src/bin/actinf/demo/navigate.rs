@@ -6,7 +6,8 @@ use super::map_frame::{MapEvidence, MapFrame};
 use super::mapping::{MapRun, pose_cell_config};
 use actinf::generative::location::{ExperienceMap, LocationModel};
 use actinf::generative::neural::ssm::DeepSsm;
-use actinf::generative::neural::ssm::planning::{GLow, SsmBelief, StatePreference};
+use actinf::generative::neural::ssm::SsmBelief;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::pose::{
     LikelihoodField, ParticleConfig, ParticleFilter, Scan, ScanMatchConfig, cosine_distance,
     match_scans,

@@ -7,11 +7,11 @@
 //! * likelihood `p_ξ(o_t | s_t) = N(dec(s_t), σ² I)`: linear to the encoder's feature map,
 //!   nearest-neighbour upsampling and shape-preserving convolutions back to the image.
 //!
-//! Training minimises eq. (13) ([`training`]); the model implements
-//! [`GenerativeModel`](crate::generative::GenerativeModel) and
-//! [`SampleModel`](crate::generative::SampleModel) ([`planning`]) so the generic
-//! Monte-Carlo evaluators run on it, and [`planning`] scores repeated-twist policies
-//! by eq. (12) with batched rollouts.
+//! The model implements [`GenerativeModel`](crate::generative::GenerativeModel) and
+//! [`SampleModel`](crate::generative::SampleModel) ([`dynamics`]) so the generic
+//! Monte-Carlo evaluators run on it. Filtering and training (eq. 13) are inference:
+//! [`crate::inference::ssm`]; eq. (12)'s lower-level planning is
+//! [`crate::planning::g_low`].
 //!
 //! Trained models travel as parameters-only [`bundle`]s with the configuration embedded;
 //! [`shipped::warehouse`] loads the pre-trained warehouse model compiled into the crate.
@@ -30,12 +30,13 @@ mod config;
 mod image;
 mod model;
 pub mod places;
-pub mod planning;
+pub mod dynamics;
 pub mod shipped;
 #[cfg(test)]
 mod tests;
-pub mod training;
 
 pub use config::SsmConfig;
 pub use image::SsmImage;
+pub use dynamics::{PredictedImage, SsmBelief, SsmState};
 pub use model::{DeepSsm, SequenceLoss};
+pub(crate) use model::terr;

@@ -1,8 +1,8 @@
 //! Tests of the deep state-space model on a tiny configuration and a short warehouse
 //! sequence recorded with the world's recorder.
 
-use super::planning::{GLow, ImagePreference, StatePreference};
-use super::training::{SsmTrainConfig, evaluate, load_sequence, train, train_prior};
+use crate::planning::g_low::{GLow, ImagePreference, StatePreference};
+use crate::inference::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train, train_prior};
 use super::{DeepSsm, SsmConfig, SsmImage};
 use crate::Error;
 use crate::generative::{GenerativeModel, SampleModel};

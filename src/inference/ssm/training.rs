@@ -3,7 +3,7 @@
 //! over random minibatches of subsequences (§5.2: length 8, batch 8, every other frame,
 //! Adam 1e-4) of TUM-layout sequences, and evaluating it on held-out sequences.
 
-use super::{DeepSsm, SsmImage, model::terr};
+use crate::generative::neural::ssm::{DeepSsm, SsmImage, terr};
 use crate::generative::neural::train::{
     AdamWConfig, LrSchedule, TrainConfig, TrainReport, Trainer,
 };
