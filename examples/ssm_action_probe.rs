@@ -13,8 +13,8 @@
 //! mixed`, see README "Shipped model", H = 5, stride 3). A model path may be a bundle or a
 //! training checkpoint with its `.config.json` sidecar.
 
-use actinf::inference::ssm::training::load_sequence;
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
+use actinf::inference::ssm::training::load_sequence;
 use std::path::{Path, PathBuf};
 
 fn mse(a: &SsmImage, b: &SsmImage) -> f64 {

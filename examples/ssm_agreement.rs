@@ -29,10 +29,10 @@
 //! with its `.config.json` sidecar.
 
 use actinf::generative::neural::ssm::SsmBelief;
-use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
 use actinf::geometry::Pose2;
 use actinf::planning::PolicyEvaluator;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::policies::repeated;
 use actinf::world::episode::{Difficulty, sample_free_pose, sample_goal_from};
 use actinf::world::fmm::FmmOrder;

@@ -6,9 +6,9 @@
 //! `cargo run --example ssm_latency -- shipped` (or `bundle <file.safetensors>`)
 //! `cargo run --example ssm_latency -- W H f1,f2,.. hidden lstm`
 
-use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
 use actinf::planning::PolicyEvaluator;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::policies::repeated;
 use std::time::Instant;
 

@@ -9,8 +9,8 @@
 use actinf::generative::neural::ssm::places::{
     PlaceCriteria, PlacedState, filter_sequence, place_stats, sequence_poses,
 };
-use actinf::inference::ssm::training::{load_sequence, sequence_dirs};
 use actinf::generative::neural::ssm::{DeepSsm, shipped};
+use actinf::inference::ssm::training::{load_sequence, sequence_dirs};
 use std::path::{Path, PathBuf};
 
 fn states(model: &DeepSsm, dir: &Path, skip: usize) -> actinf::Result<Vec<PlacedState>> {

@@ -8,10 +8,8 @@
 //! (out_dir default target/ssm_report).
 
 use actinf::generative::neural::ssm::places::filter_sequence;
-use actinf::inference::ssm::training::{
-    SsmTrainConfig, evaluate, load_sequence, sequence_dirs,
-};
 use actinf::generative::neural::ssm::{DeepSsm, SsmImage, shipped};
+use actinf::inference::ssm::training::{SsmTrainConfig, evaluate, load_sequence, sequence_dirs};
 use actinf::io::image::{ImageData, write_png};
 use std::path::{Path, PathBuf};
 

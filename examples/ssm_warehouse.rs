@@ -6,11 +6,11 @@
 //! (defaults 200, 300, target/ssm_warehouse). The default model is Table 1's networks at
 //! 80×64 with d = 32.
 
-use actinf::planning::g_low::{GLow, StatePreference};
-use actinf::inference::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
+use actinf::inference::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train};
 use actinf::io::image::{ImageData, write_png};
 use actinf::planning::PolicyEvaluator;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::policies::repeated;
 use actinf::world::record::{self, DrivePolicy, RecordConfig};
 use actinf::world::{CameraConfig, Difficulty};

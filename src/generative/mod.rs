@@ -56,6 +56,7 @@ pub mod location;
 #[cfg(feature = "neural")]
 pub mod neural;
 pub mod pose;
+pub mod with_pose;
 
 /// A generative model: prior, dynamics and likelihood, expressed as operations
 /// on beliefs.

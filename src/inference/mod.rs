@@ -19,6 +19,7 @@ use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
 
 pub mod kalman;
+pub mod path_integration;
 #[cfg(feature = "neural")]
 pub mod ssm;
 

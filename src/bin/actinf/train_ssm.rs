@@ -1,10 +1,10 @@
 //! `actinf train ssm`: train the deep state-space model on TUM-layout sequences and report
 //! held-out reconstruction error, KL and free energy per frame.
 
+use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
 use actinf::inference::ssm::training::{
     SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train, train_prior,
 };
-use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
 use actinf::{Error, Result};
 use clap::Args;
 use std::path::PathBuf;

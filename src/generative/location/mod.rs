@@ -41,8 +41,8 @@ mod relax_schedule;
 pub use align::{Similarity2, align_similarity};
 pub use experience::{Experience, ExperienceConfig, ExperienceMap, Link, StatePose};
 pub use relax::{relax_links, relax_links_reference};
-pub use relax_schedule::{RelaxationSchedule, relax_links_with};
 pub use relax_jacobi::relax_links_jacobi;
+pub use relax_schedule::{RelaxationSchedule, relax_links_with};
 
 use crate::belief::Categorical;
 use crate::{Error, Result};

@@ -74,7 +74,7 @@ pub struct ViewConfig {
     /// `f64::INFINITY` (the default) is RatSLAM's unlimited re-localisation.
     /// A finite radius makes view matches correct odometric drift locally but
     /// never teleport the packet to an aliased place (applied by
-    /// [`PathIntegrator`](crate::planning::hierarchical::PathIntegrator),
+    /// [`PathIntegrator`](crate::inference::path_integration::PathIntegrator),
     /// which knows the cube).
     #[serde(default = "unlimited_radius")]
     pub injection_radius: f64,

@@ -5,11 +5,11 @@
 
 pub mod training;
 
+use crate::Result;
 use crate::generative::neural::layers::LstmState;
 use crate::generative::neural::ssm::dynamics::{check_twist, row, vec_tensor};
 use crate::generative::neural::ssm::{DeepSsm, SsmBelief, SsmImage, terr};
 use crate::inference::FreeEnergy;
-use crate::Result;
 use candle_core::{DType, Device, Tensor};
 
 impl DeepSsm {

@@ -53,8 +53,7 @@
 mod agent;
 mod free_space;
 mod obstacles;
-mod pose_model;
-mod tracker;
+mod pose_goal;
 
 #[cfg(test)]
 mod tests;
@@ -62,10 +61,7 @@ mod tests;
 pub use agent::{HierarchicalAgent, NavStep, NavigatorConfig};
 pub use free_space::FreeSpace;
 pub use obstacles::ObstacleAware;
-pub use pose_model::{
-    NoState, PoseGaussian, PoseGoalEvaluator, PoseOnly, StatePoseBelief, WithPose,
-};
-pub use tracker::{FrameEvidence, PathIntegrator};
+pub use pose_goal::{PoseGoalEvaluator, PoseOnly};
 
 use crate::Result;
 

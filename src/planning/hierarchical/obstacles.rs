@@ -4,9 +4,9 @@
 //! by one modality).
 
 use super::GoalConditioned;
-use super::pose_model::{StatePoseBelief, WithPose, check_weight};
 use crate::Result;
 use crate::generative::GenerativeModel;
+use crate::generative::with_pose::{StatePoseBelief, WithPose, check_weight};
 use crate::planning::policies::ActionPlan;
 use crate::planning::{Efe, PolicyEvaluator};
 
@@ -112,7 +112,8 @@ impl<E: ?Sized, V: GoalConditioned<E>> GoalConditioned<E> for ObstacleAware<V> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::planning::hierarchical::{NoState, PoseGaussian, PoseGoalEvaluator, PoseOnly};
+    use crate::generative::with_pose::{NoState, PoseGaussian};
+    use crate::planning::hierarchical::{PoseGoalEvaluator, PoseOnly};
 
     #[test]
     fn a_wall_ahead_makes_straight_on_costly_and_turning_free() {

@@ -10,10 +10,10 @@
 //! The configuration is the shipped warehouse model's ([`actinf::generative::neural::ssm::shipped::warehouse_config`]).
 
 use actinf::generative::neural::layers::standard_normal;
-use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
 use actinf::generative::neural::train::AdamWConfig;
 use actinf::planning::PolicyEvaluator;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::policies::repeated;
 use actinf::{Error, Result};
 use candle_core::DType;

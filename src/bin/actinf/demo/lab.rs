@@ -70,7 +70,7 @@ fn variant_report(rec: &Recording, v: mapping::Variant, out: &mut String) -> act
         {
             let mut m2 =
                 actinf::generative::location::ExperienceMap::new(mapping::experience_config(v))?;
-            let mut i2 = actinf::planning::hierarchical::PathIntegrator::new(
+            let mut i2 = actinf::inference::path_integration::PathIntegrator::new(
                 mapping::pose_cell_config(),
                 (v == mapping::Variant::NoScan).then(mapping::view_config),
                 0.2,
@@ -103,7 +103,7 @@ fn variant_report(rec: &Recording, v: mapping::Variant, out: &mut String) -> act
         }
         // replay to list wrong relocalisations
         let mut prev = None;
-        let mut integ = actinf::planning::hierarchical::PathIntegrator::new(
+        let mut integ = actinf::inference::path_integration::PathIntegrator::new(
             mapping::pose_cell_config(),
             (v == mapping::Variant::NoScan).then(mapping::view_config),
             0.2,

@@ -8,7 +8,8 @@ use actinf::generative::location::{
 };
 use actinf::generative::pose::{PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans};
 use actinf::geometry::Pose2;
-use actinf::planning::hierarchical::PathIntegrator;
+use actinf::inference::path_integration::PathIntegrator;
+
 use serde::Serialize;
 use std::time::Instant;
 

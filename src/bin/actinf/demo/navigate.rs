@@ -7,16 +7,17 @@ use super::mapping::{MapRun, pose_cell_config};
 use actinf::generative::location::{ExperienceMap, LocationModel};
 use actinf::generative::neural::ssm::DeepSsm;
 use actinf::generative::neural::ssm::SsmBelief;
-use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::generative::pose::{
     LikelihoodField, ParticleConfig, ParticleFilter, Scan, ScanMatchConfig, cosine_distance,
     match_scans,
 };
+use actinf::generative::with_pose::{PoseGaussian, StatePoseBelief, WithPose};
 use actinf::geometry::{Pose2, Vec2};
+use actinf::inference::path_integration::PathIntegrator;
 use actinf::planning::Planner;
+use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::hierarchical::{
-    FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PathIntegrator, PoseGaussian,
-    PoseGoalEvaluator, StatePoseBelief, WithPose,
+    FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PoseGoalEvaluator,
 };
 use actinf::planning::policies::ActionPlan;
 use actinf::planning::route::{RouteConfig, plan_route};

@@ -27,16 +27,16 @@
 
 pub mod bundle;
 mod config;
+pub mod dynamics;
 mod image;
 mod model;
 pub mod places;
-pub mod dynamics;
 pub mod shipped;
 #[cfg(test)]
 mod tests;
 
 pub use config::SsmConfig;
-pub use image::SsmImage;
 pub use dynamics::{PredictedImage, SsmBelief, SsmState};
-pub use model::{DeepSsm, SequenceLoss};
+pub use image::SsmImage;
 pub(crate) use model::terr;
+pub use model::{DeepSsm, SequenceLoss};

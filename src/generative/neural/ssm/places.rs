@@ -4,8 +4,8 @@
 //! are far apart — the property the hierarchical model's location level relies on when it
 //! compares latent states to the states stored at map nodes (paper 003, §4.2).
 
-use crate::inference::ssm::training::SsmSequence;
 use super::{DeepSsm, SsmBelief};
+use crate::inference::ssm::training::SsmSequence;
 use crate::io::tum::{TumSequence, yaw_from_quat};
 use crate::{Error, Result};
 use std::path::Path;

@@ -1,12 +1,14 @@
 //! Tests of the deep state-space model on a tiny configuration and a short warehouse
 //! sequence recorded with the world's recorder.
 
-use crate::planning::g_low::{GLow, ImagePreference, StatePreference};
-use crate::inference::ssm::training::{SsmTrainConfig, evaluate, load_sequence, train, train_prior};
 use super::{DeepSsm, SsmConfig, SsmImage};
 use crate::Error;
 use crate::generative::{GenerativeModel, SampleModel};
+use crate::inference::ssm::training::{
+    SsmTrainConfig, evaluate, load_sequence, train, train_prior,
+};
 use crate::planning::PolicyEvaluator;
+use crate::planning::g_low::{GLow, ImagePreference, StatePreference};
 use crate::planning::monte_carlo::{MonteCarloConfig, SampleBased};
 use crate::planning::policies::repeated;
 use crate::world::record::{self, DrivePolicy, RecordConfig};
