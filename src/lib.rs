@@ -27,6 +27,7 @@ pub mod inference;
 pub mod io;
 pub mod math;
 pub mod planning;
+pub mod run;
 
 pub use error::{Error, Result};
 pub mod world;

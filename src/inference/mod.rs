@@ -19,7 +19,9 @@ use crate::generative::GenerativeModel;
 use serde::{Deserialize, Serialize};
 
 pub mod kalman;
+pub mod particles;
 pub mod path_integration;
+pub mod pose_particles;
 #[cfg(feature = "neural")]
 pub mod ssm;
 

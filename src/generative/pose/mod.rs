@@ -34,13 +34,11 @@
 mod cells;
 mod correlative;
 mod grid;
-mod particles;
 mod scan;
 mod view;
 
 pub use cells::{Injection, PoseCellConfig, PoseCells, PoseStep};
 pub use correlative::{CorrelativeConfig, LikelihoodField, ScanPosterior, scan_posterior};
-pub use particles::{ParticleConfig, ParticleFilter};
 pub use scan::{Scan, ScanMatch, ScanMatchConfig, match_scans};
 pub use view::{
     ViewConfig, ViewMatch, ViewMemory, ViewTemplate, cosine_distance, cosine_distance_with_norms,

@@ -8,12 +8,12 @@ use actinf::generative::location::{ExperienceMap, LocationModel};
 use actinf::generative::neural::ssm::DeepSsm;
 use actinf::generative::neural::ssm::SsmBelief;
 use actinf::generative::pose::{
-    LikelihoodField, ParticleConfig, ParticleFilter, Scan, ScanMatchConfig, cosine_distance,
-    match_scans,
+    LikelihoodField, Scan, ScanMatchConfig, cosine_distance, match_scans,
 };
 use actinf::generative::with_pose::{PoseGaussian, StatePoseBelief, WithPose};
 use actinf::geometry::{Pose2, Vec2};
 use actinf::inference::path_integration::PathIntegrator;
+use actinf::inference::pose_particles::{ParticleConfig, PoseParticleFilter};
 use actinf::planning::Planner;
 use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::hierarchical::{
@@ -101,7 +101,7 @@ pub enum Localisation {
     /// onto that node's map pose — perfect localisation on the map as built,
     /// so what still fails is the map or the planner, not the pose estimate.
     Oracle,
-    /// Monte-Carlo localisation in the map frame ([`ParticleFilter`]): the
+    /// Monte-Carlo localisation in the map frame ([`PoseParticleFilter`]): the
     /// odometry moves the particles, the horizon scan weighs them against
     /// the scans stored at the nodes, placed at their relaxed map poses
     /// ([`LikelihoodField`]). Several hypotheses survive along an aisle until its end or
@@ -387,7 +387,7 @@ pub fn run(
         Localisation::Particles => Some(node_scan_field(&map, &built.node_scans)?),
         _ => None,
     };
-    let mut mcl: Option<ParticleFilter> = None;
+    let mut mcl: Option<PoseParticleFilter> = None;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         // route hysteresis: nearby nodes seen from other headings otherwise
@@ -543,7 +543,7 @@ pub fn run(
                         f.predict(&odo)?;
                         f
                     }
-                    None => mcl.insert(ParticleFilter::new(
+                    None => mcl.insert(PoseParticleFilter::new(
                         ParticleConfig {
                             seed: s.seed ^ 0x6d63_6c00,
                             ..ParticleConfig::default()

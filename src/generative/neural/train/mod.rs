@@ -1,6 +1,6 @@
-//! Training utilities: AdamW, learning-rate schedules, global-norm clipping, a progress bar
-//! with loss and throughput, periodic atomic checkpoints, resume, and early stop on a
-//! non-finite loss.
+//! Training utilities: AdamW, learning-rate schedules, global-norm clipping, periodic
+//! atomic checkpoints, resume, and early stop on a non-finite loss; the loop is a
+//! [`crate::run`] process, so observers (a progress bar, logging) see every step.
 //!
 //! ```
 //! use actinf::generative::neural::params::ParamStore;
@@ -27,6 +27,7 @@ pub use checkpoint::{load_checkpoint, save_checkpoint};
 pub use schedule::LrSchedule;
 
 use crate::generative::neural::params::ParamStore;
+use crate::run::{Checkpoint, Iterate, Observer, ObserverMode, Runner};
 use crate::{Error, Result};
 use candle_core::Tensor;
 use std::path::PathBuf;
@@ -47,7 +48,7 @@ pub struct TrainConfig {
     pub checkpoint_every: usize,
     /// Checkpoint file.
     pub checkpoint: Option<PathBuf>,
-    /// Show a progress bar on stderr (loss, samples/s).
+    /// Show a progress bar on stderr (loss, samples/s); needs the `progress` feature.
     pub progress: bool,
 }
 
@@ -112,81 +113,136 @@ impl Trainer {
     }
 
     /// Trains until `cfg.steps` steps are done. `step_fn(t)` returns the scalar loss of step
-    /// `t` and the number of samples it used.
+    /// `t` and the number of samples it used. With `cfg.progress` (and the `progress`
+    /// feature) a [`ProgressBar`](crate::run::ProgressBar) observes the run.
     ///
     /// # Errors
     /// [`Error::Numerical`] naming the step when the loss or gradient norm is not finite
     /// (parameters keep their last finite values and the last checkpoint is not overwritten),
     /// or errors from `step_fn`, the backend and checkpoint I/O.
-    pub fn run<F>(&mut self, mut step_fn: F) -> Result<TrainReport>
+    pub fn run<F>(&mut self, step_fn: F) -> Result<TrainReport>
+    where
+        F: FnMut(usize) -> candle_core::Result<(Tensor, usize)>,
+    {
+        #[cfg(feature = "progress")]
+        if self.cfg.progress {
+            let mut bar = crate::run::ProgressBar::new(
+                self.cfg.steps as u64,
+                self.opt.steps(),
+                |s: &TrainStep| format!("loss {:.4e}  {:.1} samples/s", s.loss, s.samples_per_sec),
+            );
+            return self.run_observed(step_fn, &mut [&mut bar]);
+        }
+        self.run_observed(step_fn, &mut [])
+    }
+
+    /// [`Self::run`] with observers of every step (the [`crate::run`] loop).
+    ///
+    /// # Errors
+    /// As [`Self::run`], and the observers' errors.
+    pub fn run_observed<F>(
+        &mut self,
+        step_fn: F,
+        observers: &mut [&mut dyn Observer<TrainStep>],
+    ) -> Result<TrainReport>
     where
         F: FnMut(usize) -> candle_core::Result<(Tensor, usize)>,
     {
         let start = self.opt.steps() as usize;
-        let bar = if self.cfg.progress {
-            let b = indicatif::ProgressBar::new(self.cfg.steps as u64);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{bar:30} {pos}/{len} [{elapsed_precise}<{eta_precise}] {msg}",
-                )
-                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-            );
-            b.set_position(start as u64);
-            b
-        } else {
-            indicatif::ProgressBar::hidden()
+        let process = TrainLoop {
+            opt: &mut self.opt,
+            cfg: &self.cfg,
+            step_fn,
+            t0: Instant::now(),
+            samples: 0,
+            losses: Vec::with_capacity(self.cfg.steps.saturating_sub(start)),
         };
-        let t0 = Instant::now();
-        let mut samples = 0usize;
-        let mut losses = Vec::with_capacity(self.cfg.steps.saturating_sub(start));
-        for t in start..self.cfg.steps {
-            let (loss, n) = step_fn(t).map_err(|e| tensor_err(&format!("training step {t}"), e))?;
-            let lv = loss
-                .to_dtype(candle_core::DType::F64)
-                .and_then(|l| l.to_scalar::<f64>())
-                .map_err(|e| tensor_err("loss", e))?;
-            if !lv.is_finite() {
-                bar.abandon_with_message(format!("stopped: loss {lv} at step {t}"));
-                return Err(Error::Numerical(format!(
-                    "training loss is {lv} at step {t}"
-                )));
-            }
-            let grads = loss
-                .backward()
-                .map_err(|e| tensor_err(&format!("backward at step {t}"), e))?;
-            let norm = self
-                .opt
-                .grad_norm(&grads)
-                .map_err(|e| tensor_err("gradient norm", e))?;
-            if !norm.is_finite() {
-                bar.abandon_with_message(format!("stopped: gradient norm {norm} at step {t}"));
-                return Err(Error::Numerical(format!(
-                    "gradient norm is {norm} at step {t}"
-                )));
-            }
-            self.opt
-                .step(&grads, self.cfg.lr.at(t), self.cfg.clip_norm)
-                .map_err(|e| tensor_err("AdamW step", e))?;
-            samples += n;
-            losses.push(lv);
-            let rate = samples as f64 / t0.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("loss {lv:.4e}  {rate:.1} samples/s"));
-            bar.inc(1);
-            if let Some(p) = &self.cfg.checkpoint {
-                let done = t + 1;
-                if (self.cfg.checkpoint_every > 0 && done % self.cfg.checkpoint_every == 0)
-                    || done == self.cfg.steps
-                {
-                    save_checkpoint(&self.opt, p)?;
-                }
-            }
+        let mut runner = Runner::new(process).start_at(start);
+        for o in observers.iter_mut() {
+            runner = runner.observe(&mut **o, ObserverMode::Always);
         }
-        bar.finish();
+        if let Some(p) = &self.cfg.checkpoint {
+            runner = runner.checkpoint_every(p.clone(), self.cfg.checkpoint_every);
+        }
+        let done = runner.run()?.process;
         Ok(TrainReport {
-            steps: self.opt.steps() as usize,
-            final_loss: losses.last().copied().unwrap_or(f64::NAN),
-            samples_per_sec: samples as f64 / t0.elapsed().as_secs_f64().max(1e-9),
-            losses,
+            steps: done.opt.steps() as usize,
+            final_loss: done.losses.last().copied().unwrap_or(f64::NAN),
+            samples_per_sec: done.samples as f64 / done.t0.elapsed().as_secs_f64().max(1e-9),
+            losses: done.losses,
         })
+    }
+}
+
+/// One optimiser step, as observers see it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrainStep {
+    /// The step number (counting steps before a resume).
+    pub step: usize,
+    /// Its loss.
+    pub loss: f64,
+    /// Samples per second so far in this run.
+    pub samples_per_sec: f64,
+}
+
+/// The training loop as an [`Iterate`] process.
+struct TrainLoop<'a, F> {
+    opt: &'a mut AdamW,
+    cfg: &'a TrainConfig,
+    step_fn: F,
+    t0: Instant,
+    samples: usize,
+    losses: Vec<f64>,
+}
+
+impl<F> Iterate for TrainLoop<'_, F>
+where
+    F: FnMut(usize) -> candle_core::Result<(Tensor, usize)>,
+{
+    type Record = TrainStep;
+
+    fn iterate(&mut self, t: usize) -> Result<Option<TrainStep>> {
+        if t >= self.cfg.steps {
+            return Ok(None);
+        }
+        let (loss, n) =
+            (self.step_fn)(t).map_err(|e| tensor_err(&format!("training step {t}"), e))?;
+        let lv = loss
+            .to_dtype(candle_core::DType::F64)
+            .and_then(|l| l.to_scalar::<f64>())
+            .map_err(|e| tensor_err("loss", e))?;
+        if !lv.is_finite() {
+            return Err(Error::Numerical(format!(
+                "training loss is {lv} at step {t}"
+            )));
+        }
+        let grads = loss
+            .backward()
+            .map_err(|e| tensor_err(&format!("backward at step {t}"), e))?;
+        let norm = self
+            .opt
+            .grad_norm(&grads)
+            .map_err(|e| tensor_err("gradient norm", e))?;
+        if !norm.is_finite() {
+            return Err(Error::Numerical(format!(
+                "gradient norm is {norm} at step {t}"
+            )));
+        }
+        self.opt
+            .step(&grads, self.cfg.lr.at(t), self.cfg.clip_norm)
+            .map_err(|e| tensor_err("AdamW step", e))?;
+        self.samples += n;
+        self.losses.push(lv);
+        Ok(Some(TrainStep {
+            step: t,
+            loss: lv,
+            samples_per_sec: self.samples as f64 / self.t0.elapsed().as_secs_f64().max(1e-9),
+        }))
+    }
+}
+
+impl<F> Checkpoint for TrainLoop<'_, F> {
+    fn save_checkpoint(&self, path: &std::path::Path) -> Result<()> {
+        save_checkpoint(self.opt, path)
     }
 }

@@ -1,22 +1,23 @@
 //! Monte-Carlo localisation: the pose posterior `Q(p_t)` as a weighted set of
-//! particles (Thrun, Burgard & Fox, *Probabilistic Robotics*, ch. 8).
+//! particles (Thrun, Burgard & Fox, *Probabilistic Robotics*, ch. 8), on the generic
+//! [`ParticleFilter`].
 //!
-//! Each step [`ParticleFilter::predict`] moves every particle by the
+//! Each step [`PoseParticleFilter::predict`] moves every particle by the
 //! odometry with noise (the motion model `P(p_t | p_{t−1}, o_t)`), and
-//! [`ParticleFilter::update`] weights them by an observation log-likelihood
+//! [`PoseParticleFilter::update`] weights them by an observation log-likelihood
 //! `ln P(z_t | p_t)`, tempered by `τ` (neighbouring beams of one wall are not
 //! independent evidence), takes the estimate and resamples (low-variance,
 //! systematic). Unlike a single corrected pose, the set keeps several
 //! hypotheses while repeated geometry (parallel aisles) cannot tell them
 //! apart, and lets the motion and the next distinctive view decide.
 
+use super::particles::ParticleFilter;
 use crate::geometry::Pose2;
 use crate::{Error, Result};
-use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// Parameters of [`ParticleFilter`].
+/// Parameters of [`PoseParticleFilter`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParticleConfig {
     /// Number of particles.
@@ -73,15 +74,18 @@ impl ParticleConfig {
 
 /// A particle filter over planar poses (see the module docs).
 #[derive(Debug, Clone)]
-pub struct ParticleFilter {
+pub struct PoseParticleFilter {
     cfg: ParticleConfig,
-    particles: Vec<Pose2>,
+    filter: ParticleFilter<Pose2>,
     estimate: Pose2,
-    rng: ChaCha8Rng,
 }
 
-impl ParticleFilter {
+impl PoseParticleFilter {
     /// A cloud of `cfg.particles` around `start` (Gaussian, `cfg.initial_sd`).
+    ///
+    /// # Errors
+    /// [`Error::Config`] for an invalid configuration, [`Error::Numerical`] for a
+    /// non-finite start.
     pub fn new(cfg: ParticleConfig, start: Pose2) -> Result<Self> {
         cfg.validate()?;
         if !start.is_finite() {
@@ -89,28 +93,24 @@ impl ParticleFilter {
                 "particle filter start {start:?} is not finite"
             )));
         }
-        let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-        let particles = (0..cfg.particles)
-            .map(|_| {
-                let [sx, sy, st] = cfg.initial_sd;
-                start.compose(&Pose2::new(
-                    sx * gauss(&mut rng),
-                    sy * gauss(&mut rng),
-                    st * gauss(&mut rng),
-                ))
-            })
-            .collect();
+        let [sx, sy, st] = cfg.initial_sd;
+        let filter = ParticleFilter::from_fn(cfg.particles, cfg.temper, cfg.seed, |rng| {
+            start.compose(&Pose2::new(
+                sx * gauss(rng),
+                sy * gauss(rng),
+                st * gauss(rng),
+            ))
+        })?;
         Ok(Self {
             cfg,
-            particles,
+            filter,
             estimate: start,
-            rng,
         })
     }
 
     /// The particles (equally weighted after each update).
     pub fn particles(&self) -> &[Pose2] {
-        &self.particles
+        self.filter.particles()
     }
 
     /// The pose estimate of the last update (the start before any).
@@ -120,6 +120,9 @@ impl ParticleFilter {
 
     /// The motion model: every particle composed with the odometry `delta`
     /// (in its own frame) plus Gaussian noise scaled by the motion.
+    ///
+    /// # Errors
+    /// [`Error::Numerical`] for a non-finite `delta`.
     pub fn predict(&mut self, delta: &Pose2) -> Result<()> {
         if !delta.is_finite() {
             return Err(Error::Numerical(format!(
@@ -131,47 +134,29 @@ impl ParticleFilter {
         let [rb, rr, rm] = self.cfg.rotation_noise;
         let st = tb + tm * d;
         let sr = rb + rr * delta.theta.abs() + rm * d;
-        for p in &mut self.particles {
-            *p = p.compose(&Pose2::new(
-                delta.x + st * gauss(&mut self.rng),
-                delta.y + st * gauss(&mut self.rng),
-                delta.theta + sr * gauss(&mut self.rng),
-            ));
-        }
+        self.filter.predict_with(|p, rng| {
+            p.compose(&Pose2::new(
+                delta.x + st * gauss(rng),
+                delta.y + st * gauss(rng),
+                delta.theta + sr * gauss(rng),
+            ))
+        });
         Ok(())
     }
 
     /// Weights the particles by `exp(τ · log_likelihood(p))`, sets the
     /// estimate (weighted mean of the mode's cluster, circular in heading)
-    /// and resamples systematically. Errors, leaving the particles as they
-    /// were, when no particle has a finite log-likelihood.
+    /// and resamples systematically.
+    ///
+    /// # Errors
+    /// [`Error::Numerical`], leaving the particles as they were, when no particle has a
+    /// finite log-likelihood.
     pub fn update(&mut self, log_likelihood: impl Fn(&Pose2) -> f64) -> Result<Pose2> {
-        let lw: Vec<f64> = self
-            .particles
-            .iter()
-            .map(|p| self.cfg.temper * log_likelihood(p))
-            .collect();
-        let mx = lw
-            .iter()
-            .copied()
-            .filter(|v| v.is_finite())
-            .fold(f64::NEG_INFINITY, f64::max);
-        if !mx.is_finite() {
-            return Err(Error::Numerical(
-                "particle filter: no particle has a finite likelihood".into(),
-            ));
-        }
-        let mut w: Vec<f64> = lw
-            .iter()
-            .map(|&v| if v.is_finite() { (v - mx).exp() } else { 0.0 })
-            .collect();
-        let sum: f64 = w.iter().sum();
-        for v in &mut w {
-            *v /= sum;
-        }
-        let best = self.particles[crate::math::argmax_first(&w).unwrap_or(0)];
+        let w = self.filter.weigh(log_likelihood)?.weights;
+        let particles = self.filter.particles();
+        let best = particles[crate::math::argmax_first(&w).unwrap_or(0)];
         let (mut sx, mut sy, mut sc, mut ss, mut sw) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (p, &wi) in self.particles.iter().zip(&w) {
+        for (p, &wi) in particles.iter().zip(&w) {
             if p.distance(&best) <= self.cfg.estimate_radius {
                 sx += wi * p.x;
                 sy += wi * p.y;
@@ -181,21 +166,7 @@ impl ParticleFilter {
             }
         }
         self.estimate = Pose2::new(sx / sw, sy / sw, ss.atan2(sc));
-        // low-variance resampling: one random offset, n equally spaced pointers
-        let n = self.particles.len();
-        let step = 1.0 / n as f64;
-        let mut u = self.rng.random::<f64>() * step;
-        let (mut c, mut i) = (w[0], 0);
-        let mut out = Vec::with_capacity(n);
-        for _ in 0..n {
-            while u > c && i + 1 < n {
-                i += 1;
-                c += w[i];
-            }
-            out.push(self.particles[i]);
-            u += step;
-        }
-        self.particles = out;
+        self.filter.resample(&w);
         Ok(self.estimate)
     }
 }
@@ -219,7 +190,7 @@ mod tests {
     fn a_likelihood_peaked_at_the_truth_pulls_the_estimate_there() {
         // the robot drives 2 m along x in 0.1 m steps from a start believed
         // 0.3 m off in y; an observation of y (σ 0.1 m) corrects it
-        let mut f = ParticleFilter::new(
+        let mut f = PoseParticleFilter::new(
             ParticleConfig {
                 initial_sd: [0.2, 0.4, 0.05],
                 ..cfg(1)
@@ -243,7 +214,7 @@ mod tests {
     fn two_hypotheses_survive_until_the_evidence_separates_them() {
         // a flat start cloud; evidence that y is near ±1 keeps both modes,
         // then evidence for +1 leaves one
-        let mut f = ParticleFilter::new(
+        let mut f = PoseParticleFilter::new(
             ParticleConfig {
                 initial_sd: [0.1, 1.5, 0.01],
                 ..cfg(2)
@@ -274,14 +245,14 @@ mod tests {
     #[test]
     fn same_seed_same_cloud_and_bad_input_is_refused() {
         let run = |seed| {
-            let mut f = ParticleFilter::new(cfg(seed), Pose2::default()).unwrap();
+            let mut f = PoseParticleFilter::new(cfg(seed), Pose2::default()).unwrap();
             f.predict(&Pose2::new(0.1, 0.0, 0.05)).unwrap();
             f.update(|p| -p.x.abs()).unwrap();
             f.particles().to_vec()
         };
         assert_eq!(run(3), run(3));
         assert_ne!(run(3), run(4));
-        let mut f = ParticleFilter::new(cfg(0), Pose2::default()).unwrap();
+        let mut f = PoseParticleFilter::new(cfg(0), Pose2::default()).unwrap();
         let before = f.particles().to_vec();
         assert!(f.update(|_| f64::NAN).is_err());
         assert_eq!(
@@ -291,7 +262,7 @@ mod tests {
         );
         assert!(f.predict(&Pose2::new(f64::NAN, 0.0, 0.0)).is_err());
         assert!(
-            ParticleFilter::new(
+            PoseParticleFilter::new(
                 ParticleConfig {
                     particles: 0,
                     ..cfg(0)
@@ -300,6 +271,6 @@ mod tests {
             )
             .is_err()
         );
-        assert!(ParticleFilter::new(cfg(0), Pose2::new(f64::INFINITY, 0.0, 0.0)).is_err());
+        assert!(PoseParticleFilter::new(cfg(0), Pose2::new(f64::INFINITY, 0.0, 0.0)).is_err());
     }
 }
