@@ -3,7 +3,7 @@
 //! `actinf bench pomdp`, which also runs pymdp side by side.
 
 use actinf::generative::discrete::traits::vecs_to_belief;
-use actinf::planning::discrete::bench::{BENCH_MODELS, BenchCase};
+use actinf::pymdp::{BENCH_MODELS, BenchCase};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use std::path::Path;

@@ -16,8 +16,8 @@
 use actinf::agent::Agent;
 use actinf::generative::SampleModel;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
-use actinf::inference::discrete::adapter::Fpi;
-use actinf::planning::discrete::adapter::{DiscretePolicy, ExactEfe, SophisticatedEvaluator};
+use actinf::inference::discrete::Fpi;
+use actinf::planning::discrete::{DiscretePolicy, ExactEfe, SophisticatedEvaluator};
 use actinf::planning::discrete::sophisticated::{Aggregation, SophisticatedOptions};
 use actinf::planning::{ActionSelection, Planner, PolicyEvaluator};
 use rand::SeedableRng;

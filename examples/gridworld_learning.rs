@@ -15,12 +15,11 @@
 
 use actinf::agent::Agent;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
-use actinf::inference::discrete::adapter::Fpi;
+use actinf::inference::discrete::Fpi;
 use actinf::inference::discrete::learning::{Experience, LearningOptions, learn};
 use actinf::inference::discrete::one_hot;
 use actinf::planning::Planner;
-use actinf::planning::discrete::EfeOptions;
-use actinf::planning::discrete::adapter::{DiscretePolicy, ExactEfe};
+use actinf::planning::discrete::{DiscretePolicy, EfeOptions, ExactEfe};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 

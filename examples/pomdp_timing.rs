@@ -4,8 +4,8 @@
 
 use actinf::generative::discrete::DiscreteModel;
 use actinf::inference::discrete::{FpiOptions, fpi, one_hot};
-use actinf::planning::discrete::replay::ReplayParams;
-use actinf::planning::discrete::{EfeEvaluator, infer_policies};
+use actinf::planning::discrete::EfeEvaluator;
+use actinf::pymdp::{ReplayParams, infer_policies, infer_policies_with};
 use std::time::Instant;
 
 fn main() {
@@ -39,7 +39,7 @@ fn main() {
         let t0 = Instant::now();
         let mut qs = Vec::new();
         for _ in 0..reps {
-            qs = fpi(&model, &o, &model.d, &opts).expect("fpi").qs;
+            qs = fpi(&model, &o, &model.d, &opts).expect("fpi").belief;
         }
         let ts = t0.elapsed().as_secs_f64() / reps as f64;
         let t0 = Instant::now();
@@ -58,8 +58,7 @@ fn main() {
         for _ in 0..reps {
             let t1 = Instant::now();
             std::hint::black_box(
-                ev.infer(&qs, &params.policies, params.gamma)
-                    .expect("policies"),
+                infer_policies_with(&ev, &qs, &params.policies, params.gamma).expect("policies"),
             );
             best_reuse = best_reuse.min(t1.elapsed().as_secs_f64());
         }

@@ -12,9 +12,9 @@
 use actinf::agent::{Agent, Recorder};
 use actinf::generative::SampleModel;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
-use actinf::inference::discrete::adapter::Fpi;
+use actinf::inference::discrete::Fpi;
 use actinf::planning::Planner;
-use actinf::planning::discrete::adapter::{DiscretePolicy, ExactEfe};
+use actinf::planning::discrete::{DiscretePolicy, ExactEfe};
 use actinf::planning::discrete::sophisticated::{SophisticatedOptions, sophisticated_search};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -25,6 +25,7 @@ pub mod generative;
 pub mod inference;
 pub mod math;
 pub mod planning;
+pub mod pymdp;
 
 pub use error::{Error, Result};
 pub mod world;

@@ -2,6 +2,8 @@
 #![allow(clippy::needless_range_loop)] // brute-force reference loops index explicitly
 
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
+use actinf::inference::discrete::likelihood::neg_entropy;
+use actinf::inference::discrete::mmp::transition_cross_entropy;
 use actinf::inference::discrete::{FpiOptions, fpi, hmm_filter, hmm_smoother, mmp, one_hot};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -66,10 +68,10 @@ fn single_factor_fpi_is_the_exact_filter() {
     let mut total_f = 0.0;
     for t in 0..6 {
         let post = fpi(&m, &o[t], &prior, &FpiOptions::default()).unwrap();
-        assert!(max_diff(&post.qs[0], &filt.filtered[t]) < 1e-13, "t={t}");
+        assert!(max_diff(&post.belief[0], &filt.filtered[t]) < 1e-13, "t={t}");
         total_f += post.free_energy.total();
         if t < 5 {
-            prior = m.predict_states(&post.qs, &acts[t]);
+            prior = m.predict_states(&post.belief, &acts[t]);
         }
     }
     assert!(
@@ -187,7 +189,7 @@ fn factorised_likelihood_fpi_is_exact() {
     .unwrap();
     let (exact, z) = joint_posterior(&m, &obs, &prior);
     for f in 0..2 {
-        assert!(max_diff(&post.qs[f], &exact[f]) < 1e-13);
+        assert!(max_diff(&post.belief[f], &exact[f]) < 1e-13);
     }
     assert!((post.free_energy.total() + z.ln()).abs() < 1e-12);
 }
@@ -239,13 +241,13 @@ fn coupled_fpi_bounds_surprise_and_converges() {
         assert!(p200.free_energy.total() >= -z.ln() - 1e-12, "trial {trial}");
         // converged (or at least F stable) -- parallel updates can oscillate in rare
         // cases, so require either a fixed point or equal free energies
-        let moved = max_diff(&p200.qs[0], &p201.qs[0]).max(max_diff(&p200.qs[1], &p201.qs[1]));
+        let moved = max_diff(&p200.belief[0], &p201.belief[0]).max(max_diff(&p200.belief[1], &p201.belief[1]));
         assert!(
             moved < 1e-9 || (p200.free_energy.total() - p201.free_energy.total()).abs() < 1e-9,
             "trial {trial}: {moved}"
         );
         // complexity is a KL divergence and accuracy an expected log-likelihood
-        assert!(p200.free_energy.complexity() >= -1e-12);
+        assert!(p200.free_energy.complexity >= -1e-12);
         assert!(p200.free_energy.accuracy <= 1e-12);
     }
 }
@@ -311,7 +313,7 @@ fn soft_observations_use_expected_log_likelihood() {
         &FpiOptions::default(),
     )
     .unwrap();
-    assert_eq!(hard.qs, soft.qs);
+    assert_eq!(hard.belief, soft.belief);
     let w = [0.2, 0.5, 0.3];
     let post = fpi(
         &m,
@@ -331,7 +333,7 @@ fn soft_observations_use_expected_log_likelihood() {
     lq.iter_mut().for_each(|x| *x = (*x - mx).exp());
     let zs: f64 = lq.iter().sum();
     let e: Vec<f64> = lq.iter().map(|x| x / zs).collect();
-    assert!(max_diff(&post.qs[0], &e) < 1e-14);
+    assert!(max_diff(&post.belief[0], &e) < 1e-14);
 }
 
 /// MMP over a one-step window is single-factor exact Bayes; over longer windows its
@@ -343,7 +345,7 @@ fn mmp_one_slot_window_is_bayes() {
     let o = one_hot(&m, &[2, 1]).unwrap();
     let exact = fpi(&m, &o, &m.d, &FpiOptions::default()).unwrap();
     let seq = mmp(&m, std::slice::from_ref(&o), &[], &m.d, 16).unwrap();
-    assert!(max_diff(&seq.qs[0][0], &exact.qs[0]) < 1e-14);
+    assert!(max_diff(&seq.qs[0][0], &exact.belief[0]) < 1e-14);
     assert!((seq.free_energy() - exact.free_energy.total()).abs() < 1e-13);
     let obs: Vec<Vec<Vec<f64>>> = (0..5)
         .map(|t| one_hot(&m, &[t % 3, t % 2]).unwrap())
@@ -355,9 +357,12 @@ fn mmp_one_slot_window_is_bayes() {
     for q in &seq.qs {
         assert!((q[0].iter().sum::<f64>() - 1.0).abs() < 1e-12);
     }
-    assert!(
-        seq.free_energy_t[1].prior_cross_entropy == 0.0
-            && seq.free_energy_t[1].transition_cross_entropy > 0.0
+    // slot 1 pays the transition cross-entropy, not the prior's
+    let tce = transition_cross_entropy(&m, &seq.qs[1], &seq.qs[0], &acts[0]);
+    assert!(tce > 0.0);
+    assert_eq!(
+        seq.free_energy_t[1].complexity,
+        neg_entropy(&seq.qs[1]) + tce
     );
     // wrong number of actions is a typed error
     assert!(mmp(&m, &obs, &acts[..3], &m.d, 16).is_err());

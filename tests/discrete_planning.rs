@@ -1,14 +1,20 @@
 //! Discrete planning against brute force: every EFE ledger term, both decompositions,
 //! policy enumeration order, the policy posterior and action selection.
+//!
+//! The novelty about `A` and about `B` are checked one at a time by evaluating the model
+//! with only `pA` or only `pB` (the ledger's `novelty` is their sum).
 #![allow(clippy::needless_range_loop)] // brute-force reference loops index explicitly
 
 use actinf::Error;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
 use actinf::math::digamma;
-use actinf::planning::discrete::replay::replay_value;
+use actinf::planning::ActionSelection;
 use actinf::planning::discrete::{
-    ActionSelection, EfeEvaluator, EfeOptions, ParamInfoGainForm, Policies, SamplingMode,
-    UtilityForm, action_marginals, infer_policies, precision_weighted, select_action,
+    EfeEvaluator, EfeOptions, ParamInfoGainForm, Policies, UtilityForm,
+};
+use actinf::pymdp::{
+    SamplingMode, action_marginals, infer_policies, neg_efe, precision_weighted, replay_value,
+    sample_action,
 };
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -240,6 +246,14 @@ fn brute_force(m: &DiscreteModel, q0: &[Vec<f64>], policy: &[Vec<usize>]) -> Bru
 fn efe_ledger_matches_brute_force_and_both_views_agree() {
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     let m = coupled_model(&mut rng);
+    let pa_only = DiscreteModel {
+        pb: None,
+        ..m.clone()
+    };
+    let pb_only = DiscreteModel {
+        pa: None,
+        ..m.clone()
+    };
     let q0 = vec![vec![0.2, 0.5, 0.3], vec![0.6, 0.4]];
     let pols = Policies::enumerate(&m.num_controls, 2).unwrap();
     assert_eq!(pols.len(), 36);
@@ -254,6 +268,10 @@ fn efe_ledger_matches_brute_force_and_both_views_agree() {
             };
             let ev = EfeEvaluator::new(&m, opts).unwrap();
             let ledgers = ev.evaluate(&q0, &pols).unwrap();
+            let a_only = EfeEvaluator::new(&pa_only, opts).unwrap();
+            let a_only = a_only.evaluate(&q0, &pols).unwrap();
+            let b_only = EfeEvaluator::new(&pb_only, opts).unwrap();
+            let b_only = b_only.evaluate(&q0, &pols).unwrap();
             for (p, l) in ledgers.iter().enumerate() {
                 let nested = &pols.to_nested()[p];
                 let b = brute_force(&m, &q0, nested);
@@ -277,25 +295,27 @@ fn efe_ledger_matches_brute_force_and_both_views_agree() {
                 assert!(close(l.ambiguity, b.amb), "policy {p}: ambiguity");
                 assert!(close(l.risk, b.risk), "policy {p}: risk");
                 assert!(
-                    close(l.param_info_gain_a, pa),
+                    close(a_only[p].novelty, pa),
                     "policy {p}: pA {} vs {pa}",
-                    l.param_info_gain_a
+                    a_only[p].novelty
                 );
                 assert!(
-                    close(l.param_info_gain_b, pb),
+                    close(b_only[p].novelty, pb),
                     "policy {p}: pB {} vs {pb}",
-                    l.param_info_gain_b
+                    b_only[p].novelty
                 );
-                assert!(close(l.log_partition, b.lse));
-                assert!(close(l.neg_efe, u + b.ig + pa + pb));
-                assert!(close(l.efe(), -(u + b.ig + pa + pb)));
+                assert!(close(l.novelty, pa + pb), "policy {p}: novelty");
+                let lse = if utility == UtilityForm::Raw {
+                    b.lse
+                } else {
+                    0.0
+                };
+                assert!(close(l.log_partition, lse));
+                assert!(close(l.neg_efe(), u + b.ig + pa + pb));
+                assert!(close(l.total(), -(u + b.ig + pa + pb)));
+                l.check_consistency(1e-12).unwrap();
                 // the risk + ambiguity view of the state part of G
-                let rhs = -l.utility - l.state_info_gain
-                    + if utility == UtilityForm::Raw {
-                        l.log_partition
-                    } else {
-                        0.0
-                    };
+                let rhs = -l.utility - l.state_info_gain + lse;
                 assert!(
                     close(l.risk + l.ambiguity, rhs),
                     "policy {p}: risk+ambiguity {} vs {rhs}",
@@ -303,8 +323,8 @@ fn efe_ledger_matches_brute_force_and_both_views_agree() {
                 );
                 assert!(
                     l.state_info_gain >= -1e-12
-                        && l.param_info_gain_a >= 0.0
-                        && l.param_info_gain_b >= 0.0
+                        && a_only[p].novelty >= 0.0
+                        && b_only[p].novelty >= 0.0
                         && l.risk >= -1e-12
                 );
             }
@@ -334,7 +354,7 @@ fn explicit_lists_in_any_order_give_the_same_ledgers() {
     let b = ev.evaluate(&q0, &shuffled).unwrap();
     for (i, pol) in nested.iter().enumerate() {
         let j = all.to_nested().iter().position(|x| x == pol).unwrap();
-        assert!((a[j].neg_efe - b[i].neg_efe).abs() < 1e-14);
+        assert!((a[j].neg_efe() - b[i].neg_efe()).abs() < 1e-14);
         assert!((a[j].risk - b[i].risk).abs() < 1e-14);
     }
 }
@@ -380,32 +400,33 @@ fn exact_and_pymdp_novelty_coincide_for_certain_states_only() {
         param_info_gain: f,
         ..Default::default()
     };
+    // novelty about A (model with pA only) or about B (pB only), per policy
+    let pa_only = DiscreteModel {
+        pb: None,
+        ..m.clone()
+    };
+    let pb_only = DiscreteModel {
+        pa: None,
+        ..m.clone()
+    };
+    let novelty = |m: &DiscreteModel, f, q: &[Vec<f64>]| -> Vec<f64> {
+        let ev = EfeEvaluator::new(m, opts(f)).unwrap();
+        ev.evaluate(q, &pols).unwrap().iter().map(|e| e.novelty).collect()
+    };
+    let (pymdp, exact) = (ParamInfoGainForm::Pymdp, ParamInfoGainForm::Exact);
     let certain = vec![vec![0.0, 1.0, 0.0]];
-    let p = EfeEvaluator::new(&m, opts(ParamInfoGainForm::Pymdp))
-        .unwrap()
-        .evaluate(&certain, &pols)
-        .unwrap();
-    let e = EfeEvaluator::new(&m, opts(ParamInfoGainForm::Exact))
-        .unwrap()
-        .evaluate(&certain, &pols)
-        .unwrap();
+    let (pa_p, pa_e) = (novelty(&pa_only, pymdp, &certain), novelty(&pa_only, exact, &certain));
+    let (pb_p, pb_e) = (novelty(&pb_only, pymdp, &certain), novelty(&pb_only, exact, &certain));
     // action 0 keeps the state certain: both A and B terms coincide
-    assert!((p[0].param_info_gain_a - e[0].param_info_gain_a).abs() < 1e-14);
-    assert!((p[0].param_info_gain_b - e[0].param_info_gain_b).abs() < 1e-14);
+    assert!((pa_p[0] - pa_e[0]).abs() < 1e-14);
+    assert!((pb_p[0] - pb_e[0]).abs() < 1e-14);
     // action 1: the previous state is certain, so the B terms coincide, the A terms do not
-    assert!((p[1].param_info_gain_b - e[1].param_info_gain_b).abs() < 1e-14);
-    assert!((p[1].param_info_gain_a - e[1].param_info_gain_a).abs() > 1e-4);
+    assert!((pb_p[1] - pb_e[1]).abs() < 1e-14);
+    assert!((pa_p[1] - pa_e[1]).abs() > 1e-4);
     // uncertain beliefs: they differ in general
     let vague = vec![vec![0.3, 0.3, 0.4]];
-    let p = EfeEvaluator::new(&m, opts(ParamInfoGainForm::Pymdp))
-        .unwrap()
-        .evaluate(&vague, &pols)
-        .unwrap();
-    let e = EfeEvaluator::new(&m, opts(ParamInfoGainForm::Exact))
-        .unwrap()
-        .evaluate(&vague, &pols)
-        .unwrap();
-    assert!((p[1].param_info_gain_b - e[1].param_info_gain_b).abs() > 1e-4);
+    let (pb_p, pb_e) = (novelty(&pb_only, pymdp, &vague), novelty(&pb_only, exact, &vague));
+    assert!((pb_p[1] - pb_e[1]).abs() > 1e-4);
     // needs pA or pB
     let bare = DiscreteModel::new(ModelSpec {
         a: m.a.clone(),
@@ -456,14 +477,14 @@ fn posterior_marginals_and_selection() {
     let pols = Policies::enumerate(&m.num_controls, 1).unwrap();
     let post = infer_policies(&m, &q0, &pols, EfeOptions::default(), 2.5).unwrap();
     // q_pi = softmax(gamma * neg_efe + ln(1/N))
-    let z: f64 = post.neg_efe().iter().map(|g| (2.5 * g).exp()).sum();
-    for (q, g) in post.q_pi.iter().zip(&post.neg_efe()) {
+    let z: f64 = neg_efe(&post).iter().map(|g| (2.5 * g).exp()).sum();
+    for (q, g) in post.q_pi.iter().zip(&neg_efe(&post)) {
         assert!((q - (2.5 * g).exp() / z).abs() < 1e-14);
     }
     let marg = action_marginals(&post.q_pi, &pols, &m.num_controls);
     assert!((marg[0].iter().sum::<f64>() - 1.0).abs() < 1e-14 && marg[1].len() == 3);
     let mut r = ChaCha8Rng::seed_from_u64(1);
-    let full = select_action(
+    let full = sample_action(
         &post.q_pi,
         &pols,
         &m.num_controls,
@@ -476,7 +497,7 @@ fn posterior_marginals_and_selection() {
         .max_by(|&a, &b| post.q_pi[a].partial_cmp(&post.q_pi[b]).unwrap())
         .unwrap();
     assert_eq!(full, pols.action(best, 0));
-    let mg = select_action(
+    let mg = sample_action(
         &post.q_pi,
         &pols,
         &m.num_controls,
@@ -491,7 +512,7 @@ fn posterior_marginals_and_selection() {
     // ties resolve to the first maximum
     let flat = vec![1.0 / 6.0; 6];
     assert_eq!(
-        select_action(
+        sample_action(
             &flat,
             &pols,
             &m.num_controls,
@@ -507,7 +528,7 @@ fn posterior_marginals_and_selection() {
         let mut r = ChaCha8Rng::seed_from_u64(seed);
         (0..20_000)
             .map(|_| {
-                select_action(
+                sample_action(
                     &post.q_pi,
                     &pols,
                     &m.num_controls,

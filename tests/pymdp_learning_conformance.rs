@@ -163,9 +163,9 @@ fn learning_after_our_own_inference_matches_pymdp() {
     for (t, o) in obs_idx.iter().enumerate() {
         let post = fpi(&model, &one_hot(&model, o).unwrap(), &prior, &opts).unwrap();
         if t < actions.len() {
-            prior = model.predict_states(&post.qs, &actions[t]);
+            prior = model.predict_states(&post.belief, &actions[t]);
         }
-        qs_all.push(post.qs);
+        qs_all.push(post.belief);
     }
     check(&fx, &model, &qs_all);
 }

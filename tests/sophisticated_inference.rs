@@ -125,7 +125,8 @@ fn depth_one_equals_one_step_enumeration() {
             .unwrap();
         assert_eq!(tree.nodes, 1);
         for (b, l) in tree.root.branches.iter().zip(&ledgers) {
-            assert!((b.efe.total() + l.neg_efe).abs() < 1e-12);
+            assert!((b.efe.total() + l.neg_efe()).abs() < 1e-12);
+            assert!((b.efe.risk - l.risk).abs() < 1e-12);
             assert!((b.efe.utility - l.utility).abs() < 1e-12);
             assert!((b.efe.state_info_gain - l.state_info_gain).abs() < 1e-12);
             b.efe.check_consistency(1e-10).unwrap();

@@ -5,7 +5,7 @@
 //!
 //! from which actions are selected. Convention used throughout actinf: **`G`
 //! is the expected free energy itself (lower is better)**. pymdp's `G` is the
-//! *negative* EFE; adapters that talk to pymdp say so explicitly (`neg_efe`).
+//! *negative* EFE; the [`crate::pymdp`] compatibility module says so explicitly (`neg_efe`).
 //!
 //! * [`Efe`] — the ledger with every term, in both decompositions.
 //! * [`PolicyEvaluator`] — scores one policy; [`PolicyEvaluator::evaluate_all`]
@@ -29,7 +29,7 @@ pub mod monte_carlo;
 mod planner;
 pub mod policies;
 
-pub use efe::{Efe, EfeStdError};
+pub use efe::{Efe, EfeStdError, EfeTerms};
 pub use evaluator::{Policy, PolicyEvaluator};
 pub use planner::{
     ActionSelection, Planner, PolicyPosterior, policy_posterior, policy_posterior_g, select_policy,

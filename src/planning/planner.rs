@@ -6,17 +6,13 @@ use crate::{Error, Result};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 
-/// The policy posterior `q(π) = σ(−γ G + ln E)` together with what produced it.
-///
-/// `L` is the per-policy ledger: the generic [`Efe`] (from [`Planner::plan`]), or the
-/// discrete engine's pymdp ledger
-/// [`EfeLedger`](crate::planning::discrete::EfeLedger) (from
-/// [`infer_policies`](crate::planning::discrete::infer_policies)), which also carries
-/// pymdp's flag-weighted `neg_efe = −G`.
+/// The policy posterior `q(π) = σ(−γ G + ln E)` together with what produced it: the
+/// [`Efe`] ledger of every policy (from [`Planner::plan`], or pymdp's `infer_policies` in
+/// [`crate::pymdp`]).
 #[derive(Debug, Clone, PartialEq)]
-pub struct PolicyPosterior<L = Efe> {
+pub struct PolicyPosterior {
     /// The EFE ledger of each policy (same order as the policies given).
-    pub efe: Vec<L>,
+    pub efe: Vec<Efe>,
     /// The posterior probability of each policy.
     pub q_pi: Vec<f64>,
     /// The precision `γ` that was used.

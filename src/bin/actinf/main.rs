@@ -4,6 +4,7 @@ use std::io::Write;
 use std::process::ExitCode;
 
 mod bench;
+mod replay;
 
 /// actinf: active inference, from tabular POMDPs to robot navigation.
 ///
@@ -73,7 +74,7 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Demo(a) => actinf::agent::demo::run(&a),
         Command::Pomdp {
             command: PomdpCommand::Replay { file },
-        } => actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string()),
+        } => replay::run_replay(&file).map(|v| v.to_string()),
         Command::World(args) => actinf::world::cli::run(&args).map(|r| r.to_string()),
         #[cfg(feature = "neural")]
         Command::Train {

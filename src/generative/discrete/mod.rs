@@ -3,10 +3,11 @@
 //! - [`Tensor`]: a dense row-major N-d array (numpy layout);
 //! - [`leading::LeadingOp`]: leading-axis contractions, dense or sparse by density;
 //! - [`DiscreteModel`]: `A`, `B`, `C`, `D`, `E`, Dirichlet parameters and sparse
-//!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]).
+//!   dependencies, validated at construction, with pymdp-compatible JSON I/O ([`json`]);
+//! - [`stable`]: pymdp's numerical guards (`ln max(x, ε)`, `0 ln 0 = 0`, entropy).
 //!
-//! The `actinf pomdp replay` protocol lives in
-//! [`planning::discrete::replay`](crate::planning::discrete::replay).
+//! The pymdp-shaped calls (the `actinf pomdp replay` protocol among them) live in
+//! [`crate::pymdp`].
 //!
 //! ```
 //! use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
@@ -22,6 +23,7 @@
 pub mod json;
 pub mod leading;
 pub mod model;
+pub mod stable;
 pub mod tensor;
 pub mod traits;
 

@@ -7,8 +7,8 @@
 //! * `ObservationBelief`: a [`MeanField`] of the per-modality predictive marginals
 //!   `q(o_m) = A_m · Π_{d ∈ A_deps[m]} q(s_d)`.
 //!
-//! The inference and planning adapters live beside the algorithms they wrap
-//! ([`crate::inference::discrete::adapter`], [`crate::planning::discrete::adapter`]).
+//! The `Inference` and `PolicyEvaluator` implementations live beside their algorithms
+//! (`inference::discrete::Fpi`, `planning::discrete::{ExactEfe, SophisticatedEvaluator}`).
 //!
 //! ```
 //! use actinf::generative::{GenerativeModel, SampleModel};
@@ -25,7 +25,7 @@
 //! ```
 
 use super::DiscreteModel;
-use crate::Result;
+use crate::{Error, Result};
 use crate::belief::{Categorical, MeanField};
 use crate::generative::{GenerativeModel, LikelihoodEntropy, SampleModel};
 use rand::Rng;
@@ -69,6 +69,40 @@ fn sample_index<R: Rng + ?Sized>(p: &[f64], rng: &mut R) -> usize {
 }
 
 impl DiscreteModel {
+    /// Checks state marginals (a prior or a posterior): one finite, non-negative vector of
+    /// length `num_states[f]` per factor.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] for a wrong factor count or length, [`Error::InvalidValue`] naming
+    /// the factor and entry of a negative or non-finite value.
+    pub fn validate_prior(&self, prior: &[Vec<f64>]) -> Result<()> {
+        if prior.len() != self.num_factors() {
+            return Err(Error::Shape {
+                what: "prior".into(),
+                expected: format!("{} factors", self.num_factors()),
+                found: format!("{}", prior.len()),
+            });
+        }
+        for (f, p) in prior.iter().enumerate() {
+            if p.len() != self.num_states[f] {
+                return Err(Error::Shape {
+                    what: format!("prior[{f}]"),
+                    expected: format!("[{}]", self.num_states[f]),
+                    found: format!("[{}]", p.len()),
+                });
+            }
+            if let Some(i) = p.iter().position(|x| !x.is_finite() || *x < 0.0) {
+                return Err(Error::InvalidValue {
+                    what: format!("prior[{f}]"),
+                    index: format!("[{i}]"),
+                    value: format!("{}", p[i]),
+                    reason: "must be finite and non-negative".into(),
+                });
+            }
+        }
+        Ok(())
+    }
+
     /// Column `A_m[:, s_deps]` for a joint state `s` (one index per factor).
     pub fn likelihood_column(&self, m: usize, s: &[usize]) -> Vec<f64> {
         let a = &self.a[m];
@@ -115,14 +149,14 @@ impl GenerativeModel for DiscreteModel {
     fn predict(&self, belief: &Self::Belief, action: &Self::Action) -> Result<Self::Belief> {
         self.check_action("action", action)?;
         let qs = belief_to_vecs(belief);
-        crate::inference::discrete::fpi::validate_prior(self, &qs)?;
+        self.validate_prior(&qs)?;
         Ok(unchecked(self.predict_states(&qs, action)))
     }
 
     /// `q(o_m) = A_m · Π_{d ∈ A_deps[m]} q(s_d)` per modality.
     fn predict_observation(&self, belief: &Self::Belief) -> Result<Self::ObservationBelief> {
         let qs = belief_to_vecs(belief);
-        crate::inference::discrete::fpi::validate_prior(self, &qs)?;
+        self.validate_prior(&qs)?;
         let mut scratch = Vec::new();
         let qo = (0..self.num_modalities())
             .map(|m| {
@@ -176,7 +210,7 @@ impl LikelihoodEntropy for DiscreteModel {
     /// `Σ_m H[A_m[:, s]]` (modalities are conditionally independent given `s`).
     fn likelihood_entropy(&self, state: &Vec<usize>) -> f64 {
         (0..self.num_modalities())
-            .map(|m| crate::inference::discrete::entropy(&self.likelihood_column(m, state)))
+            .map(|m| super::stable::entropy(&self.likelihood_column(m, state)))
             .sum()
     }
 }

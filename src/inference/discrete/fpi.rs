@@ -12,18 +12,35 @@
 //! sweeps (the expectations are linear in it), so a sweep costs one marginal per group
 //! and factor, not per modality.
 //!
+//! [`Fpi`] is the same update behind the generic [`Inference`] trait: the prior and the
+//! posterior are [`MeanField`] beliefs, the observation one outcome index per modality.
+//!
 //! Reference: Parr & Friston's mean-field updates; pymdp 1.0.4 `algos.py`.
+//!
+//! ```
+//! use actinf::generative::GenerativeModel;
+//! use actinf::generative::discrete::DiscreteModel;
+//! use actinf::inference::Inference;
+//! use actinf::inference::discrete::Fpi;
+//! let m = DiscreteModel::from_json_str(
+//!     r#"{"A": [[[0.9, 0.2], [0.1, 0.8]]], "B": [[[[1.0], [0.0]], [[0.0], [1.0]]]]}"#).unwrap();
+//! let post = Fpi::default().infer(&m, &m.prior(), &vec![0]).unwrap();
+//! assert!((post.belief.factors()[0].probs()[0] - 0.9 / 1.1).abs() < 1e-12);
+//! // F = −ln p(o) at the exact posterior
+//! assert!((post.free_energy.total() + (0.55f64).ln()).abs() < 1e-12);
+//! ```
 
-use super::StatePosterior;
-use super::Vfe;
 use super::likelihood::{
     accuracy, add_marginal_messages, cross_entropy, ln_stable, log_likelihoods, neg_entropy,
-    softmax_in_place, validate_observation,
+    one_hot, softmax_in_place, validate_observation,
 };
-use crate::error::{Error, Result};
+use crate::belief::{Categorical, MeanField};
+use crate::error::Result;
 use crate::generative::discrete::DiscreteModel;
+use crate::generative::discrete::traits::{belief_to_vecs, vecs_to_belief};
+use crate::inference::{FreeEnergy, Inference, Posterior};
 
-/// Options of [`fpi()`].
+/// Options of [`fpi()`] and [`Fpi`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FpiOptions {
     /// Number of parallel sweeps (pymdp default 16).
@@ -41,54 +58,22 @@ impl Default for FpiOptions {
     }
 }
 
-/// Checks a prior: one finite non-negative vector of length `num_states[f]` per factor.
-///
-/// # Errors
-/// [`Error::Shape`] / [`Error::InvalidValue`].
-pub fn validate_prior(model: &DiscreteModel, prior: &[Vec<f64>]) -> Result<()> {
-    if prior.len() != model.num_factors() {
-        return Err(Error::Shape {
-            what: "prior".into(),
-            expected: format!("{} factors", model.num_factors()),
-            found: format!("{}", prior.len()),
-        });
-    }
-    for (f, p) in prior.iter().enumerate() {
-        if p.len() != model.num_states[f] {
-            return Err(Error::Shape {
-                what: format!("prior[{f}]"),
-                expected: format!("[{}]", model.num_states[f]),
-                found: format!("[{}]", p.len()),
-            });
-        }
-        if let Some(i) = p.iter().position(|x| !x.is_finite() || *x < 0.0) {
-            return Err(Error::InvalidValue {
-                what: format!("prior[{f}]"),
-                index: format!("[{i}]"),
-                value: format!("{}", p[i]),
-                reason: "must be finite and non-negative".into(),
-            });
-        }
-    }
-    Ok(())
-}
-
-/// One-step free energy of `qs` (pymdp's `calc_vfe` for one-step methods).
+/// One-step free energy of `qs` (pymdp's `calc_vfe` for one-step methods):
+/// `complexity = Σ_f Σ q ln q − Σ_f q · ln max(prior_f, ε)`, `accuracy = Σ_m E_q[ll_m]`.
 pub fn one_step_vfe(
     model: &DiscreteModel,
     lls: &[Vec<f64>],
     qs: &[Vec<f64>],
     prior: &[Vec<f64>],
-) -> Vfe {
-    Vfe {
-        neg_entropy: neg_entropy(qs),
-        prior_cross_entropy: cross_entropy(qs, prior),
-        transition_cross_entropy: 0.0,
+) -> FreeEnergy {
+    FreeEnergy {
+        complexity: neg_entropy(qs) + cross_entropy(qs, prior),
         accuracy: accuracy(model, lls, qs),
     }
 }
 
-/// Fixed-point iteration posterior `q(s) ≈ p(s | o)` for one time step.
+/// Fixed-point iteration posterior `q(s) ≈ p(s | o)` for one time step; the belief is
+/// the marginals `[f][s]`.
 ///
 /// * `obs`: one distribution over outcomes per modality ([`super::one_hot`] for indices);
 /// * `prior`: one (empirical) prior per factor, e.g. `model.d` or `B·q_{t−1}`.
@@ -102,9 +87,9 @@ pub fn fpi(
     obs: &[Vec<f64>],
     prior: &[Vec<f64>],
     opts: &FpiOptions,
-) -> Result<StatePosterior> {
+) -> Result<Posterior<Vec<Vec<f64>>>> {
     validate_observation(model, obs)?;
-    validate_prior(model, prior)?;
+    model.validate_prior(prior)?;
     let lls = log_likelihoods(model, obs);
     let ln_prior: Vec<Vec<f64>> = prior
         .iter()
@@ -124,8 +109,8 @@ pub fn fpi(
         softmax_in_place(&mut lq);
         let qs = vec![lq];
         let free_energy = one_step_vfe(model, &lls, &qs, prior);
-        return Ok(StatePosterior {
-            qs,
+        return Ok(Posterior {
+            belief: qs,
             free_energy,
             iterations: 1,
         });
@@ -170,8 +155,8 @@ pub fn fpi(
     }
     let qs = softmax_all(&ln_q);
     let free_energy = one_step_vfe(model, &lls, &qs, prior);
-    Ok(StatePosterior {
-        qs,
+    Ok(Posterior {
+        belief: qs,
         free_energy,
         iterations,
     })
@@ -202,4 +187,30 @@ pub(crate) fn softmax_all(ln_q: &[Vec<f64>]) -> Vec<Vec<f64>> {
             v
         })
         .collect()
+}
+
+/// pymdp's `fpi` (exact Bayes for one factor) as an [`Inference`] scheme: [`fpi()`] on the
+/// one-hot observation, from the marginals of the prior.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Fpi {
+    /// Sweeps and optional tolerance.
+    pub options: FpiOptions,
+}
+
+impl Inference<DiscreteModel> for Fpi {
+    /// One filtering step with the ledger of [`one_step_vfe`].
+    fn infer(
+        &self,
+        model: &DiscreteModel,
+        prior: &MeanField<Categorical>,
+        observation: &Vec<usize>,
+    ) -> Result<Posterior<MeanField<Categorical>>> {
+        let obs = one_hot(model, observation)?;
+        let post = fpi(model, &obs, &belief_to_vecs(prior), &self.options)?;
+        Ok(Posterior {
+            belief: vecs_to_belief(&post.belief)?,
+            free_energy: post.free_energy,
+            iterations: post.iterations,
+        })
+    }
 }

@@ -16,7 +16,6 @@
 //! `inference.smoothing_exact` (`algos.hmm_smoother_from_filtered_colstoch`), including its
 //! `max(·, ε)` guard on the predicted denominator and the final renormalisation.
 
-use super::fpi::validate_prior;
 use super::likelihood::{EPS, validate_observation};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
@@ -93,7 +92,7 @@ pub fn hmm_filter(
         ));
     }
     check_actions(model, obs.len(), actions)?;
-    validate_prior(model, &[prior.to_vec()])?;
+    model.validate_prior(&[prior.to_vec()])?;
     let n = model.num_states[0];
     let mut filtered = Vec::with_capacity(obs.len());
     let mut predicted = Vec::with_capacity(obs.len());

@@ -4,27 +4,7 @@
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 
-/// pymdp's `MINVAL = jnp.finfo(float).eps`: the crate-wide probability floor
-/// [`crate::math::LN_FLOOR`] under the name the discrete engine's formulas use.
-pub const EPS: f64 = crate::math::LN_FLOOR;
-
-/// `ln max(x, ε)` (pymdp's `log_stable`): [`crate::math::ln_eps`] at [`EPS`].
-#[inline]
-pub fn ln_stable(x: f64) -> f64 {
-    crate::math::ln_eps(x, EPS)
-}
-
-/// `x · ln max(y, ε)` with `0 · (anything) = 0` (jax `xlogy` on a clipped argument).
-#[inline]
-pub fn xlogy_stable(x: f64, y: f64) -> f64 {
-    if x == 0.0 { 0.0 } else { x * ln_stable(y) }
-}
-
-/// Entropy `H(p) = −Σ p ln max(p, ε)` (pymdp's `stable_entropy`).
-pub fn entropy(p: &[f64]) -> f64 {
-    -p.iter().map(|&x| xlogy_stable(x, x)).sum::<f64>()
-}
-
+pub use crate::generative::discrete::stable::{EPS, entropy, ln_stable, xlogy_stable};
 pub use crate::math::softmax_in_place;
 
 /// One-hot observation vectors from outcome indices (one per modality).

@@ -14,13 +14,11 @@
 //!
 //! The update is written as pymdp's mirror-descent step with `τ_step = 1`
 //! (`ln q + (ln A − ln q + m⁻ + m⁺)`, mean-centred before the softmax), so the arithmetic
-//! follows pymdp's order. Free energy per slot follows `calc_vfe` (see [`super::Vfe`]).
+//! follows pymdp's order. Free energy per slot follows `calc_vfe` ([`sequence_vfe`]).
 //!
 //! Reference: Parr et al. (2019) "Neuronal message passing using mean-field, Bethe, and
 //! marginal approximations"; pymdp 1.0.4 `algos.get_mmp_messages`.
 
-use super::Vfe;
-use super::fpi::validate_prior;
 use super::likelihood::{
     accuracy, all_marginal_ll, cross_entropy, expect_all, ln_stable, log_likelihoods, neg_entropy,
     softmax_in_place, validate_observation,
@@ -28,6 +26,7 @@ use super::likelihood::{
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 use crate::generative::discrete::tensor::contract_trailing;
+use crate::inference::FreeEnergy;
 
 /// Posterior over a window of time slots.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,7 +34,7 @@ pub struct SequencePosterior {
     /// `qs[τ][f]`: marginal of factor `f` at slot `τ`.
     pub qs: Vec<Vec<Vec<f64>>>,
     /// Free-energy ledger per slot.
-    pub free_energy_t: Vec<Vfe>,
+    pub free_energy_t: Vec<FreeEnergy>,
     /// Sweeps performed.
     pub iterations: usize,
 }
@@ -43,14 +42,14 @@ pub struct SequencePosterior {
 impl SequencePosterior {
     /// Total free energy `Σ_τ F_τ` (pymdp's `vfe`).
     pub fn free_energy(&self) -> f64 {
-        self.free_energy_t.iter().map(Vfe::total).sum()
+        self.free_energy_t.iter().map(FreeEnergy::total).sum()
     }
 
     /// Summed ledger over slots.
-    pub fn free_energy_ledger(&self) -> Vfe {
+    pub fn free_energy_ledger(&self) -> FreeEnergy {
         self.free_energy_t
             .iter()
-            .fold(Vfe::default(), |a, b| a.add(b))
+            .fold(FreeEnergy::default(), |a, b| a + *b)
     }
 }
 
@@ -95,6 +94,58 @@ fn transition_marginal(
     out
 }
 
+/// Forward message `ln max(B[f][…, u_f] · Π_{d ∈ B_deps[f]} q_prev[d], ε)` into a slot
+/// (unweighted; the caller halves it on every slot but the last).
+fn forward_message(
+    model: &DiscreteModel,
+    f: usize,
+    u: &[usize],
+    q_prev: &[Vec<f64>],
+    scratch: &mut Vec<f64>,
+) -> Vec<f64> {
+    let bu = model.b[f].slice_last(u[f]).expect("checked");
+    let xs: Vec<&[f64]> = model.b_dependencies[f]
+        .iter()
+        .map(|&d| q_prev[d].as_slice())
+        .collect();
+    let mut pred = vec![0.0; model.num_states[f]];
+    contract_trailing(bu.data(), bu.shape(), &xs, &mut pred, scratch);
+    pred.iter().map(|&x| ln_stable(x)).collect()
+}
+
+/// Backward message to factor `f` of a slot τ < T−1:
+/// `½ Σ_{g: f ∈ B_deps[g]} ln max(q_{τ+1,g} · B̃_τ[g], ε)`, with `B̃_τ[g]` the transition of
+/// `g` under `u_g` contracted with the τ-marginals of `g`'s other dependencies and
+/// normalised over the `s_τ,f` axis.
+fn backward_message(
+    model: &DiscreteModel,
+    f: usize,
+    children: &[usize],
+    u: &[usize],
+    q_now: &[Vec<f64>],
+    q_next: &[Vec<f64>],
+) -> Vec<f64> {
+    let n = model.num_states[f];
+    let mut bwd = vec![0.0; n];
+    for &g in children {
+        let bm = transition_marginal(model, g, u[g], q_now, f);
+        let ng = model.num_states[g];
+        let mut msg = vec![0.0; n];
+        for sp in 0..ng {
+            let row = &bm[sp * n..(sp + 1) * n];
+            let rs: f64 = row.iter().sum::<f64>().max(super::EPS);
+            let w = q_next[g][sp];
+            for (m, &r) in msg.iter_mut().zip(row) {
+                *m += w * (r / rs);
+            }
+        }
+        for (b, m) in bwd.iter_mut().zip(&msg) {
+            *b += ln_stable(*m) * 0.5;
+        }
+    }
+    bwd
+}
+
 /// Marginal message passing over a window; see the module docs.
 ///
 /// * `obs[τ]`: distributional observation at slot τ (one vector per modality);
@@ -128,7 +179,7 @@ pub fn mmp(
     for (t, u) in actions.iter().enumerate() {
         model.check_action(&format!("actions[{t}]"), u)?;
     }
-    validate_prior(model, prior)?;
+    model.validate_prior(prior)?;
     let nf = model.num_factors();
     let lls: Vec<Vec<Vec<f64>>> = obs.iter().map(|o| log_likelihoods(model, o)).collect();
     let ln_prior: Vec<Vec<f64>> = prior
@@ -166,42 +217,20 @@ pub fn mmp(
             let ln_a = all_marginal_ll(model, &lls[tau], &qs[tau]);
             for f in 0..nf {
                 let n = model.num_states[f];
-                // forward message
+                let last = tau + 1 == t_len;
                 let mut fwd = if tau == 0 {
                     ln_prior[f].clone()
                 } else {
-                    let bu = model.b[f].slice_last(actions[tau - 1][f]).expect("checked");
-                    let xs: Vec<&[f64]> = model.b_dependencies[f]
-                        .iter()
-                        .map(|&d| qs[tau - 1][d].as_slice())
-                        .collect();
-                    let mut pred = vec![0.0; n];
-                    contract_trailing(bu.data(), bu.shape(), &xs, &mut pred, &mut scratch);
-                    pred.iter().map(|&x| ln_stable(x)).collect()
+                    forward_message(model, f, &actions[tau - 1], &qs[tau - 1], &mut scratch)
                 };
-                if tau + 1 < t_len {
+                if !last {
                     fwd.iter_mut().for_each(|x| *x *= 0.5);
                 }
-                // backward message
-                let mut bwd = vec![0.0; n];
-                if tau + 1 < t_len {
-                    for &g in &inv_deps[f] {
-                        let bm = transition_marginal(model, g, actions[tau][g], &qs[tau], f);
-                        let ng = model.num_states[g];
-                        let mut msg = vec![0.0; n];
-                        for sp in 0..ng {
-                            let row = &bm[sp * n..(sp + 1) * n];
-                            let rs: f64 = row.iter().sum::<f64>().max(super::EPS);
-                            let w = qs[tau + 1][g][sp];
-                            for (m, &r) in msg.iter_mut().zip(row) {
-                                *m += w * (r / rs);
-                            }
-                        }
-                        for (b, m) in bwd.iter_mut().zip(&msg) {
-                            *b += ln_stable(*m) * 0.5;
-                        }
-                    }
-                }
+                let bwd = if last {
+                    vec![0.0; n]
+                } else {
+                    backward_message(model, f, &inv_deps[f], &actions[tau], &qs[tau], &qs[tau + 1])
+                };
                 // mirror-descent step with unit step size
                 let lnq: Vec<f64> = qs[tau][f].iter().map(|&x| ln_stable(x)).collect();
                 let mut x: Vec<f64> = (0..n)
@@ -224,46 +253,55 @@ pub fn mmp(
 }
 
 /// Per-slot free energy of a sequence of marginals (pymdp's `calc_vfe` for sequences
-/// without pairwise joints): slot 0 uses the prior cross-entropy, slot τ ≥ 1 the
-/// transition cross-entropy `−Σ_f E_{q_τ,f Π_{deps} q_{τ−1}}[ln max(B_{τ−1}[f], ε)]`.
+/// without pairwise joints): `complexity_τ = Σ q ln q` plus, on slot 0, the prior
+/// cross-entropy `−Σ_f q_0,f · ln max(prior_f, ε)` and, on slot τ ≥ 1, the
+/// [`transition_cross_entropy`]; `accuracy_τ = Σ_m E_{q_τ}[ll_m(o_τ)]`.
+///
+/// Internal invariants: `lls`, `qs` and `actions` fit the model (as [`mmp()`] checks).
 pub fn sequence_vfe(
     model: &DiscreteModel,
     lls: &[Vec<Vec<f64>>],
     qs: &[Vec<Vec<f64>>],
     actions: &[Vec<usize>],
     prior: &[Vec<f64>],
-) -> Vec<Vfe> {
+) -> Vec<FreeEnergy> {
     (0..qs.len())
         .map(|tau| {
-            let neg = neg_entropy(&qs[tau]);
-            let acc = accuracy(model, &lls[tau], &qs[tau]);
-            if tau == 0 {
-                Vfe {
-                    neg_entropy: neg,
-                    prior_cross_entropy: cross_entropy(&qs[0], prior),
-                    transition_cross_entropy: 0.0,
-                    accuracy: acc,
-                }
+            let cross = if tau == 0 {
+                cross_entropy(&qs[0], prior)
             } else {
-                let mut tce = 0.0;
-                for f in 0..model.num_factors() {
-                    let bu = model.b[f].slice_last(actions[tau - 1][f]).expect("checked");
-                    let ln_b: Vec<f64> = bu.data().iter().map(|&x| ln_stable(x)).collect();
-                    let mut xs: Vec<&[f64]> = vec![qs[tau][f].as_slice()];
-                    xs.extend(
-                        model.b_dependencies[f]
-                            .iter()
-                            .map(|&d| qs[tau - 1][d].as_slice()),
-                    );
-                    tce += -expect_all(&ln_b, bu.shape(), &xs);
-                }
-                Vfe {
-                    neg_entropy: neg,
-                    prior_cross_entropy: 0.0,
-                    transition_cross_entropy: tce,
-                    accuracy: acc,
-                }
+                transition_cross_entropy(model, &qs[tau], &qs[tau - 1], &actions[tau - 1])
+            };
+            FreeEnergy {
+                complexity: neg_entropy(&qs[tau]) + cross,
+                accuracy: accuracy(model, &lls[tau], &qs[tau]),
             }
         })
         .collect()
+}
+
+/// Transition cross-entropy of one sequence slot,
+/// `−Σ_f E_{q_τ,f Π_{d ∈ B_deps[f]} q_{τ−1,d}}[ln max(B[f][s', s…, u_f], ε)]`, for the
+/// marginals `q_next = q_τ`, `q_prev = q_{τ−1}` and the action `u` taken between them.
+///
+/// Internal invariants: the marginals fit the model and `u` is in range.
+pub fn transition_cross_entropy(
+    model: &DiscreteModel,
+    q_next: &[Vec<f64>],
+    q_prev: &[Vec<f64>],
+    u: &[usize],
+) -> f64 {
+    let mut tce = 0.0;
+    for f in 0..model.num_factors() {
+        let bu = model.b[f].slice_last(u[f]).expect("checked");
+        let ln_b: Vec<f64> = bu.data().iter().map(|&x| ln_stable(x)).collect();
+        let mut xs: Vec<&[f64]> = vec![q_next[f].as_slice()];
+        xs.extend(
+            model.b_dependencies[f]
+                .iter()
+                .map(|&d| q_prev[d].as_slice()),
+        );
+        tce += -expect_all(&ln_b, bu.shape(), &xs);
+    }
+    tce
 }

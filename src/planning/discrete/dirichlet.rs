@@ -10,7 +10,7 @@
 //! this tensor with pymdp 1.0.4's guards (`a ← max(a, ε)`, `a₀ ← max(Σ_o max(a, ε), ε)`)
 //! and masks structural zeros (`a = 0 → 0`), i.e. pymdp's `−spm_wnorm(a) · (a > 0)`.
 
-use crate::inference::discrete::EPS;
+use crate::generative::discrete::stable::EPS;
 use crate::math::digamma;
 
 /// `W[o, s…] = (ln a₀ − ln a + ψ(a + 1) − ψ(a₀ + 1)) · [a > 0]` for a Dirichlet tensor

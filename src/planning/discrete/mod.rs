@@ -1,45 +1,47 @@
 //! Planning for [`DiscreteModel`](crate::generative::discrete::DiscreteModel)s, numerically
-//! equal to pymdp 1.0.4.
+//! equal to pymdp 1.0.4, on the generic planning types.
 //!
-//! - [`Policies`]: enumeration in pymdp's order, explicit lists;
-//! - [`EfeEvaluator`]: every policy's [`EfeLedger`] (utility, state and parameter
-//!   information gain, risk, ambiguity; pymdp's `neg_efe` = −G);
-//! - [`infer_policies`]: the generic [`PolicyPosterior`] over [`EfeLedger`]s with
-//!   `q_π = softmax(γ·neg_efe + ln E)` (= `softmax(−γ G + ln E)`, the generic
-//!   [`policy_posterior_g`](crate::planning::policy_posterior_g));
-//! - [`select_action`]: deterministic / stochastic, full / marginal;
-//! - [`replay`]: the `actinf pomdp replay` protocol ([`replay::run_replay`]).
+//! - [`Policies`] / [`DiscretePolicy`]: enumeration in pymdp's order and explicit lists,
+//!   flat for the evaluators and one by one as the generic [`Policy`](crate::planning::Policy);
+//! - [`EfeEvaluator`]: every policy's generic [`Efe`](crate::planning::Efe) ledger in closed
+//!   form (utility, state and parameter information gain, KL risk, ambiguity, log partition;
+//!   pymdp's `use_*` flags as [`Efe::terms`](crate::planning::Efe::terms), so
+//!   `G = −neg_efe`), and [`ExactEfe`], the same as a [`PolicyEvaluator`](crate::planning::PolicyEvaluator)
+//!   with cached model tables;
+//! - [`sophisticated`]: tree search over actions and outcomes, and
+//!   [`SophisticatedEvaluator`].
+//!
+//! The policy posterior and the action choice are the generic
+//! [`Planner`](crate::planning::Planner)'s ([`PolicyPosterior`](crate::planning::PolicyPosterior),
+//! [`ActionSelection`](crate::planning::ActionSelection)); pymdp-shaped calls
+//! (`infer_policies`, marginal action sampling, the replay protocol) are in [`crate::pymdp`].
 //!
 //! ```
+//! use actinf::generative::GenerativeModel;
 //! use actinf::generative::discrete::DiscreteModel;
-//! use actinf::planning::discrete::{infer_policies, EfeOptions, Policies};
+//! use actinf::planning::Planner;
+//! use actinf::planning::discrete::{DiscretePolicy, ExactEfe};
 //! // two states, the agent sees where it is; action 1 moves to state 1, which it prefers
 //! let m = DiscreteModel::from_json_str(r#"{
 //!   "A": [[[1.0, 0.0], [0.0, 1.0]]],
 //!   "B": [[[[1.0, 0.0], [1.0, 0.0]], [[0.0, 1.0], [0.0, 1.0]]]],
 //!   "C": [[0.0, 2.0]]}"#).unwrap();
-//! let pol = Policies::enumerate(&m.num_controls, 1).unwrap();
-//! let post = infer_policies(&m, &[vec![1.0, 0.0]], &pol, EfeOptions::default(), 1.0).unwrap();
-//! assert!((post.neg_efe()[1] - 2.0).abs() < 1e-12); // utility qo·C, no ambiguity
+//! let pols = DiscretePolicy::enumerate(&m, 1).unwrap();
+//! let post = Planner::new(ExactEfe::default()).with_gamma(1.0).plan(&m, &m.prior(), &pols).unwrap();
+//! assert!((post.efe[1].neg_efe() - 2.0).abs() < 1e-12); // utility qo·C, no ambiguity
 //! assert!(post.q_pi[1] > post.q_pi[0]);
-//! assert!((post.efe[1].efe() + 2.0).abs() < 1e-12); // G = -neg_efe
+//! assert!((post.efe[1].total() + 2.0).abs() < 1e-12); // G = -neg_efe
 //! ```
 
-pub mod adapter;
-pub mod bench;
 pub mod dirichlet;
 pub mod efe;
+pub mod options;
 pub mod policies;
-pub mod posterior;
-pub mod replay;
+mod rollout;
 pub mod sophisticated;
 mod tables;
 
-/// The generic planner's types, shared by the discrete engine (one concept, one name).
-pub use crate::planning::{ActionSelection, PolicyPosterior};
-pub use efe::{EfeEvaluator, EfeLedger, EfeOptions, ParamInfoGainForm, UtilityForm};
-pub use policies::Policies;
-pub use posterior::{
-    SamplingMode, action_marginals, first_argmax, infer_policies, ln_policy_prior,
-    precision_weighted, select_action,
-};
+pub use efe::{EfeEvaluator, ExactEfe};
+pub use options::{EfeOptions, ParamInfoGainForm, UtilityForm};
+pub use policies::{DiscretePolicy, Policies};
+pub use sophisticated::SophisticatedEvaluator;

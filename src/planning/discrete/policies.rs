@@ -1,4 +1,7 @@
-//! Policy sets: pymdp's enumeration order and explicit lists.
+//! Policy sets: pymdp's enumeration order and explicit lists, flat ([`Policies`], what
+//! the evaluators iterate over) and one by one ([`DiscretePolicy`], the generic
+//! [`Policy`] of the [`Planner`](crate::planning::Planner) and the
+//! [`Agent`](crate::agent::Agent)).
 //!
 //! A policy is a sequence of multi-actions `π = [[u_{t,f} for f] for t < L]`.
 //! [`Policies::enumerate`] reproduces pymdp's `control.construct_policies`: a mixed-radix
@@ -16,6 +19,42 @@
 //! ```
 
 use crate::error::{Error, Result};
+use crate::generative::discrete::DiscreteModel;
+use crate::planning::Policy;
+
+/// A discrete policy: `[t][factor]` actions, the generic [`Policy`] of a
+/// [`DiscreteModel`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DiscretePolicy(pub Vec<Vec<usize>>);
+
+impl DiscretePolicy {
+    /// A one-step policy.
+    pub fn single(action: Vec<usize>) -> Self {
+        Self(vec![action])
+    }
+
+    /// Every policy of length `len` in pymdp's enumeration order.
+    ///
+    /// # Errors
+    /// As [`Policies::enumerate`].
+    pub fn enumerate(model: &DiscreteModel, len: usize) -> Result<Vec<Self>> {
+        Ok(Policies::enumerate(&model.num_controls, len)?
+            .to_nested()
+            .into_iter()
+            .map(Self)
+            .collect())
+    }
+}
+
+impl Policy for DiscretePolicy {
+    type Action = Vec<usize>;
+    fn first_action(&self) -> Vec<usize> {
+        self.0[0].clone()
+    }
+    fn horizon(&self) -> usize {
+        self.0.len()
+    }
+}
 
 /// A set of policies of common horizon, stored flat (`[policy][t][factor]`, row-major).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -120,6 +159,15 @@ impl Policies {
             num_factors: nf,
             data,
         })
+    }
+
+    /// A list of [`DiscretePolicy`]s as one flat set, checked against `num_controls`.
+    ///
+    /// # Errors
+    /// As [`Policies::from_list`].
+    pub fn from_discrete(list: &[DiscretePolicy], num_controls: &[usize]) -> Result<Self> {
+        let nested: Vec<Vec<Vec<usize>>> = list.iter().map(|p| p.0.clone()).collect();
+        Self::from_list(&nested, num_controls)
     }
 
     /// Number of policies.

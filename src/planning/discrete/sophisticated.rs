@@ -15,8 +15,12 @@
 //! ([`Aggregation::Softmax`], Friston et al. 2021 eq. 9) or by its `γ → ∞` limit, the
 //! minimum ([`Aggregation::Min`], an expectimin tree).
 //!
-//! Every term of the ledger is averaged with the same weights, so each node's
-//! [`Efe`] ledger keeps both decompositions consistent.
+//! Every term of the ledger (the KL risk and the log partition included) is averaged with
+//! the same weights, so each node's [`Efe`] ledger keeps the preference identity and both
+//! decompositions consistent.
+//!
+//! [`SophisticatedEvaluator`] is the search as the generic [`PolicyEvaluator`] over
+//! one-step [`DiscretePolicy`]s: each policy's `G` is its root branch.
 //!
 //! **Pruning.** The tree is cut three ways:
 //! * *Occam's window over outcomes*: joint outcomes with predictive probability below
@@ -53,12 +57,15 @@
 //! assert!((tree.root.branches[1].efe.utility - 6.0).abs() < 1e-9);
 //! ```
 
-use super::efe::{EfeEvaluator, EfeLedger, EfeOptions};
-use super::policies::Policies;
+use super::efe::EfeEvaluator;
+use super::options::EfeOptions;
+use super::policies::{DiscretePolicy, Policies};
+use crate::belief::{Categorical, MeanField};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
-use crate::inference::discrete::{FpiOptions, fpi};
-use crate::planning::Efe;
+use crate::generative::discrete::traits::belief_to_vecs;
+use crate::inference::discrete::{FpiOptions, fpi, one_hot};
+use crate::planning::{Efe, PolicyEvaluator};
 
 /// How the next action is chosen inside the tree.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -219,37 +226,6 @@ impl SophisticatedTree {
     }
 }
 
-/// pymdp-style discrete ledger → actinf's [`Efe`], applying the `use_*` flags so that
-/// `Efe::total() = −neg_efe` (disabled terms are zeroed; the risk follows from
-/// [`Efe::from_terms`]).
-pub fn ledger_to_efe(l: &EfeLedger, opts: &EfeOptions) -> Efe {
-    Efe::from_terms(
-        if opts.use_utility { l.utility } else { 0.0 },
-        if opts.use_states_info_gain {
-            l.state_info_gain
-        } else {
-            0.0
-        },
-        if opts.use_param_info_gain {
-            l.param_info_gain()
-        } else {
-            0.0
-        },
-        l.ambiguity,
-    )
-}
-
-fn scale(e: &Efe, w: f64) -> Efe {
-    Efe {
-        utility: e.utility * w,
-        state_info_gain: e.state_info_gain * w,
-        novelty: e.novelty * w,
-        risk: e.risk * w,
-        ambiguity: e.ambiguity * w,
-        std_error: None,
-    }
-}
-
 struct Search<'a> {
     model: &'a DiscreteModel,
     opts: &'a SophisticatedOptions,
@@ -340,11 +316,7 @@ impl Search<'_> {
 
     fn node(&mut self, qs: Vec<Vec<f64>>, depth: usize, is_root: bool) -> Result<SiNode> {
         self.nodes += 1;
-        let ledgers = self.evaluator.evaluate(&qs, &self.actions)?;
-        let immediate: Vec<Efe> = ledgers
-            .iter()
-            .map(|l| ledger_to_efe(l, &self.opts.efe))
-            .collect();
+        let immediate = self.evaluator.evaluate(&qs, &self.actions)?;
         let g1: Vec<f64> = immediate.iter().map(Efe::total).collect();
         // the action window uses one-step probabilities (softmax with the tree's γ, or
         // γ = 1 for Min, where only the best survives otherwise)
@@ -375,15 +347,15 @@ impl Search<'_> {
                         self.truncated = true;
                         break;
                     }
-                    let obs = crate::inference::discrete::one_hot(self.model, &o)?;
+                    let obs = one_hot(self.model, &o)?;
                     let post = fpi(self.model, &obs, &prior, &self.opts.fpi)?;
-                    let child = self.node(post.qs, depth - 1, false)?;
+                    let child = self.node(post.belief, depth - 1, false)?;
                     let w = if self.opts.renormalise_outcomes {
                         p / mass
                     } else {
                         p
                     };
-                    efe.accumulate(&scale(&child.expected, w));
+                    efe.accumulate(&child.expected.scaled(w));
                     outcomes.push(SiOutcome {
                         observation: o,
                         prob: p,
@@ -411,10 +383,13 @@ impl Search<'_> {
             })
             .collect();
         let q_u = self.action_probs(&g);
-        let mut expected = Efe::default();
+        let mut expected = Efe {
+            terms: self.opts.efe.terms(),
+            ..Efe::default()
+        };
         for (b, &q) in branches.iter().zip(&q_u) {
             if q > 0.0 {
-                expected.accumulate(&scale(&b.efe, q));
+                expected.accumulate(&b.efe.scaled(q));
             }
         }
         Ok(SiNode {
@@ -497,7 +472,7 @@ pub fn sophisticated_search(
             reason: "must be finite and ≥ 0".into(),
         });
     }
-    crate::inference::discrete::fpi::validate_prior(model, qs)?;
+    model.validate_prior(qs)?;
     let mut search = Search {
         model,
         opts,
@@ -512,4 +487,58 @@ pub fn sophisticated_search(
         nodes: search.nodes,
         truncated: search.truncated,
     })
+}
+
+/// Sophisticated inference as a policy evaluator over one-step policies: one tree from the
+/// belief per [`PolicyEvaluator::evaluate_all`] call.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SophisticatedEvaluator {
+    /// Depth, pruning, aggregation, EFE and FPI options.
+    pub options: SophisticatedOptions,
+}
+
+impl PolicyEvaluator<DiscreteModel> for SophisticatedEvaluator {
+    type Policy = DiscretePolicy;
+
+    fn evaluate(
+        &self,
+        model: &DiscreteModel,
+        belief: &MeanField<Categorical>,
+        policy: &DiscretePolicy,
+        _stream: u64,
+    ) -> Result<Efe> {
+        let mut v = self.evaluate_all(model, belief, std::slice::from_ref(policy))?;
+        Ok(v.remove(0))
+    }
+
+    /// One tree from `belief`; each policy's ledger is the recursive `G(u | q)` of the root
+    /// branch of its action (policies must be one step long: the tree chooses later actions
+    /// itself).
+    fn evaluate_all(
+        &self,
+        model: &DiscreteModel,
+        belief: &MeanField<Categorical>,
+        policies: &[DiscretePolicy],
+    ) -> Result<Vec<Efe>> {
+        if let Some((i, p)) = policies.iter().enumerate().find(|(_, p)| p.0.len() != 1) {
+            return Err(Error::Config(format!(
+                "sophisticated inference scores one-step policies; policy {i} has {} steps",
+                p.0.len()
+            )));
+        }
+        let tree = sophisticated_search(model, &belief_to_vecs(belief), &self.options)?;
+        policies
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                model.check_action(&format!("policy {i}"), &p.0[0])?;
+                tree.root
+                    .branches
+                    .iter()
+                    .find(|b| b.action == p.0[0])
+                    .map(|b| b.efe)
+                    .ok_or_else(|| Error::Config(format!("policy {i}: action not in the tree")))
+            })
+            .collect()
+    }
 }

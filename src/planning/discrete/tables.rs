@@ -1,7 +1,7 @@
 //! The model-dependent half of the closed-form EFE: everything [`EfeEvaluator`] needs that
 //! depends on the model and the options but not on the beliefs, built once
 //! ([`EfeTables::new`]) and shared (`Arc`) by evaluators and by the caching
-//! [`ExactEfe`](super::adapter::ExactEfe).
+//! [`ExactEfe`](super::ExactEfe).
 //!
 //! **Modality groups.** Modalities with the same `A_dependencies` are stacked into one
 //! augmented likelihood per group, so that one leading-axis contraction per prediction gives
@@ -22,11 +22,11 @@
 //! [`EfeEvaluator`]: super::EfeEvaluator
 
 use super::dirichlet::kl_weights;
-use super::efe::EfeOptions;
+use super::options::EfeOptions;
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 use crate::generative::discrete::leading::LeadingOp;
-use crate::inference::discrete::EPS;
+use crate::generative::discrete::stable::EPS;
 use crate::math::axpy_ln_floor;
 
 /// Modalities sharing one `A_dependencies` list, stacked (see the module docs).

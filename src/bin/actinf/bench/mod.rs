@@ -2,6 +2,8 @@
 use clap::Subcommand;
 use std::path::PathBuf;
 
+mod pomdp;
+
 /// What to benchmark.
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {
@@ -73,7 +75,7 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
             models,
             no_pymdp,
         } => {
-            use actinf::planning::discrete::bench::{BenchOptions, run_bench};
+            use pomdp::{BenchOptions, run_bench};
             let mut opts = BenchOptions {
                 dir,
                 runs,

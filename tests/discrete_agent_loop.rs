@@ -1,14 +1,13 @@
-//! The generic `Agent` loop driving a `DiscreteModel` through the trait adapters
+//! The generic `Agent` loop driving a `DiscreteModel` through the generic traits
 //! (`Fpi`, `ExactEfe`, `Planner`) reproduces pymdp 1.0.4 closed-loop runs to 1e-10:
 //! posteriors, free energy, `G = −neg_efe`, `q_π`, and the agent's own deterministic
 //! actions equal the fixture's.
 
 use actinf::agent::{Agent, Recorder};
 use actinf::generative::discrete::DiscreteModel;
-use actinf::inference::discrete::FpiOptions;
-use actinf::inference::discrete::adapter::Fpi;
+use actinf::inference::discrete::{Fpi, FpiOptions};
 use actinf::planning::Planner;
-use actinf::planning::discrete::adapter::{DiscretePolicy, ExactEfe};
+use actinf::planning::discrete::{DiscretePolicy, ExactEfe};
 use serde_json::Value;
 
 const TOL: f64 = 1e-10;
