@@ -14,8 +14,8 @@ use actinf::generative::SampleModel;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
 use actinf::inference::discrete::Fpi;
 use actinf::planning::Planner;
-use actinf::planning::discrete::{DiscretePolicy, ExactEfe};
 use actinf::planning::discrete::sophisticated::{SophisticatedOptions, sophisticated_search};
+use actinf::planning::discrete::{DiscretePolicy, ExactEfe};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

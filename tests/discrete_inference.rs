@@ -68,7 +68,10 @@ fn single_factor_fpi_is_the_exact_filter() {
     let mut total_f = 0.0;
     for t in 0..6 {
         let post = fpi(&m, &o[t], &prior, &FpiOptions::default()).unwrap();
-        assert!(max_diff(&post.belief[0], &filt.filtered[t]) < 1e-13, "t={t}");
+        assert!(
+            max_diff(&post.belief[0], &filt.filtered[t]) < 1e-13,
+            "t={t}"
+        );
         total_f += post.free_energy.total();
         if t < 5 {
             prior = m.predict_states(&post.belief, &acts[t]);
@@ -241,7 +244,8 @@ fn coupled_fpi_bounds_surprise_and_converges() {
         assert!(p200.free_energy.total() >= -z.ln() - 1e-12, "trial {trial}");
         // converged (or at least F stable) -- parallel updates can oscillate in rare
         // cases, so require either a fixed point or equal free energies
-        let moved = max_diff(&p200.belief[0], &p201.belief[0]).max(max_diff(&p200.belief[1], &p201.belief[1]));
+        let moved = max_diff(&p200.belief[0], &p201.belief[0])
+            .max(max_diff(&p200.belief[1], &p201.belief[1]));
         assert!(
             moved < 1e-9 || (p200.free_energy.total() - p201.free_energy.total()).abs() < 1e-9,
             "trial {trial}: {moved}"

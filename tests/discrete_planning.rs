@@ -411,12 +411,22 @@ fn exact_and_pymdp_novelty_coincide_for_certain_states_only() {
     };
     let novelty = |m: &DiscreteModel, f, q: &[Vec<f64>]| -> Vec<f64> {
         let ev = EfeEvaluator::new(m, opts(f)).unwrap();
-        ev.evaluate(q, &pols).unwrap().iter().map(|e| e.novelty).collect()
+        ev.evaluate(q, &pols)
+            .unwrap()
+            .iter()
+            .map(|e| e.novelty)
+            .collect()
     };
     let (pymdp, exact) = (ParamInfoGainForm::Pymdp, ParamInfoGainForm::Exact);
     let certain = vec![vec![0.0, 1.0, 0.0]];
-    let (pa_p, pa_e) = (novelty(&pa_only, pymdp, &certain), novelty(&pa_only, exact, &certain));
-    let (pb_p, pb_e) = (novelty(&pb_only, pymdp, &certain), novelty(&pb_only, exact, &certain));
+    let (pa_p, pa_e) = (
+        novelty(&pa_only, pymdp, &certain),
+        novelty(&pa_only, exact, &certain),
+    );
+    let (pb_p, pb_e) = (
+        novelty(&pb_only, pymdp, &certain),
+        novelty(&pb_only, exact, &certain),
+    );
     // action 0 keeps the state certain: both A and B terms coincide
     assert!((pa_p[0] - pa_e[0]).abs() < 1e-14);
     assert!((pb_p[0] - pb_e[0]).abs() < 1e-14);
@@ -425,7 +435,10 @@ fn exact_and_pymdp_novelty_coincide_for_certain_states_only() {
     assert!((pa_p[1] - pa_e[1]).abs() > 1e-4);
     // uncertain beliefs: they differ in general
     let vague = vec![vec![0.3, 0.3, 0.4]];
-    let (pb_p, pb_e) = (novelty(&pb_only, pymdp, &vague), novelty(&pb_only, exact, &vague));
+    let (pb_p, pb_e) = (
+        novelty(&pb_only, pymdp, &vague),
+        novelty(&pb_only, exact, &vague),
+    );
     assert!((pb_p[1] - pb_e[1]).abs() > 1e-4);
     // needs pA or pB
     let bare = DiscreteModel::new(ModelSpec {

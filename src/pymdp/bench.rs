@@ -15,7 +15,7 @@
 //! of the generic API, [`Planner::plan`] with [`ExactEfe`] over [`DiscretePolicy`] lists and
 //! a [`MeanField`] belief.
 
-use super::{infer_policies, infer_policies_with, neg_efe};
+use super::control::{infer_policies, infer_policies_with, neg_efe};
 use crate::belief::{Categorical, MeanField};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;

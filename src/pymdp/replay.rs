@@ -24,8 +24,10 @@
 
 pub use super::params::{Algo, ReplayParams};
 
+use super::control::{
+    action_marginals, first_argmax, infer_policies_with, neg_efe, precision_weighted,
+};
 use super::params::perr;
-use super::{action_marginals, first_argmax, infer_policies_with, neg_efe, precision_weighted};
 use crate::error::{Error, Result};
 use crate::generative::discrete::DiscreteModel;
 use crate::generative::discrete::json::{tensor_from_json, usize_from_json, usize_list_from_json};

@@ -25,9 +25,9 @@
 //! ```
 
 use super::DiscreteModel;
-use crate::{Error, Result};
 use crate::belief::{Categorical, MeanField};
 use crate::generative::{GenerativeModel, LikelihoodEntropy, SampleModel};
+use crate::{Error, Result};
 use rand::Rng;
 
 /// Marginals of a mean-field belief as plain vectors (`[f][s]`).

@@ -229,7 +229,14 @@ pub fn mmp(
                 let bwd = if last {
                     vec![0.0; n]
                 } else {
-                    backward_message(model, f, &inv_deps[f], &actions[tau], &qs[tau], &qs[tau + 1])
+                    backward_message(
+                        model,
+                        f,
+                        &inv_deps[f],
+                        &actions[tau],
+                        &qs[tau],
+                        &qs[tau + 1],
+                    )
                 };
                 // mirror-descent step with unit step size
                 let lnq: Vec<f64> = qs[tau][f].iter().map(|&x| ln_stable(x)).collect();

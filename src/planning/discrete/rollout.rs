@@ -321,8 +321,7 @@ impl<'a> Rollout<'a> {
         }
         self.shape.clear();
         self.shape.push(rows);
-        self.shape
-            .extend(deps.iter().map(|&d| model.num_states[d]));
+        self.shape.extend(deps.iter().map(|&d| model.num_states[d]));
         contract_trailing(
             &tab.aug_b[f][u[f]],
             &self.shape,

@@ -197,7 +197,10 @@ fn case_rows(case: &BenchCase, runs: usize) -> Result<Vec<BenchRow>> {
         pymdp: None,
         max_deviation: dev,
     };
-    let mut rows = vec![row("infer_states", time_calls(runs, || case.infer_states()))];
+    let mut rows = vec![row(
+        "infer_states",
+        time_calls(runs, || case.infer_states()),
+    )];
     let qs = case.infer_states()?;
     // first call of the cached row includes building the evaluator
     let t0 = Instant::now();
@@ -234,7 +237,10 @@ pub fn run_bench(opts: &BenchOptions) -> Result<BenchReport> {
         match pymdp_timings(opts) {
             Ok(t) => {
                 for r in &mut rows {
-                    let call = r.call.trim_end_matches("_cold").trim_end_matches("_planner");
+                    let call = r
+                        .call
+                        .trim_end_matches("_cold")
+                        .trim_end_matches("_planner");
                     r.pymdp = t
                         .iter()
                         .find(|(m, c, _)| *m == r.model && c == call)
