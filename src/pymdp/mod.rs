@@ -16,7 +16,7 @@
 //!   reports about the action choice;
 //! - [`replay`]: the `actinf pomdp replay` protocol ([`replay::replay_value`]) behind the
 //!   conformance fixtures;
-//! - [`bench`]: the pymdp-shaped bench fixtures (`tests/fixtures/bench`).
+//! - [`bench`](mod@bench): the pymdp-shaped bench fixtures (`tests/fixtures/bench`).
 //!
 //! **Sign convention.** actinf's `G` is the expected free energy (lower is better);
 //! pymdp's `neg_efe` (which pymdp's docs also call "G") is `−G`.

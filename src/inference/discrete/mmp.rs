@@ -146,22 +146,14 @@ fn backward_message(
     bwd
 }
 
-/// Marginal message passing over a window; see the module docs.
-///
-/// * `obs[τ]`: distributional observation at slot τ (one vector per modality);
-/// * `actions[τ]`: the action (one per factor) taken between slots τ and τ+1
-///   (`actions.len() == obs.len() − 1`);
-/// * `prior`: prior of the first slot (pymdp always uses `D` here).
-///
-/// # Errors
-/// Shape / range errors for malformed observations, actions or prior.
-pub fn mmp(
+/// [`mmp()`]'s input checks: a non-empty window, one fewer action than observations, and
+/// observations, actions and prior that fit the model.
+fn check_inputs(
     model: &DiscreteModel,
     obs: &[Vec<Vec<f64>>],
     actions: &[Vec<usize>],
     prior: &[Vec<f64>],
-    num_iter: usize,
-) -> Result<SequencePosterior> {
+) -> Result<()> {
     let t_len = obs.len();
     if t_len == 0 {
         return Err(Error::Config("mmp needs at least one observation".into()));
@@ -179,7 +171,27 @@ pub fn mmp(
     for (t, u) in actions.iter().enumerate() {
         model.check_action(&format!("actions[{t}]"), u)?;
     }
-    model.validate_prior(prior)?;
+    model.validate_prior(prior)
+}
+
+/// Marginal message passing over a window; see the module docs.
+///
+/// * `obs[τ]`: distributional observation at slot τ (one vector per modality);
+/// * `actions[τ]`: the action (one per factor) taken between slots τ and τ+1
+///   (`actions.len() == obs.len() − 1`);
+/// * `prior`: prior of the first slot (pymdp always uses `D` here).
+///
+/// # Errors
+/// Shape / range errors for malformed observations, actions or prior.
+pub fn mmp(
+    model: &DiscreteModel,
+    obs: &[Vec<Vec<f64>>],
+    actions: &[Vec<usize>],
+    prior: &[Vec<f64>],
+    num_iter: usize,
+) -> Result<SequencePosterior> {
+    check_inputs(model, obs, actions, prior)?;
+    let t_len = obs.len();
     let nf = model.num_factors();
     let lls: Vec<Vec<Vec<f64>>> = obs.iter().map(|o| log_likelihoods(model, o)).collect();
     let ln_prior: Vec<Vec<f64>> = prior
