@@ -8,18 +8,18 @@
 //!
 //! * `qs_{t+1}[f] = B[f][…, u_{t,f}] · Π_{d ∈ B_deps[f]} qs_t[d]`, `qs_0 = q`;
 //! * `qo_{t+1}[m] = A[m] · Π_{d ∈ A_deps[m]} qs_{t+1}[d]`;
-//! * utility `U_t = Σ_m qo · C[m]` (pymdp default, [`UtilityForm::Raw`](super::UtilityForm::Raw)) or
-//!   `Σ_m qo · ln softmax(C[m])` ([`UtilityForm::LogSoftmax`](super::UtilityForm::LogSoftmax)); time-indexed `C[m]` uses row
+//! * utility `U_t = Σ_m qo · C[m]` (pymdp default, [`UtilityForm::Raw`]) or
+//!   `Σ_m qo · ln softmax(C[m])` ([`UtilityForm::LogSoftmax`]); time-indexed `C[m]` uses row
 //!   `min(t, rows−1)` (JAX's clamped indexing);
 //! * ambiguity `Amb_t = Σ_m E_{qs_{t+1}}[H(A[m][:, s…])]`, state information gain
 //!   `IG_t = Σ_m H(qo_{t+1}[m]) − Amb_t`;
 //! * risk `R_t = Σ_m KL[qo_{t+1}[m] ‖ softmax(C[m])]`;
 //! * parameter information gain (novelty) from the Dirichlet weights
 //!   `W = KL[Dir(a + e_o) ‖ Dir(a)]` of [`super::dirichlet::kl_weights`]:
-//!   - [`ParamInfoGainForm::Pymdp`](super::ParamInfoGainForm::Pymdp) (pymdp 1.0.4, SPM): `PA_t = Σ_m qo · (W(pA[m]) · Π qs_{t+1})`,
+//!   - [`ParamInfoGainForm::Pymdp`] (pymdp 1.0.4, SPM): `PA_t = Σ_m qo · (W(pA[m]) · Π qs_{t+1})`,
 //!     `PB_t = Σ_f qs_{t+1}[f] · (W(pB[f][…, u]) · Π_{B_deps} qs_t)` — outcome and state
 //!     weighted by their *marginals*;
-//!   - [`ParamInfoGainForm::Exact`](super::ParamInfoGainForm::Exact): the expected KL under the joint predictive
+//!   - [`ParamInfoGainForm::Exact`]: the expected KL under the joint predictive
 //!     `q(o, s) = A[o, s] q(s)`: `PA_t = Σ_m Σ_{o,s} A[m][o, s] W[o, s] Π q(s)`,
 //!     `PB_t = Σ_f Σ_{s', s} B[f][s', s, u] W[s', s] Π q(s)`. The two coincide when the
 //!     state beliefs are certain (one-hot `q`) and `A`, `B` equal the Dirichlet means.
@@ -32,9 +32,9 @@
 //! **Identities** (per policy, summed over t; tested):
 //! * `IG = H[qo] − Amb`, `R = −H[qo] − Σ qo · ln softmax(C)`, hence
 //!   `R + Amb = −Σ qo·ln softmax(C) − IG`;
-//! * with [`UtilityForm::LogSoftmax`](super::UtilityForm::LogSoftmax): `R + Amb = −U − IG` exactly (risk + ambiguity is the
+//! * with [`UtilityForm::LogSoftmax`]: `R + Amb = −U − IG` exactly (risk + ambiguity is the
 //!   `−utility − information gain` view of the state part of the EFE);
-//! * with [`UtilityForm::Raw`](super::UtilityForm::Raw): `R + Amb = −U − IG + Σ_{t,m} logsumexp(C[m][t])`
+//! * with [`UtilityForm::Raw`]: `R + Amb = −U − IG + Σ_{t,m} logsumexp(C[m][t])`
 //!   ([`Efe::log_partition`]), a policy-independent constant, so both views give the
 //!   same policy posterior (this is [`Efe`]'s preference identity).
 //!
@@ -64,6 +64,11 @@
 //! assert!(g[1].total() < g[0].total());
 //! g[1].check_consistency(1e-12).unwrap(); // KL risk + ambiguity = −U − IG + log partition
 //! ```
+//!
+//! [`UtilityForm::Raw`]: super::UtilityForm::Raw
+//! [`UtilityForm::LogSoftmax`]: super::UtilityForm::LogSoftmax
+//! [`ParamInfoGainForm::Pymdp`]: super::ParamInfoGainForm::Pymdp
+//! [`ParamInfoGainForm::Exact`]: super::ParamInfoGainForm::Exact
 
 use super::options::EfeOptions;
 use super::policies::{DiscretePolicy, Policies};
