@@ -6,10 +6,10 @@
 //!
 //! `cargo run --example ssm_places -- <model.safetensors|shipped> <train_dir> <test_dir> [skip]`
 
-use actinf::generative::neural::ssm::places::{
+use actinf::generative::neural::ssm::{DeepSsm, shipped};
+use actinf::inference::ssm::places::{
     PlaceCriteria, PlacedState, filter_sequence, place_stats, sequence_poses,
 };
-use actinf::generative::neural::ssm::{DeepSsm, shipped};
 use actinf::inference::ssm::training::{load_sequence, sequence_dirs};
 use std::path::{Path, PathBuf};
 

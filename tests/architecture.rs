@@ -14,25 +14,38 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fs;
 use std::path::{Path, PathBuf};
 
-/// The layers, lowest first. A module may import its own layer and any layer listed in its
+/// The layers, lowest first (`error`, `run`, `math`, `geometry` and `io` are leaves). A module may import its own layer and any layer listed in its
 /// `may_use`; nothing else. `world` is a leaf beside the stack: it knows nothing of beliefs,
 /// models, inference or planning, and only the agent (and the prelude) may talk to it.
 const LAYERS: &[(&str, &[&str])] = &[
     ("error", &[]),
+    ("run", &["error"]),
     ("math", &["error"]),
     ("geometry", &["error", "math"]),
     ("io", &["error", "math", "geometry"]),
     ("world", &["error", "math", "geometry", "io"]),
     ("belief", &["error", "math", "geometry"]),
-    ("generative", &["error", "math", "geometry", "io", "belief"]),
+    (
+        "generative",
+        &["error", "run", "math", "geometry", "io", "belief"],
+    ),
     (
         "inference",
-        &["error", "math", "geometry", "io", "belief", "generative"],
+        &[
+            "error",
+            "run",
+            "math",
+            "geometry",
+            "io",
+            "belief",
+            "generative",
+        ],
     ),
     (
         "planning",
         &[
             "error",
+            "run",
             "math",
             "geometry",
             "io",
@@ -45,6 +58,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "pymdp",
         &[
             "error",
+            "run",
             "math",
             "io",
             "belief",
@@ -57,6 +71,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "agent",
         &[
             "error",
+            "run",
             "math",
             "geometry",
             "io",
@@ -71,6 +86,7 @@ const LAYERS: &[(&str, &[&str])] = &[
         "prelude",
         &[
             "error",
+            "run",
             "math",
             "geometry",
             "io",

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 mod bench;
 #[cfg(feature = "neural")]
 mod demo;
+mod replay;
 #[cfg(feature = "neural")]
 mod train_ssm;
 mod world;
@@ -88,7 +89,7 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::DemoLab { frames } => demo::lab::run(frames),
         Command::Pomdp {
             command: PomdpCommand::Replay { file },
-        } => actinf::planning::discrete::replay::run_replay(&file).map(|v| v.to_string()),
+        } => replay::run_replay(&file).map(|v| v.to_string()),
         Command::World(args) => world::run(&args).map(|r| r.to_string()),
         #[cfg(feature = "neural")]
         Command::Train {

@@ -1,8 +1,10 @@
 //! Perception with the deep state-space model of paper 003: filtering `q(s_t | s_{t−1},
 //! a_{t−1}, o_t)` by the amortised posterior encoder, with the free-energy ledger of each
 //! step (eq. 13's terms at one time step), and training of its parameters
-//! ([`training`]: eq. 13 minimised over sequences, inference over parameters).
+//! ([`training`]: eq. 13 minimised over sequences, inference over parameters); [`places`]
+//! measures how well the posterior means recognise places.
 
+pub mod places;
 pub mod training;
 
 use crate::Result;

@@ -7,6 +7,8 @@ mod neural;
 mod ssm;
 use std::path::PathBuf;
 
+mod pomdp;
+
 /// What to benchmark.
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {
@@ -78,7 +80,7 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
             models,
             no_pymdp,
         } => {
-            use actinf::planning::discrete::bench::{BenchOptions, run_bench};
+            use pomdp::{BenchOptions, run_bench};
             let mut opts = BenchOptions {
                 dir,
                 runs,

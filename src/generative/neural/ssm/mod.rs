@@ -15,7 +15,6 @@
 //!
 //! Trained models travel as parameters-only [`bundle`]s with the configuration embedded;
 //! [`shipped::warehouse`] loads the pre-trained warehouse model compiled into the crate.
-//! [`places`] measures how well posterior means recognise places.
 //!
 //! ```
 //! use actinf::generative::neural::ssm::{DeepSsm, SsmConfig, SsmImage};
@@ -30,7 +29,6 @@ mod config;
 pub mod dynamics;
 mod image;
 mod model;
-pub mod places;
 pub mod shipped;
 #[cfg(test)]
 mod tests;

@@ -65,8 +65,8 @@ pub fn warehouse() -> Result<DeepSsm> {
 mod tests {
     use super::*;
     use crate::generative::neural::ssm::SsmImage;
-    use crate::generative::neural::ssm::places::cosine_distance;
     use crate::geometry::Pose2;
+    use crate::inference::ssm::places::cosine_distance;
     use crate::world::render::Renderer;
     use crate::world::{CameraConfig, scenes};
 
