@@ -106,7 +106,7 @@ where
             if t == 2 {
                 break;
             }
-            let step = agent.step(&obs, &mut [])?;
+            let step = agent.step(&obs)?;
             if t == 0 {
                 tally.hint_first += usize::from(step.action[0] == HINT);
             }

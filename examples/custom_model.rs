@@ -1,5 +1,5 @@
-//! Define your own generative model and plan with the generic Monte-Carlo
-//! evaluator — no other code needed.
+//! Define your own generative model, plan with the generic Monte-Carlo evaluator and
+//! run it as an agent with the generic particle filter — no other code needed.
 //!
 //! The model (≈ 50 lines below): a room heated by a radiator. The temperature
 //! relaxes toward 12 °C outside, rises by 2 °C per step at full power, and now
@@ -9,15 +9,13 @@
 //!
 //! Run: `cargo run --release --example custom_model`
 
-use actinf::Result;
-use actinf::belief::{DiagGaussian, LogDensity};
-use actinf::generative::{GenerativeModel, LikelihoodEntropy, LogLikelihood, SampleModel};
-use actinf::planning::PolicyEvaluator;
-use actinf::planning::monte_carlo::{MonteCarloConfig, SampleBased};
 use actinf::planning::policies::all_sequences;
+use actinf::prelude::*;
 use nalgebra::dvector;
 use rand::Rng;
+use rand::SeedableRng;
 use rand::distr::Distribution;
+use rand_chacha::ChaCha8Rng;
 use rand_distr::Normal;
 
 // ---- the user's model ------------------------------------------------------
@@ -87,6 +85,73 @@ impl LogDensity<f64> for Comfortable {
 }
 // ---- end of the user's model -----------------------------------------------
 
+/// The real room the agent lives in: the same physics, sampled (the agent never sees
+/// the temperature, only the thermometer).
+struct RealRoom {
+    temperature: f64,
+    rng: ChaCha8Rng,
+}
+
+impl Environment for RealRoom {
+    type Observation = f64;
+    type Action = f64;
+    type Info = f64; // the true temperature, for the printout only
+    fn reset(&mut self, seed: u64) -> Result<f64> {
+        self.rng = ChaCha8Rng::seed_from_u64(seed);
+        self.temperature = 16.0;
+        Ok(Room.sample_observation(&self.temperature, &mut self.rng))
+    }
+    fn step(&mut self, power: &f64) -> Result<StepResult<f64, f64>> {
+        self.temperature = Room.sample_transition(&self.temperature, power, &mut self.rng);
+        Ok(StepResult {
+            observation: Room.sample_observation(&self.temperature, &mut self.rng),
+            done: false,
+            info: self.temperature,
+        })
+    }
+}
+
+/// Perceive (particle filter) → plan (Monte-Carlo EFE) → act, for 12 steps.
+fn run_agent() -> Result<()> {
+    let plans = all_sequences(&[0.0, 0.5, 1.0], 3)?;
+    let planner =
+        Planner::new(SampleBased::new(MonteCarloConfig::new(200, 7), Comfortable)).with_gamma(4.0);
+    let agent = Agent::new(Room, ParticleInference::new(500, 11), planner, plans, 3);
+    let world = RealRoom {
+        temperature: 16.0,
+        rng: ChaCha8Rng::seed_from_u64(0),
+    };
+    let mut steps = Recorder::default();
+    let mut log = LogObserver {
+        out: std::io::stdout(),
+    };
+    let out = Runner::new(Episode::start(agent, world, 5)?)
+        .observe(&mut steps, ObserverMode::Always)
+        .observe(&mut log, ObserverMode::Every(4))
+        .max_steps(12)
+        .run()?;
+    println!();
+    println!(
+        "{:<4} {:>12} {:>14} {:>7}",
+        "t", "belief (°C)", "F (nats)", "power"
+    );
+    for s in &steps.records {
+        println!(
+            "{:<4} {:>6.2} ± {:<4.2} {:>14.3} {:>7.1}",
+            s.t,
+            s.belief.mean()[0],
+            s.belief.var()[0].sqrt(),
+            s.free_energy.total(),
+            s.action
+        );
+    }
+    println!(
+        "true temperature at the end: {:.2} °C after {} steps",
+        out.process.world.temperature, out.steps
+    );
+    Ok(())
+}
+
 fn main() -> Result<()> {
     let model = Room;
     let plans = all_sequences(&[0.0, 0.5, 1.0], 4)?;
@@ -127,5 +192,17 @@ fn main() -> Result<()> {
     );
     println!("raise the sample count to separate them. Ambiguity is the same for every plan here");
     println!("(the thermometer is equally noisy everywhere), so the ranking is all risk.");
+    println!();
+    println!("Now the same model as an agent in a room that starts at 16 °C: each step the");
+    println!("particle filter turns the reading into a belief (F ≈ −ln p(reading)), the planner");
+    println!(
+        "scores 27 three-step plans and the first heater setting of the chosen one is applied."
+    );
+    run_agent()?;
+    println!();
+    println!("What to notice: the belief follows the thermometer within half a degree; the heater");
+    println!("runs at full power while the room is cold and eases off near 21 °C; and F jumps");
+    println!("(surprise) on the steps where the door opened and the reading fell 3 °C below the");
+    println!("prediction, after which the agent heats again.");
     Ok(())
 }

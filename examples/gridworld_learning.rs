@@ -128,7 +128,7 @@ fn explore(
     let mut log = Vec::new();
     for t in 0..steps {
         let a = if curious {
-            agent.step(&vec![s], &mut [])?.action[0]
+            agent.step(&vec![s])?.action[0]
         } else {
             rng.random_range(0..MOVES.len())
         };
@@ -156,7 +156,7 @@ fn seek_goal(b: &Tensor, pb: &Tensor, max_steps: usize) -> actinf::Result<Option
         if s == goal {
             return Ok(Some(t));
         }
-        let step = agent.step(&vec![s], &mut [])?;
+        let step = agent.step(&vec![s])?;
         let s2 = true_next(s, step.action[0]);
         // it keeps learning while it seeks the goal
         learn_step(&mut agent.model, s, s2, step.action[0])?;

@@ -78,7 +78,7 @@ fn main() -> Result<()> {
     let t0 = std::time::Instant::now();
     for t in 0..steps {
         let o = sense(&x, &mut rng);
-        let rec = agent.step(&o, &mut [])?;
+        let rec = agent.step(&o)?;
         if t == 0 {
             first_g = Some(rec.efe.clone());
         }

@@ -9,7 +9,7 @@
 //! Run: `cargo run --example tmaze [-- SEED]` — prints the belief trajectory and writes
 //! `out/tmaze.svg`.
 
-use actinf::agent::{Agent, Recorder};
+use actinf::agent::Agent;
 use actinf::generative::SampleModel;
 use actinf::generative::discrete::{DiscreteModel, ModelSpec, Tensor};
 use actinf::inference::discrete::Fpi;
@@ -102,11 +102,10 @@ fn run_trial(model: &DiscreteModel, seed: u64, steps: usize) -> actinf::Result<T
     let planner = Planner::new(ExactEfe::default()).with_gamma(16.0);
     let policies = DiscretePolicy::enumerate(model, 2)?;
     let mut agent = Agent::new(model.clone(), Fpi::default(), planner, policies, seed);
-    let mut rec = Recorder::default();
     let mut rows = Vec::new();
     for t in 0..steps {
         let obs = model.sample_observation(&state, &mut world_rng);
-        let step = agent.step(&obs, &mut [&mut rec])?;
+        let step = agent.step(&obs)?;
         let q = step.belief.factors();
         let best_q = step.q_pi.iter().copied().fold(0.0, f64::max);
         rows.push(Row {

@@ -27,6 +27,7 @@ pub mod inference;
 pub mod io;
 pub mod math;
 pub mod planning;
+pub mod prelude;
 pub mod pymdp;
 pub mod run;
 

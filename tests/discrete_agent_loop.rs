@@ -3,7 +3,7 @@
 //! posteriors, free energy, `G = −neg_efe`, `q_π`, and the agent's own deterministic
 //! actions equal the fixture's.
 
-use actinf::agent::{Agent, Recorder};
+use actinf::agent::Agent;
 use actinf::generative::discrete::DiscreteModel;
 use actinf::inference::discrete::{Fpi, FpiOptions};
 use actinf::planning::Planner;
@@ -58,7 +58,7 @@ fn replay_closed_loop(name: &str) {
         },
     };
     let mut agent = Agent::new(model, inference, planner, policies, 0);
-    let mut rec = Recorder::default();
+    let mut rec = Vec::new();
     let actions = fx["actions"].as_array().unwrap();
     for (t, step) in fx["expected"]["steps"]
         .as_array()
@@ -67,7 +67,8 @@ fn replay_closed_loop(name: &str) {
         .enumerate()
     {
         let o = idx(&fx["observations"][t]);
-        let s = agent.step(&o, &mut [&mut rec]).unwrap();
+        let s = agent.step(&o).unwrap();
+        rec.push(s.clone());
         for (f, q) in s.belief.factors().iter().enumerate() {
             close(
                 &format!("{name} t{t} qs[{f}]"),
@@ -85,10 +86,7 @@ fn replay_closed_loop(name: &str) {
             assert_eq!(s.action, idx(a), "{name} t{t}: the fixture's action");
         }
     }
-    assert_eq!(
-        rec.steps.len(),
-        fx["expected"]["steps"].as_array().unwrap().len()
-    );
+    assert_eq!(rec.len(), fx["expected"]["steps"].as_array().unwrap().len());
 }
 
 #[test]

@@ -2,7 +2,7 @@
 //! Kalman filter and either the closed-form or the Monte-Carlo EFE planner
 //! steers a noisy 1-D point mass to its preferred observation.
 
-use actinf::agent::{Agent, Recorder};
+use actinf::agent::{Agent, StepRecord};
 use actinf::belief::Gaussian;
 use actinf::generative::gaussian::LinearGaussian;
 use actinf::generative::{GenerativeModel, SampleModel};
@@ -26,7 +26,7 @@ fn model() -> LinearGaussian {
     .unwrap()
 }
 
-fn drive<V>(evaluator: V) -> (f64, Recorder<Gaussian, DVector<f64>>)
+fn drive<V>(evaluator: V) -> (f64, Vec<StepRecord<Gaussian, DVector<f64>>>)
 where
     V: PolicyEvaluator<
             LinearGaussian,
@@ -39,10 +39,11 @@ where
     let mut agent = Agent::new(m, Kalman, Planner::new(evaluator), plans, 1);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     let mut x = dvector![0.3];
-    let mut rec = Recorder::default();
+    let mut rec = Vec::new();
     for _ in 0..15 {
         let o = world.sample_observation(&x, &mut rng);
-        let step = agent.step(&o, &mut [&mut rec]).unwrap();
+        let step = agent.step(&o).unwrap();
+        rec.push(step.clone());
         x = world.sample_transition(&x, &step.action, &mut rng);
     }
     (x[0], rec)
@@ -58,13 +59,13 @@ fn closed_form_and_monte_carlo_agents_reach_the_goal() {
     );
     for (label, (x, rec)) in [("closed form", drive(exact)), ("Monte Carlo", drive(mc))] {
         assert!((x - 3.0).abs() < 0.6, "{label}: final position {x}");
-        assert_eq!(rec.steps.len(), 15);
+        assert_eq!(rec.len(), 15);
         // Every step's free energy is finite and its complexity non-negative.
-        for s in &rec.steps {
+        for s in &rec {
             assert!(s.free_energy.total().is_finite() && s.free_energy.complexity >= 0.0);
         }
         // Early on the agent pushes toward the goal at full speed.
-        assert_eq!(rec.steps[0].action[0], 1.0, "{label}");
+        assert_eq!(rec[0].action[0], 1.0, "{label}");
     }
 }
 

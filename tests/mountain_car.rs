@@ -38,7 +38,7 @@ fn drive(start: [f64; 2], steps: usize) -> Vec<f64> {
     for _ in 0..steps {
         let (z0, z1): (f64, f64) = (rng.sample(StandardNormal), rng.sample(StandardNormal));
         let o = dvector![x[0] + r[(0, 0)].sqrt() * z0, x[1] + r[(1, 1)].sqrt() * z1];
-        let rec = agent.step(&o, &mut []).unwrap();
+        let rec = agent.step(&o).unwrap();
         let (y, v) = physics(x[0], x[1], rec.action[0]);
         x = [y, v];
         ys.push(y);

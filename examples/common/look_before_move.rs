@@ -130,7 +130,7 @@ where
     let mut belief_sd = 0.0;
     for _ in 0..STEPS {
         let o = world.sample_observation(&x, &mut rng);
-        let rec = agent.step(&o, &mut [])?;
+        let rec = agent.step(&o)?;
         belief_sd = rec.belief.cov().trace().sqrt();
         x = world.sample_transition(&x, &rec.action, &mut rng);
         path.push([x[0], x[1]]);

@@ -5,11 +5,13 @@
 //! RNG. Each call of [`Agent::step`] takes an observation, updates the belief
 //! (variational free energy minimisation), scores policies (expected free
 //! energy), selects an action and propagates the belief through the model's
-//! dynamics to form the next prior. [`Observer`]s see every step for logging,
-//! progress reporting and recording.
+//! dynamics to form the next prior. An [`Episode`] runs the agent against a
+//! [`world::Environment`](crate::world::Environment) in the framework's one run loop
+//! ([`crate::run::Runner`]), where observers see every step for logging, progress
+//! reporting and recording.
 //!
 //! ```
-//! use actinf::agent::{Agent, Recorder};
+//! use actinf::agent::Agent;
 //! # use actinf::belief::Categorical;
 //! # use actinf::generative::GenerativeModel;
 //! # use actinf::inference::{FreeEnergy, Inference, Posterior};
@@ -38,16 +40,17 @@
 //! #     }
 //! # }
 //! let mut agent = Agent::new(Coin, Exact, Planner::new(Flat), vec![Do(0), Do(1)], 42);
-//! let mut rec = Recorder::default();
-//! let step = agent.step(&1, &mut [&mut rec])?;
+//! let step = agent.step(&1)?;
 //! assert_eq!(step.action, 1); // the policy with the highest utility
-//! assert_eq!(rec.steps.len(), 1);
+//! assert_eq!(agent.time(), 1);
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+mod episode;
 mod observer;
 
-pub use observer::{LogObserver, Observer, Recorder};
+pub use episode::Episode;
+pub use observer::LogObserver;
 
 use crate::Result;
 use crate::generative::GenerativeModel;
@@ -131,11 +134,14 @@ where
     }
 
     /// Perceive `observation`, infer, plan, act; returns the record and advances
-    /// the prior to `predict(posterior, action)`.
+    /// the prior to `predict(posterior, action)`. To run whole episodes against a world
+    /// with observers, see [`Episode`].
+    ///
+    /// # Errors
+    /// The inference scheme's, the planner's and the model's errors.
     pub fn step(
         &mut self,
         observation: &M::Observation,
-        observers: &mut [&mut dyn Observer<M::Belief, M::Action>],
     ) -> Result<StepRecord<M::Belief, M::Action>> {
         let post = self
             .inference
@@ -154,9 +160,6 @@ where
             action,
         };
         self.t += 1;
-        for o in observers.iter_mut() {
-            o.observe_step(&rec);
-        }
         Ok(rec)
     }
 }
