@@ -1,35 +1,25 @@
 //! Goal-directed navigation on the built map: image goals, chained episodes.
 
-use super::drive::{Recording, robot_config};
-use super::latent;
-use super::map_frame::{MapEvidence, MapFrame};
+use super::drive::robot_config;
+use super::map_frame::MapFrame;
 use super::mapping::{MapRun, pose_cell_config};
 use actinf::generative::location::{ExperienceMap, LocationModel};
 use actinf::generative::neural::ssm::DeepSsm;
-use actinf::generative::neural::ssm::SsmBelief;
-use actinf::generative::pose::{
-    LikelihoodField, Scan, ScanMatchConfig, cosine_distance, match_scans,
-};
-use actinf::generative::with_pose::{PoseGaussian, StatePoseBelief, WithPose};
-use actinf::geometry::{Pose2, Vec2};
-use actinf::inference::path_integration::PathIntegrator;
-use actinf::inference::pose_particles::{ParticleConfig, PoseParticleFilter};
+use actinf::generative::pose::{LikelihoodField, Scan, cosine_distance};
+use actinf::generative::with_pose::WithPose;
+use actinf::geometry::Pose2;
 use actinf::planning::Planner;
 use actinf::planning::g_low::{GLow, StatePreference};
 use actinf::planning::hierarchical::{
-    FreeSpace, HierarchicalAgent, NavigatorConfig, ObstacleAware, PoseGoalEvaluator,
+    HierarchicalAgent, NavigatorConfig, ObstacleAware, PoseGoalEvaluator,
 };
 use actinf::planning::policies::ActionPlan;
-use actinf::planning::route::{RouteConfig, plan_route};
-use actinf::world::fmm::FmmOrder;
-use actinf::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
-use actinf::world::robot::{self, Command, Twist};
-use actinf::world::{GeodesicField, OccupancyGrid, Renderer, Scene};
+use actinf::planning::route::RouteConfig;
+use actinf::world::metrics::NavMetrics;
 use actinf::{Error, Result};
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use std::time::Instant;
+
+pub use super::episodes::run;
 
 /// Arrival radius (m) at a route node in the map frame: a high-level step
 /// ends when the map-frame pose estimate comes this close to the next node.
@@ -300,7 +290,7 @@ pub fn policies(horizon: usize) -> Result<Vec<ActionPlan<[f64; 2]>>> {
     Ok(out)
 }
 
-fn node_state_variance(map: &ExperienceMap) -> Result<Vec<f64>> {
+pub(super) fn node_state_variance(map: &ExperienceMap) -> Result<Vec<f64>> {
     let n = map.len() as f64;
     let d = map.node(0)?.state.len();
     let mut m = vec![0.0; d];
@@ -319,7 +309,7 @@ fn node_state_variance(map: &ExperienceMap) -> Result<Vec<f64>> {
 }
 
 /// The node whose latent state is closest (cosine) to the goal image's.
-fn recognise(map: &ExperienceMap, goal: &[f64]) -> Result<usize> {
+pub(super) fn recognise(map: &ExperienceMap, goal: &[f64]) -> Result<usize> {
     let mut best = (0, f64::INFINITY);
     for i in 0..map.len() {
         let d = cosine_distance(goal, &map.node(i)?.state)?;
@@ -330,22 +320,19 @@ fn recognise(map: &ExperienceMap, goal: &[f64]) -> Result<usize> {
     Ok(best.0)
 }
 
-/// Runs chained goal episodes from where the mapping drive ended; hands the
-/// state-space model back with the episodes and timings.
-#[allow(clippy::too_many_arguments)]
-pub fn run(
-    scene: &Scene,
-    renderer: &Renderer,
-    grid: &OccupancyGrid,
+/// The lower-level planner of the demo: eq. 12 with the pose term and the bump outcome.
+pub(super) type NavEvaluator = ObstacleAware<PoseGoalEvaluator<GLow>>;
+/// The demo's hierarchical agent.
+pub(super) type NavAgent = HierarchicalAgent<WithPose<DeepSsm>, MapFrame, NavEvaluator>;
+
+/// The hierarchical agent on the frozen map, with its lower level (the state-space model
+/// with eq. 14's pose model in the map frame) and the navigator settings.
+pub(super) fn build_agent(
     model: DeepSsm,
-    rec: &Recording,
     built: &MapRun,
     s: &NavSettings,
-) -> Result<(Vec<EpisodeResult>, NavTimings, DeepSsm)> {
+) -> Result<(NavAgent, NavigatorConfig)> {
     let map = built.map.clone();
-    if map.is_empty() {
-        return Err(Error::Config("cannot navigate on an empty map".into()));
-    }
     let robot = robot_config();
     let pc = pose_cell_config();
     // Navigation runs in the relaxed map frame (metres, radians; see `MapFrame`),
@@ -379,15 +366,6 @@ pub fn run(
     pose_eval.common_noise = true;
     // bumps: the robot radius plus 5 cm of clearance, 50 nats per predicted bump step
     let eval = ObstacleAware::new(pose_eval, robot.radius + 0.05, 50.0);
-    let focal = renderer.camera().focal_px();
-    let scan_cfg = ScanMatchConfig::default();
-    // the last ~40 scans, on a 6 × 6 m grid of 10 cm cells
-    let mut free = FreeSpace::new(40 * 64, 0.1, 3.0, robot.radius + 0.05)?;
-    let scan_field = match s.localisation {
-        Localisation::Particles => Some(node_scan_field(&map, &built.node_scans)?),
-        _ => None,
-    };
-    let mut mcl: Option<PoseParticleFilter> = None;
     let nav_cfg = NavigatorConfig {
         seed: s.seed,
         // route hysteresis: nearby nodes seen from other headings otherwise
@@ -404,343 +382,18 @@ pub fn run(
         },
         ..NavigatorConfig::default()
     };
-    let mut anchor = map
-        .current()
-        .ok_or_else(|| Error::Config("the map has no current node".into()))?;
-    let mut rel = map.odometry_since_current();
     let frame_map = MapFrame {
         map,
         metres: 1.0,
         reach: REACH,
         blocked: Vec::new(),
     };
-    let mut agent = HierarchicalAgent::new(
+    let agent = HierarchicalAgent::new(
         low,
         frame_map,
         Planner::new(eval),
         policies(s.horizon)?,
         nav_cfg,
     )?;
-    let mut integ: PathIntegrator = built.integrator.clone();
-    let mut rng = ChaCha8Rng::seed_from_u64(s.seed ^ 0x6e61_7669);
-    let mut pose = rec.end_pose;
-    let mut odo: Pose2 = rec.end_odometry;
-    let mut action = rec.end_action;
-    let mut belief: Option<SsmBelief> = rec.last_belief.clone();
-    let mut frame = renderer.render(&pose);
-    let mut out = Vec::with_capacity(s.episodes);
-    let mut tm = NavTimings::default();
-    for ep in 0..s.episodes + s.location_episodes {
-        let image_goal = ep < s.episodes;
-        // a goal: a pose the mapping drive passed through, 3–14 m (geodesic) away
-        let t0 = Instant::now();
-        let mut chosen = None;
-        for _ in 0..200 {
-            let k = rng.random_range(0..rec.true_poses.len());
-            let g = rec.true_poses[k];
-            let field = GeodesicField::new(grid, g.position(), FmmOrder::Second)?;
-            if let Some(dist) = field.at(pose.position())
-                && (3.0..14.0).contains(&dist)
-            {
-                chosen = Some((g, field, dist));
-                break;
-            }
-        }
-        let Some((goal, field, start_distance)) = chosen else {
-            return Err(Error::Config("no reachable goal 3–14 m away".into()));
-        };
-        let goal_node = if image_goal {
-            let goal_img = latent::frame_image(&agent.low().inner, &renderer.render(&goal))?;
-            let gl = latent::goal_latent(&agent.low().inner, &goal_img, 5)?;
-            recognise(&agent.high().map, &latent::to_f64(&gl.mean))?
-        } else {
-            // evaluation-side choice of the goal location (no image)
-            (0..built.node_truth.len())
-                .min_by(|&a, &b| {
-                    let d = |i: usize| {
-                        (built.node_truth[i][0] - goal.x).hypot(built.node_truth[i][1] - goal.y)
-                    };
-                    d(a).total_cmp(&d(b))
-                })
-                .expect("a non-empty map")
-        };
-        let nt = built.node_truth[goal_node];
-        let goal_node_error = (nt[0] - goal.x).hypot(nt[1] - goal.y);
-        agent.high_mut().blocked.clear();
-        agent.set_goal(goal_node)?;
-        tm.goal_s += t0.elapsed().as_secs_f64();
-        let start = pose;
-        let mut positions = vec![pose.position()];
-        let (mut called_stop, mut steps, mut hl, mut replans) = (false, 0, 0, 0);
-        let mut first_route = Vec::new();
-        let mut approach = 0usize;
-        let mut backoff = 0usize;
-        let mut turn_queue: Vec<[f64; 2]> = Vec::new();
-        let mut detours = 0usize;
-        free.clear();
-        let mut bumps = 0usize;
-        let mut trace = Vec::new();
-        let goal_cell = agent.high().expected_evidence(goal_node)?.pose;
-        while steps < s.max_steps {
-            let t0 = Instant::now();
-            renderer.render_into(&pose, &mut frame);
-            // the depth row just above the horizon as a laser scan for the bump term
-            let row = frame.height / 2 - 1;
-            agent.planner_mut().evaluator.set_scan(
-                &frame.depth[row * frame.width..(row + 1) * frame.width],
-                focal,
-            );
-            let scan = super::drive::horizon_scan(&frame, focal)?;
-            let img = latent::frame_image(&agent.low().inner, &frame)?;
-            tm.render_s += t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            let f = latent::encode(&agent.low().inner, &[&img])?;
-            let b = latent::filter_features(&agent.low().inner, belief.as_ref(), action, &f, 0)?;
-            tm.ssm_s += t0.elapsed().as_secs_f64();
-            let t0 = Instant::now();
-            let fe = integ.frame(&latent::to_f64(&b.mean), &odo)?;
-            let predicted = agent
-                .high()
-                .map
-                .node(anchor)?
-                .map_pose
-                .compose(&rel)
-                .compose(&odo);
-            rel = rel.compose(&odo);
-            if s.localisation == Localisation::Oracle {
-                let (i, t) = (0..built.node_truth.len())
-                    .map(|i| (i, built.node_truth[i]))
-                    .min_by(|a, b| {
-                        let d = |t: [f64; 3]| (t[0] - pose.x).hypot(t[1] - pose.y);
-                        d(a.1).total_cmp(&d(b.1))
-                    })
-                    .ok_or_else(|| Error::Config("no node truth for the oracle".into()))?;
-                anchor = i;
-                rel = Pose2::new(pose.x, pose.y, pose.theta)
-                    .relative_to(&Pose2::new(t[0], t[1], t[2]));
-            } else if s.localisation == Localisation::Tracking {
-                // the robot's pose relative to node `i` from the scan stored
-                // there (maps built without scans keep the guess)
-                let refine = |i: usize, guess: Pose2| {
-                    built
-                        .node_scans
-                        .get(i)
-                        .and_then(|ns| match_scans(&scan, ns, guess, &scan_cfg))
-                        .map_or(guess, |m| m.pose)
-                };
-                if let Some((m, phi)) = agent.high().map.track(&fe.evidence, anchor)? {
-                    // re-localised (the mapping drive's rule, on the frozen map)
-                    anchor = m;
-                    rel = refine(m, Pose2::new(0.0, 0.0, phi));
-                }
-            }
-            let mut est = agent.high().map.node(anchor)?.map_pose.compose(&rel);
-            if let Some(lf) = &scan_field {
-                // Monte-Carlo localisation in the map frame: odometry moves
-                // the particles, the scan weighs them against the node scans
-                let f = match mcl.as_mut() {
-                    Some(f) => {
-                        f.predict(&odo)?;
-                        f
-                    }
-                    None => mcl.insert(PoseParticleFilter::new(
-                        ParticleConfig {
-                            seed: s.seed ^ 0x6d63_6c00,
-                            ..ParticleConfig::default()
-                        },
-                        est,
-                    )?),
-                };
-                let pts = scan.points();
-                let sub: Vec<[f64; 2]> = pts
-                    .iter()
-                    .step_by((pts.len() / MCL_SCAN_POINTS).max(1))
-                    .copied()
-                    .collect();
-                est = f.update(|p| lf.scan_log_likelihood(p, &sub))?;
-                rel = est.relative_to(&agent.high().map.node(anchor)?.map_pose);
-            }
-            if s.free_space {
-                // points seen under an estimate that has since jumped no longer line up
-                if predicted.distance(&est) > 0.3 {
-                    free.clear();
-                }
-                free.add_scan(&est, &scan);
-            }
-            tm.pose_s += t0.elapsed().as_secs_f64();
-            let ev = MapEvidence {
-                state: fe.evidence.state.clone(),
-                pose: [est.x, est.y, est.theta],
-            };
-            let t0 = Instant::now();
-            let sb = StatePoseBelief {
-                state: b.clone(),
-                pose: PoseGaussian::new(ev.pose, [0.05, 0.05, 0.05])?,
-            };
-            let mut st = agent.step(&sb, &ev)?;
-            let est_before = [est.x, est.y, est.theta];
-            let state_distance =
-                cosine_distance(&ev.state, &agent.high().map.node(st.location)?.state)?;
-            if st.at_goal {
-                // final approach: towards the goal node's own pose until the
-                // map-frame pose is within APPROACH of it (or 40 steps)
-                let near = PoseGaussian::new(goal_cell, [1.0; 3])?;
-                let gap = (est.x - near.mean[0]).hypot(est.y - near.mean[1]);
-                if gap > APPROACH && approach < 40 {
-                    approach += 1;
-                    let (_, a) = agent.act_towards(&sb, goal_node)?;
-                    st.at_goal = false;
-                    st.action = Some(a);
-                }
-            }
-            // the free path: hand down a waypoint a metre along it when the
-            // straight line to the next node is blocked by what was seen
-            if s.free_space
-                && !st.at_goal
-                && let Some(next) = st.next
-            {
-                let node = agent.high().map.node(next)?;
-                let goal_xy = [node.map_pose.x, node.map_pose.y];
-                if let Some(wp) = free.waypoint([est.x, est.y], goal_xy, 1.0)
-                    && (wp[0] - goal_xy[0]).hypot(wp[1] - goal_xy[1]) > 0.05
-                {
-                    let straight = (goal_xy[0] - est.x).hypot(goal_xy[1] - est.y);
-                    let towards = {
-                        let t = (1.0 / straight.max(1e-9)).min(1.0);
-                        [
-                            est.x + t * (goal_xy[0] - est.x),
-                            est.y + t * (goal_xy[1] - est.y),
-                        ]
-                    };
-                    // only when the path bends away from the straight line
-                    if (wp[0] - towards[0]).hypot(wp[1] - towards[1]) > 0.3 {
-                        let g = MapEvidence {
-                            state: node.state.clone(),
-                            pose: [wp[0], wp[1], node.map_pose.theta],
-                        };
-                        let (post, a) = agent.act_for(&sb, &g)?;
-                        st.action = Some(a);
-                        st.q_pi = post.q_pi;
-                        detours += 1;
-                    }
-                }
-            }
-            tm.plan_s += t0.elapsed().as_secs_f64();
-            belief = Some(b);
-            tm.steps += 1;
-            hl += usize::from(st.reached_next);
-            replans += usize::from(st.replanned);
-            if first_route.is_empty()
-                && let Some(r) = &st.route
-            {
-                first_route = r.locations.clone();
-            }
-            let mut row = TraceRow {
-                step: steps,
-                true_pose: [pose.x, pose.y, pose.theta],
-                est_pose: est_before,
-                est_world: built.align.apply([est_before[0], est_before[1]]),
-                location: st.location,
-                location_prob: st.location_prob,
-                next: st.next.unwrap_or(usize::MAX),
-                state_distance,
-                action: [0.0, 0.0],
-                collided: false,
-            };
-            if st.at_goal {
-                trace.push(row);
-                called_stop = true;
-                odo = Pose2::default();
-                action = [0.0, 0.0];
-                break;
-            }
-            let mut a = st.action.expect("an action away from the goal");
-            // policy commitment: the turn phase of a turn-then-go policy is
-            // carried out before G_low is consulted again (one-step receding
-            // horizon alternated left/right between two headings)
-            if let Some(q) = turn_queue.pop() {
-                a = q;
-            } else if a[0] == 0.0
-                && let Some(i) = actinf::math::argmax_first(&st.q_pi)
-            {
-                let acts = agent.policies()[i].actions();
-                let k = acts.iter().take_while(|x| x[0] == 0.0).count();
-                turn_queue = acts[1..k].iter().rev().copied().collect();
-            }
-            let reflex = backoff > 0;
-            if reflex {
-                // bump reflex (outside G_low): back off after a collision
-                backoff -= 1;
-                a = [-0.15, 0.0];
-            }
-            let tw = Twist {
-                v: a[0],
-                omega: a[1],
-                dt: s.dt,
-            };
-            let m = robot::apply(scene, &robot, &pose, &Command::Twist(tw), &mut rng);
-            pose = m.pose;
-            odo = Pose2::new(m.odometry.x, m.odometry.y, m.odometry.theta);
-            action = a;
-            row.action = a;
-            row.collided = m.collided;
-            trace.push(row);
-            if m.collided && reflex {
-                // backing off is blocked too: leave it to G_low (turns on the spot are free)
-                backoff = 0;
-            } else if m.collided {
-                backoff = 2;
-                bumps += 1;
-                // the link being followed is impassable here: block it and
-                // let G_high route around it
-                // (unless that would cut the goal off)
-                if let (Some(next), Some(from)) = (st.next, route_from(&st)) {
-                    agent.high_mut().block(from, next);
-                    let rc = nav_cfg.route;
-                    if plan_route(agent.high(), from, goal_node, &rc).is_err() {
-                        agent.high_mut().blocked.pop();
-                    }
-                }
-            }
-            positions.push(pose.position());
-            steps += 1;
-        }
-        let final_distance = field.at(pose.position()).unwrap_or(f64::INFINITY);
-        let log = EpisodeLog {
-            positions: positions.clone(),
-            called_stop,
-            start_distance,
-            final_distance: if final_distance.is_finite() {
-                final_distance
-            } else {
-                1e3
-            },
-            success_distance: 1.0,
-        };
-        out.push(EpisodeResult {
-            image_goal,
-            start: [start.x, start.y],
-            goal: [goal.x, goal.y],
-            goal_node,
-            goal_node_error,
-            steps,
-            high_level_steps: hl,
-            replans,
-            bumps,
-            detours,
-            metrics: nav_metrics(&log)?,
-            trajectory: positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
-            first_route,
-            trace,
-        });
-    }
-    Ok((out, tm, agent.into_low().inner))
-}
-
-/// The route node before `next` (the start of the link being followed).
-fn route_from<A>(st: &actinf::planning::hierarchical::NavStep<A>) -> Option<usize> {
-    let r = st.route.as_ref()?;
-    let n = st.next?;
-    let i = r.locations.iter().position(|&l| l == n)?;
-    (i > 0).then(|| r.locations[i - 1])
+    Ok((agent, nav_cfg))
 }
