@@ -1,81 +1,17 @@
 //! The two-level navigator (paper 003 §4.4).
 
+mod lookahead;
+
 use super::GoalConditioned;
+use super::NavigatorConfig;
 use crate::belief::Categorical;
 use crate::generative::GenerativeModel;
 use crate::generative::location::LocationModel;
-use crate::planning::route::{Route, RouteConfig, cost_to_go, plan_route};
+use crate::planning::route::{Route, plan_route};
 use crate::planning::{Efe, Planner, Policy, PolicyEvaluator, select_policy};
 use crate::{Error, Result};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use serde::{Deserialize, Serialize};
-
-/// Parameters of the navigator.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct NavigatorConfig {
-    /// `G_high` parameters.
-    pub route: RouteConfig,
-    /// Re-plan the route at least every this many steps (≥ 1), besides every
-    /// change of location.
-    pub replan_every: usize,
-    /// Weight `ε` of a uniform component mixed into the location dynamics
-    /// prior `P(l_T | l_{T−1})` before localising, so the agent can
-    /// relocalise anywhere when the evidence insists (0 < ε ≤ 1; 1 = flat).
-    pub relocalise: f64,
-    /// Route hysteresis: while the location posterior puts at least this
-    /// much probability on the rest of the current route, a localisation mode
-    /// off the route does not trigger a re-plan: the agent takes itself to be
-    /// at the most probable remaining route location and heads for the one
-    /// after it. 0 (the default) re-plans on every off-route
-    /// mode; a positive value stops the limit cycle in which two nearby
-    /// locations, each seen from a different heading, each send the agent
-    /// the other way round a loop.
-    #[serde(default)]
-    pub keep_route: f64,
-    /// Lookahead target rule (metres; 0, the default, is off). When the
-    /// location model measures how far the evidence is from its locations
-    /// ([`LocationModel::evidence_distance`]), the next location is chosen
-    /// from the agent's pose rather than from the localisation mode: among
-    /// the locations within `lookahead`, the one with the least `G_high`
-    /// cost-to-go ([`cost_to_go`]); if that one is already
-    /// [reached](LocationModel::reached), the first location on its route
-    /// that is not.
-    /// Co-located locations made at different headings then no longer send
-    /// the agent different ways as the mode flickers between them.
-    #[serde(default)]
-    pub lookahead: f64,
-    /// The lookahead rule's candidates are also at most this many moves from
-    /// the location nearest the evidence (linked locations were traversed one
-    /// after the other, so a candidate across a wall is excluded even when it
-    /// is near in metres). Counted from the localisation mode instead, a mode
-    /// left behind in the next aisle by the location filter offered that
-    /// aisle's nodes: with the true pose given, the demo's robot then stood
-    /// at a rack face for whole episodes (image-goal SR 0.43 / 0.58 / 0.25
-    /// over seeds 1–3, against 0.57 / 0.70 / 0.68 counted from the nearest).
-    #[serde(default = "default_hops")]
-    pub lookahead_hops: usize,
-    /// Seed of the stochastic action selection (unused when deterministic).
-    pub seed: u64,
-}
-
-fn default_hops() -> usize {
-    3
-}
-
-impl Default for NavigatorConfig {
-    fn default() -> Self {
-        Self {
-            route: RouteConfig::default(),
-            replan_every: 10,
-            relocalise: 1e-3,
-            keep_route: 0.0,
-            lookahead: 0.0,
-            lookahead_hops: default_hops(),
-            seed: 0,
-        }
-    }
-}
 
 /// What one navigator step decided.
 #[derive(Debug, Clone)]
@@ -103,6 +39,24 @@ pub struct NavStep<A> {
     pub q_pi: Vec<f64>,
     /// The action to execute (`None` at the goal).
     pub action: Option<A>,
+}
+
+impl<A> NavStep<A> {
+    /// The step at the goal location: no route, no target, no action.
+    fn at_goal(location: usize, location_prob: f64, reached_next: bool) -> Self {
+        Self {
+            location,
+            location_prob,
+            route: None,
+            next: None,
+            replanned: false,
+            reached_next,
+            at_goal: true,
+            efe: Vec::new(),
+            q_pi: Vec::new(),
+            action: None,
+        }
+    }
 }
 
 /// The hierarchical active-inference agent of paper 003: a lower-level
@@ -349,22 +303,7 @@ where
             .route
             .as_ref()
             .and_then(|r| r.locations.get(self.progress + 1).copied());
-        // Q(l) on the rest of the route, and the route index it favours
-        let (route_mass, route_best) = self.route.as_ref().map_or((0.0, self.progress), |r| {
-            let mut best = (self.progress, -1.0);
-            let mut mass = 0.0;
-            let last = r.locations.len() - 1;
-            for (i, &l) in r.locations.iter().enumerate().skip(self.progress) {
-                let p = q.probs().get(l).copied().unwrap_or(0.0);
-                mass += p;
-                // not the goal itself: the agent is not there (else at_goal),
-                // so it heads for the goal at the latest
-                if i < last && p > best.1 {
-                    best = (i, p);
-                }
-            }
-            (mass, best.0)
-        });
+        let route_support = self.route_support(&q);
         self.q_location = Some(q);
         // A high-level step ends when the next location is reached: the
         // localisation mode is on it, or the location model says the
@@ -376,18 +315,7 @@ where
         if location == goal || self.high.reached(goal, evidence)? {
             self.route = None;
             self.target = None;
-            return Ok(NavStep {
-                location,
-                location_prob,
-                route: None,
-                next: None,
-                replanned: false,
-                reached_next,
-                at_goal: true,
-                efe: Vec::new(),
-                q_pi: Vec::new(),
-                action: None,
-            });
+            return Ok(NavStep::at_goal(location, location_prob, reached_next));
         }
         if self.cfg.lookahead > 0.0
             && let Some((target, route, replanned)) =
@@ -412,15 +340,50 @@ where
             );
         }
         self.since_plan += 1;
-        // Route progress with hysteresis: a location on the current route at or
-        // beyond the furthest one reached advances along it (the rest of a
-        // shortest route is a shortest route, so no re-plan is needed); one
-        // behind it (localisation flickering between neighbouring nodes) keeps
-        // the progress instead of turning the agent back. Arriving at the next
-        // location by `reached` advances too, even when the mode lags. Off the
-        // route with at least `keep_route` of Q(l) left on it, the agent stays
-        // on the route at its most probable remaining location; with less, it
-        // relocalised elsewhere and re-plans from where it is.
+        let (next, replan) = self.advance_route(location, goal, reached_next, route_support)?;
+        self.act(belief, location, location_prob, next, replan, reached_next)
+    }
+
+    /// `Q(l)` on the rest of the current route (from the furthest location
+    /// reached), and the route index it favours (the most probable remaining
+    /// location short of the goal; the progress itself without a route).
+    fn route_support(&self, q: &Categorical) -> (f64, usize) {
+        self.route.as_ref().map_or((0.0, self.progress), |r| {
+            let mut best = (self.progress, -1.0);
+            let mut mass = 0.0;
+            let last = r.locations.len() - 1;
+            for (i, &l) in r.locations.iter().enumerate().skip(self.progress) {
+                let p = q.probs().get(l).copied().unwrap_or(0.0);
+                mass += p;
+                // not the goal itself: the agent is not there (else at_goal),
+                // so it heads for the goal at the latest
+                if i < last && p > best.1 {
+                    best = (i, p);
+                }
+            }
+            (mass, best.0)
+        })
+    }
+
+    /// Route progress with hysteresis, re-planning when needed: the next
+    /// route location to head for and whether the route was re-planned.
+    ///
+    /// A location on the current route at or beyond the furthest one reached
+    /// advances along it (the rest of a shortest route is a shortest route,
+    /// so no re-plan is needed); one behind it (localisation flickering
+    /// between neighbouring nodes) keeps the progress instead of turning the
+    /// agent back. Arriving at the next location by `reached` advances too,
+    /// even when the mode lags. Off the route with at least `keep_route` of
+    /// `Q(l)` left on it (`route_support`, see [`Self::route_support`]), the
+    /// agent stays on the route at its most probable remaining location; with
+    /// less, it relocalised elsewhere and re-plans from where it is.
+    fn advance_route(
+        &mut self,
+        location: usize,
+        goal: usize,
+        reached_next: bool,
+        (route_mass, route_best): (f64, usize),
+    ) -> Result<(usize, bool)> {
         if reached_next {
             self.progress += 1;
         }
@@ -456,7 +419,7 @@ where
                     "route from location {anchor} to goal {goal} has no next location"
                 ))
             })?;
-        self.act(belief, location, location_prob, next, replan, reached_next)
+        Ok((next, replan))
     }
 
     /// Hands `next`'s expected evidence down as the preference and picks the action.
@@ -485,133 +448,6 @@ where
             q_pi: post.q_pi,
             action: Some(self.policies[i].first_action()),
         })
-    }
-
-    /// The lookahead rule (see [`NavigatorConfig::lookahead`]): the target,
-    /// the route `[location, target, …, goal]` and whether the target
-    /// changed; `None` when the location model gives no metric distance or no
-    /// location within the lookahead can reach the goal.
-    fn lookahead_target(
-        &mut self,
-        evidence: &L::Evidence,
-        location: usize,
-        goal: usize,
-    ) -> Result<Option<(usize, Route, bool)>> {
-        if self.cost_to_go.is_none() {
-            self.cost_to_go = Some(cost_to_go(&self.high, goal, &self.cfg.route)?);
-        }
-        let ctg = self.cost_to_go.as_ref().expect("computed above");
-        // commitment: the current target is held until it is reached, drifts
-        // out of 1.5 × the lookahead or has been held `replan_every` × 3
-        // steps (so the agent does not dither as the mode flickers)
-        if let Some(t) = self.target {
-            self.target_age += 1;
-            let near = self
-                .high
-                .evidence_distance(t, evidence)?
-                .is_some_and(|d| d <= 1.5 * self.cfg.lookahead);
-            if near
-                && ctg[t].is_finite()
-                && self.target_age < 3 * self.cfg.replan_every
-                && !self.high.reached(t, evidence)?
-                && let Some(route) = self.route.clone()
-            {
-                return Ok(Some((t, route, false)));
-            }
-        }
-        // the locations within `lookahead_hops` moves of the location
-        // nearest the evidence: a localisation mode that lags behind (the
-        // location filter's transition prior holds it among the neighbours
-        // of the last mode) would offer candidates near it in metres but
-        // across a wall from the agent
-        let mut dist = Vec::with_capacity(ctg.len());
-        for l in 0..ctg.len() {
-            let Some(d) = self.high.evidence_distance(l, evidence)? else {
-                return Ok(None);
-            };
-            dist.push(d);
-        }
-        let mut origin = (location, f64::INFINITY);
-        for (l, &d) in dist.iter().enumerate() {
-            if d < origin.1 {
-                origin = (l, d);
-            }
-        }
-        let origin = origin.0;
-        let mut hops = vec![usize::MAX; ctg.len()];
-        hops[origin] = 0;
-        let mut frontier = vec![origin];
-        for h in 1..=self.cfg.lookahead_hops {
-            let mut next = Vec::new();
-            for &l in &frontier {
-                for m in self.high.moves(l)? {
-                    if hops.get(m.to) == Some(&usize::MAX) {
-                        hops[m.to] = h;
-                        next.push(m.to);
-                    }
-                }
-            }
-            frontier = next;
-        }
-        let mut best: Option<(usize, f64, f64)> = None;
-        for (l, (&c, &d)) in ctg.iter().zip(&dist).enumerate() {
-            if hops[l] == usize::MAX {
-                continue;
-            }
-            if d <= self.cfg.lookahead && c.is_finite() && best.is_none_or(|b| (c, d) < (b.1, b.2))
-            {
-                best = Some((l, c, d));
-            }
-        }
-        let Some((best, ..)) = best else {
-            return Ok(None);
-        };
-        // skip what is already reached: the first location on best's route
-        // the agent has not arrived at (a reached target is a goal inside
-        // the lower level's stride, which no policy can approach)
-        let target = if best != goal && self.high.reached(best, evidence)? {
-            let route = plan_route(&self.high, best, goal, &self.cfg.route)?;
-            let mut ahead = route.locations.iter().skip(1);
-            loop {
-                let Some(&l) = ahead.next() else {
-                    return Err(Error::Numerical(format!(
-                        "route from location {best} to goal {goal} has no next location"
-                    )));
-                };
-                if l == goal || !self.high.reached(l, evidence)? {
-                    break l;
-                }
-            }
-        } else {
-            best
-        };
-        let changed = self.target != Some(target);
-        self.target_age = 0;
-        let route = match (&self.route, changed) {
-            (Some(r), false) => r.clone(),
-            _ => {
-                let mut r = plan_route(&self.high, target, goal, &self.cfg.route)?;
-                r.locations.insert(0, location);
-                // the first step is the agent's own way to the target, of its metric length
-                let head = crate::planning::route::node_costs(&self.high, goal, &self.cfg.route)?;
-                let d = self
-                    .high
-                    .evidence_distance(target, evidence)?
-                    .unwrap_or(0.0);
-                let f = self.cfg.route.move_factor(d);
-                let h = head[target];
-                r.steps.insert(
-                    0,
-                    crate::planning::route::RouteStep {
-                        location: h.location,
-                        risk: h.risk * f,
-                        ambiguity: h.ambiguity * f,
-                    },
-                );
-                r
-            }
-        };
-        Ok(Some((target, route, changed)))
     }
 }
 

@@ -52,14 +52,16 @@
 
 mod agent;
 mod free_space;
+mod navigator_config;
 mod obstacles;
 mod pose_goal;
 
 #[cfg(test)]
 mod tests;
 
-pub use agent::{HierarchicalAgent, NavStep, NavigatorConfig};
+pub use agent::{HierarchicalAgent, NavStep};
 pub use free_space::FreeSpace;
+pub use navigator_config::NavigatorConfig;
 pub use obstacles::ObstacleAware;
 pub use pose_goal::{PoseGoalEvaluator, PoseOnly};
 
