@@ -90,37 +90,88 @@ impl FreeSpace {
     /// when no free cell around `from` connects to the target. Dijkstra over
     /// `(2·half/res)²` cells.
     pub fn waypoint(&self, from: [f64; 2], to: [f64; 2], ahead: f64) -> Option<[f64; 2]> {
-        let n = (2.0 * self.half_size / self.resolution).round() as usize;
-        let res = self.resolution;
-        let x0 = from[0] - self.half_size;
-        let y0 = from[1] - self.half_size;
-        let centre =
-            |i: usize, j: usize| [x0 + (i as f64 + 0.5) * res, y0 + (j as f64 + 0.5) * res];
-        // blocked cells: within the clearance of a point
+        let grid = Grid {
+            n: (2.0 * self.half_size / self.resolution).round() as usize,
+            res: self.resolution,
+            x0: from[0] - self.half_size,
+            y0: from[1] - self.half_size,
+        };
+        let blocked = self.blocked(&grid);
+        let inside =
+            (to[0] - from[0]).abs() < self.half_size && (to[1] - from[1]).abs() < self.half_size;
+        let cost = grid.cost_to_target(&blocked, to, inside);
+        let start = grid.start(&cost)?;
+        Some(grid.descend(&cost, start, from, to, inside, ahead))
+    }
+
+    /// The grid's blocked cells: those whose centre is within the clearance of a point.
+    fn blocked(&self, grid: &Grid) -> Vec<bool> {
+        let (n, res) = (grid.n, grid.res);
         let mut blocked = vec![false; n * n];
         let r = (self.clearance / res).ceil() as i64;
         let c2 = self.clearance * self.clearance;
         for p in &self.points {
             let (ci, cj) = (
-                ((p[0] - x0) / res).floor() as i64,
-                ((p[1] - y0) / res).floor() as i64,
+                ((p[0] - grid.x0) / res).floor() as i64,
+                ((p[1] - grid.y0) / res).floor() as i64,
             );
             for di in -r..=r {
                 for dj in -r..=r {
-                    let (i, j) = (ci + di, cj + dj);
-                    if i < 0 || j < 0 || i >= n as i64 || j >= n as i64 {
+                    let Some(k) = grid.index(ci + di, cj + dj) else {
                         continue;
-                    }
-                    let c = centre(i as usize, j as usize);
+                    };
+                    let c = grid.centre(k / n, k % n);
                     if (c[0] - p[0]).powi(2) + (c[1] - p[1]).powi(2) <= c2 {
-                        blocked[i as usize * n + j as usize] = true;
+                        blocked[k] = true;
                     }
                 }
             }
         }
-        // sources
-        let inside =
-            (to[0] - from[0]).abs() < self.half_size && (to[1] - from[1]).abs() < self.half_size;
+        blocked
+    }
+}
+
+/// The square local grid centred on the robot, cells indexed `i · n + j`.
+struct Grid {
+    /// Cells a side.
+    n: usize,
+    /// Resolution (m).
+    res: f64,
+    /// The grid's lower-left corner (m).
+    x0: f64,
+    /// See `x0`.
+    y0: f64,
+}
+
+impl Grid {
+    /// The centre of cell `(i, j)` (m).
+    #[inline]
+    fn centre(&self, i: usize, j: usize) -> [f64; 2] {
+        [
+            self.x0 + (i as f64 + 0.5) * self.res,
+            self.y0 + (j as f64 + 0.5) * self.res,
+        ]
+    }
+
+    /// The index of cell `(i, j)`; `None` outside the grid.
+    #[inline]
+    fn index(&self, i: i64, j: i64) -> Option<usize> {
+        let n = self.n as i64;
+        (i >= 0 && j >= 0 && i < n && j < n).then(|| i as usize * self.n + j as usize)
+    }
+
+    /// The length of the step `(di, dj)` (m).
+    #[inline]
+    fn step(&self, di: i64, dj: i64) -> f64 {
+        self.res * ((di * di + dj * dj) as f64).sqrt()
+    }
+
+    /// Dijkstra's cost to the target over the free cells: a target inside
+    /// the grid is reached at any free cell within half a metre of it, one
+    /// outside through the border, each source starting with its
+    /// straight-line distance to the target.
+    fn cost_to_target(&self, blocked: &[bool], to: [f64; 2], inside: bool) -> Vec<f64> {
+        let n = self.n;
         let mut cost = vec![f64::INFINITY; n * n];
         let mut heap = BinaryHeap::new();
         for i in 0..n {
@@ -128,7 +179,7 @@ impl FreeSpace {
                 if blocked[i * n + j] {
                     continue;
                 }
-                let c = centre(i, j);
+                let c = self.centre(i, j);
                 let d = (c[0] - to[0]).hypot(c[1] - to[1]);
                 let border = i == 0 || j == 0 || i == n - 1 || j == n - 1;
                 if (inside && d <= 0.5) || (!inside && border) {
@@ -143,64 +194,78 @@ impl FreeSpace {
             }
             let (i, j) = ((k / n) as i64, (k % n) as i64);
             for (di, dj) in NEIGHBOURS {
-                let (a, b) = (i + di, j + dj);
-                if a < 0 || b < 0 || a >= n as i64 || b >= n as i64 {
+                let Some(m) = self.index(i + di, j + dj) else {
                     continue;
-                }
-                let m = a as usize * n + b as usize;
+                };
                 if blocked[m] {
                     continue;
                 }
-                let nd = d + res * ((di * di + dj * dj) as f64).sqrt();
+                let nd = d + self.step(di, dj);
                 if nd < cost[m] {
                     cost[m] = nd;
                     heap.push(Entry(nd, m));
                 }
             }
         }
-        // start: the robot's cell, or the cheapest free cell within 3 cells of it
+        cost
+    }
+
+    /// The start cell: the robot's cell, or the cheapest free cell (cost
+    /// plus the step to it) within 3 cells of it; `None` when none connects.
+    fn start(&self, cost: &[f64]) -> Option<usize> {
+        let n = self.n;
         let (si, sj) = (n / 2, n / 2);
         let mut cur = cost[si * n + sj].is_finite().then_some(si * n + sj);
         let mut best = if cur.is_some() { 0.0 } else { f64::INFINITY };
         for di in -3i64..=3 {
             for dj in -3i64..=3 {
-                let (a, b) = (si as i64 + di, sj as i64 + dj);
-                if a < 0 || b < 0 || a >= n as i64 || b >= n as i64 {
+                let Some(m) = self.index(si as i64 + di, sj as i64 + dj) else {
                     continue;
-                }
-                let m = a as usize * n + b as usize;
-                let c = cost[m] + res * ((di * di + dj * dj) as f64).sqrt();
+                };
+                let c = cost[m] + self.step(di, dj);
                 if c < best {
                     best = c;
                     cur = Some(m);
                 }
             }
         }
-        let mut k = cur?;
-        // descend the cost until `ahead` metres from the robot
-        let s0 = centre(k / n, k % n);
+        cur
+    }
+
+    /// Descends the cost from cell `k` until `ahead` metres from the robot
+    /// at `from` (or at a source, a local minimum or the target itself when
+    /// it is nearer than `ahead`).
+    fn descend(
+        &self,
+        cost: &[f64],
+        mut k: usize,
+        from: [f64; 2],
+        to: [f64; 2],
+        inside: bool,
+        ahead: f64,
+    ) -> [f64; 2] {
+        let (n, res) = (self.n, self.res);
+        let s0 = self.centre(k / n, k % n);
         let mut travelled = (s0[0] - from[0]).hypot(s0[1] - from[1]);
         loop {
             let (i, j) = (k / n, k % n);
-            let c = centre(i, j);
+            let c = self.centre(i, j);
             if travelled >= ahead || cost[k] <= res {
-                return Some(if inside && cost[k] <= 0.5 && travelled < ahead {
+                return if inside && cost[k] <= 0.5 && travelled < ahead {
                     to
                 } else {
                     c
-                });
+                };
             }
             let mut next = None;
             let mut low = cost[k];
             for (di, dj) in NEIGHBOURS {
-                let (a, b) = (i as i64 + di, j as i64 + dj);
-                if a < 0 || b < 0 || a >= n as i64 || b >= n as i64 {
+                let Some(m) = self.index(i as i64 + di, j as i64 + dj) else {
                     continue;
-                }
-                let m = a as usize * n + b as usize;
+                };
                 if cost[m] < low {
                     low = cost[m];
-                    next = Some((m, res * ((di * di + dj * dj) as f64).sqrt()));
+                    next = Some((m, self.step(di, dj)));
                 }
             }
             match next {
@@ -209,7 +274,7 @@ impl FreeSpace {
                     k = m;
                 }
                 // a source on the border (target outside) or a local minimum
-                None => return Some(c),
+                None => return c,
             }
         }
     }
