@@ -183,23 +183,7 @@ where
         let tr = sample_trajectories(model, belief, policy.actions(), n_samples, &mut rng)?;
         let n = model.state_vector(&tr.states[0][0]).len();
         let m = model.observation_vector(&tr.observations[0][0]).len();
-        match &self.preference {
-            GaussianPreference::Outcomes(p) if p.dim() != m => {
-                return Err(Error::Shape {
-                    what: "outcome preference".into(),
-                    expected: format!("dimension {m}"),
-                    found: p.dim().to_string(),
-                });
-            }
-            GaussianPreference::States(p) if p.dim() != n => {
-                return Err(Error::Shape {
-                    what: "state preference".into(),
-                    expected: format!("dimension {n}"),
-                    found: p.dim().to_string(),
-                });
-            }
-            _ => {}
-        }
+        check_preference_dim(&self.preference, n, m)?;
         let g = self.groups;
         if g < 2 {
             return Err(Error::Config(format!(
@@ -212,37 +196,8 @@ where
         let mut groups: Vec<Vec<Stats>> = vec![Vec::with_capacity(h); g];
         let mut totals = Vec::with_capacity(h);
         for t in 0..h {
-            let zs: Vec<DVector<f64>> = tr.states[t]
-                .iter()
-                .zip(&tr.observations[t])
-                .map(|(x, o)| {
-                    let (xv, ov) = (model.state_vector(x), model.observation_vector(o));
-                    let mut z = DVector::zeros(n + m);
-                    z.rows_mut(0, n).copy_from(&xv);
-                    z.rows_mut(n, m).copy_from(&ov);
-                    z
-                })
-                .collect();
-            if let Some((i, _)) = zs
-                .iter()
-                .enumerate()
-                .find(|(_, z)| z.iter().any(|v| !v.is_finite()))
-            {
-                return Err(Error::Numerical(format!(
-                    "non-finite sampled state/observation at step {t}, trajectory {i}"
-                )));
-            }
-            let shift = zs[0].clone();
-            let mut per_group = vec![Stats::zeros(n + m); g];
-            for (i, z) in zs.iter().enumerate() {
-                per_group[i % g].add(&(z - &shift));
-            }
-            let mut tot = Stats::zeros(n + m);
-            for s in &per_group {
-                tot.n += s.n;
-                tot.sum += &s.sum;
-                tot.outer += &s.outer;
-            }
+            let (shift, per_group, tot) =
+                step_stats(model, &tr.states[t], &tr.observations[t], n, m, g, t)?;
             for (k, s) in per_group.into_iter().enumerate() {
                 groups[k].push(s);
             }
@@ -262,19 +217,91 @@ where
                 self.final_step_only,
             )?);
         }
-        let se = |f: &dyn Fn(&Efe) -> f64| -> f64 {
-            let vals: Vec<f64> = reps.iter().map(f).collect();
-            let mean = vals.iter().sum::<f64>() / g as f64;
-            let ss: f64 = vals.iter().map(|v| (v - mean).powi(2)).sum();
-            ((g as f64 - 1.0) / g as f64 * ss).sqrt()
-        };
-        est.std_error = Some(EfeStdError {
-            total: se(&|e| e.total()),
-            utility: se(&|e| e.utility),
-            state_info_gain: se(&|e| e.state_info_gain),
-            risk: se(&|e| e.risk),
-            ambiguity: se(&|e| e.ambiguity),
-        });
+        est.std_error = Some(jackknife_std_error(&reps));
         Ok(est)
+    }
+}
+
+/// Errors unless the preference has the dimension of what it scores
+/// (outcomes: `m`, states: `n`).
+fn check_preference_dim(pref: &GaussianPreference, n: usize, m: usize) -> Result<()> {
+    match pref {
+        GaussianPreference::Outcomes(p) if p.dim() != m => Err(Error::Shape {
+            what: "outcome preference".into(),
+            expected: format!("dimension {m}"),
+            found: p.dim().to_string(),
+        }),
+        GaussianPreference::States(p) if p.dim() != n => Err(Error::Shape {
+            what: "state preference".into(),
+            expected: format!("dimension {n}"),
+            found: p.dim().to_string(),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// The statistics of step `t`'s samples `z = (x, o)`, shifted by the first
+/// sample: the shift, the statistics of each of the `g` jackknife groups
+/// (trajectory `i` in group `i mod g`) and their total. Errors on a
+/// non-finite sample.
+fn step_stats<M: StateVector + ObservationVector>(
+    model: &M,
+    states: &[M::State],
+    observations: &[M::Observation],
+    n: usize,
+    m: usize,
+    g: usize,
+    t: usize,
+) -> Result<(DVector<f64>, Vec<Stats>, Stats)> {
+    let zs: Vec<DVector<f64>> = states
+        .iter()
+        .zip(observations)
+        .map(|(x, o)| {
+            let (xv, ov) = (model.state_vector(x), model.observation_vector(o));
+            let mut z = DVector::zeros(n + m);
+            z.rows_mut(0, n).copy_from(&xv);
+            z.rows_mut(n, m).copy_from(&ov);
+            z
+        })
+        .collect();
+    if let Some((i, _)) = zs
+        .iter()
+        .enumerate()
+        .find(|(_, z)| z.iter().any(|v| !v.is_finite()))
+    {
+        return Err(Error::Numerical(format!(
+            "non-finite sampled state/observation at step {t}, trajectory {i}"
+        )));
+    }
+    let shift = zs[0].clone();
+    let mut per_group = vec![Stats::zeros(n + m); g];
+    for (i, z) in zs.iter().enumerate() {
+        per_group[i % g].add(&(z - &shift));
+    }
+    let mut tot = Stats::zeros(n + m);
+    for s in &per_group {
+        tot.n += s.n;
+        tot.sum += &s.sum;
+        tot.outer += &s.outer;
+    }
+    Ok((shift, per_group, tot))
+}
+
+/// Delete-a-group jackknife standard errors from the `G` replicates:
+/// `√((G − 1)/G · Σ (θ_k − θ̄)²)` per term.
+fn jackknife_std_error(reps: &[Efe]) -> EfeStdError {
+    let g = reps.len();
+    let se = |f: &dyn Fn(&Efe) -> f64| -> f64 {
+        let vals: Vec<f64> = reps.iter().map(f).collect();
+        let mean = vals.iter().sum::<f64>() / g as f64;
+        let ss: f64 = vals.iter().map(|v| (v - mean).powi(2)).sum();
+        ((g as f64 - 1.0) / g as f64 * ss).sqrt()
+    };
+    EfeStdError {
+        total: se(&|e| e.total()),
+        utility: se(&|e| e.utility),
+        state_info_gain: se(&|e| e.state_info_gain),
+        risk: se(&|e| e.risk),
+        ambiguity: se(&|e| e.ambiguity),
     }
 }
