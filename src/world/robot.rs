@@ -192,7 +192,7 @@ pub fn apply<R: Rng + ?Sized>(
         }
     };
     let (new_pose, collided) = end;
-    let truth = new_pose.relative_to(&pose);
+    let truth = new_pose.relative_to(pose);
     let ds = truth.x.hypot(truth.y);
     let dr = truth.theta.abs();
     let a = nz.odom_alpha;

@@ -22,13 +22,12 @@ use rand_chacha::ChaCha8Rng;
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// Options of [`bench_ssm`].
-
 /// Maps a candle error to a typed [`Error::Numerical`] naming the operation.
 fn terr(what: &str) -> impl Fn(candle_core::Error) -> Error + '_ {
     move |e| Error::Numerical(format!("{what}: {e}"))
 }
 
+/// Options of [`bench_ssm`].
 #[derive(Clone, Debug)]
 pub struct SsmBenchOptions {
     /// Timed training steps per round (after 2 warm-up steps).

@@ -59,7 +59,7 @@ fn dead_reckoning(rec: &Recording) -> String {
 /// re-localisations of a replay.
 fn variant_report(rec: &Recording, v: mapping::Variant, out: &mut String) -> actinf::Result<()> {
     {
-        let run = mapping::build(&rec, v, 0.2, mapping::SHORTCUT_RADIUS)?;
+        let run = mapping::build(rec, v, 0.2, mapping::SHORTCUT_RADIUS)?;
         let _ = writeln!(
             out,
             "{:?}: nodes {} wrong {} rmse {:.2}",
