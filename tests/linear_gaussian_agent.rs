@@ -59,9 +59,23 @@ fn closed_form_and_monte_carlo_agents_reach_the_goal() {
     for (label, (x, rec)) in [("closed form", drive(exact)), ("Monte Carlo", drive(mc))] {
         assert!((x - 3.0).abs() < 0.6, "{label}: final position {x}");
         assert_eq!(rec.steps.len(), 15);
-        // Every step's free energy is finite and its complexity non-negative.
+        // Every step's complexity is KL[q(x_t) ‖ prior], the prior being the
+        // model's at t = 0 and the prediction from the last belief and action
+        // after, by the 1-D Gaussian formula.
+        let m = model();
+        let mut prior = m.prior();
         for s in &rec.steps {
-            assert!(s.free_energy.total().is_finite() && s.free_energy.complexity >= 0.0);
+            let (mq, vq) = (s.belief.mean()[0], s.belief.cov()[(0, 0)]);
+            let (mp, vp) = (prior.mean()[0], prior.cov()[(0, 0)]);
+            let kl = 0.5 * ((vp / vq).ln() + (vq + (mq - mp).powi(2)) / vp - 1.0);
+            let c = s.free_energy.complexity;
+            assert!(
+                kl > 1e-3 && (c - kl).abs() < 1e-10,
+                "{label} t={}: complexity {c}, KL {kl}",
+                s.t
+            );
+            assert!(s.free_energy.total().is_finite());
+            prior = m.predict(&s.belief, &s.action).unwrap();
         }
         // Early on the agent pushes toward the goal at full speed.
         assert_eq!(rec.steps[0].action[0], 1.0, "{label}");

@@ -17,6 +17,11 @@ use rand_distr::StandardNormal;
 
 /// Runs the example's agent from the true state `start` (the agent's prior is
 /// centred there) for `steps` steps; returns the true positions.
+///
+/// The example's evaluator, with 2 jackknife groups instead of 10: the groups
+/// only set the standard errors, which the planner does not read (G itself is
+/// computed from all samples); both tests below drive bit-identical
+/// trajectories with 2 or 10 groups (measured), in under half the time.
 fn drive(start: [f64; 2], steps: usize) -> Vec<f64> {
     let mut model = standard_model();
     model.prior = Gaussian::new(dvector![start[0], start[1]], model.prior.cov().clone()).unwrap();
@@ -30,7 +35,7 @@ fn drive(start: [f64; 2], steps: usize) -> Vec<f64> {
         MonteCarloConfig::new(20, 1).with_common_random_numbers(true),
         GaussianPreference::States(goal),
     )
-    .with_jackknife_groups(10);
+    .with_jackknife_groups(2);
     let mut agent = Agent::new(model, Ekf, Planner::new(evaluator), policies(30), 7);
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
     let mut x = start;
@@ -71,10 +76,10 @@ fn climbs_past_the_crest_and_holds_the_goal() {
     assert_reaches_and_holds(&ys, 8);
 }
 
-/// The whole episode from rest in the valley (swing, climb, hold); about a
-/// minute in the dev profile.
+/// The whole episode from rest in the valley (swing, climb, hold): the car
+/// first comes within 0.02 of the goal at t = 71 and must hold it over the last 20 steps.
+/// About 20 s in the dev profile (45 s with the example's 10 jackknife groups).
 #[test]
-#[ignore]
 fn full_episode_from_the_valley_reaches_the_goal() {
     let ys = drive([-0.5, 0.0], 100);
     assert!(

@@ -99,6 +99,70 @@ fn episodes_are_deterministic_and_observations_hide_truth() {
     // The goal image is the view from the goal pose.
     let g = a.episode().unwrap().goal.unwrap();
     assert_eq!(*oa.goal_image.unwrap(), a.renderer().render(&g));
+
+    // Observations hide the truth. Two robots with the same noise seed start at
+    // different true poses and take the same actions through free floor: what
+    // they perceive besides the camera view is the same (so it carries no
+    // absolute pose), the odometry is the true motion plus noise (not the true
+    // increment), and the view is the camera's image at the true pose, which
+    // only `info` reports.
+    let mut cfg = NavConfig::new(TaskConfig::image_goal(Difficulty::Easy));
+    cfg.robot.noise = actinf::world::NoiseConfig::moderate();
+    let goal = Pose2::new(5.0, 4.5, 0.0);
+    let starts = [Pose2::new(4.5, 2.0, 1.5), Pose2::new(1.0, 3.0, 0.1)];
+    let actions = [
+        DiscreteAction::MoveForward,
+        DiscreteAction::MoveForward,
+        DiscreteAction::TurnLeft,
+        DiscreteAction::MoveForward,
+        DiscreteAction::TurnRight,
+        DiscreteAction::MoveForward,
+    ];
+    let mut runs = Vec::new();
+    for start in starts {
+        let mut env = NavEnv::new(scenes::room(), cfg.clone()).unwrap();
+        env.set_episode(start, Some(goal)).unwrap();
+        let o = env.reset(9).unwrap();
+        // at reset the odometry is a zero increment, whatever the start
+        assert_eq!((o.odometry, o.collided), (Pose2::default(), false));
+        assert_eq!(env.current_info().pose, start);
+        let mut prev = start;
+        let mut steps = Vec::new();
+        for a in actions {
+            let r = env.step(&Command::Discrete(a)).unwrap();
+            // exhaustive: a new observation field must be added here too
+            let actinf::world::NavObservation {
+                frame,
+                odometry,
+                collided,
+                goal_image,
+            } = r.observation;
+            assert!(!collided && !r.done, "{a:?} from {prev:?}");
+            assert_eq!(frame, env.renderer().render(&r.info.pose));
+            assert_eq!(*goal_image.unwrap(), env.renderer().render(&goal));
+            let truth = r.info.pose.relative_to(&prev);
+            prev = r.info.pose;
+            steps.push((odometry, truth, r.info.pose));
+        }
+        runs.push(steps);
+    }
+    let mut noisy = 0;
+    for (k, ((oa, ta, pa), (ob, tb, pb))) in runs[0].iter().zip(&runs[1]).enumerate() {
+        // the true poses differ, the perceived increments do not
+        assert!(pa.distance(pb) > 1.0, "step {k}");
+        let same = |p: &Pose2, q: &Pose2| {
+            (p.x - q.x).abs() < 1e-9 && (p.y - q.y).abs() < 1e-9 && (p.theta - q.theta).abs() < 1e-9
+        };
+        assert!(same(oa, ob), "step {k}: odometry {oa:?} vs {ob:?}");
+        assert!(same(ta, tb), "step {k}: true increments {ta:?} vs {tb:?}");
+        // the odometry measures the true increment, with noise
+        let err = (oa.x - ta.x)
+            .hypot(oa.y - ta.y)
+            .max((oa.theta - ta.theta).abs());
+        assert!(err < 0.1, "step {k}: odometry {oa:?} true {ta:?}");
+        noisy += usize::from(err > 1e-6);
+    }
+    assert_eq!(noisy, actions.len(), "odometry is the true increment");
 }
 
 #[test]

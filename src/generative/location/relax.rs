@@ -444,8 +444,14 @@ mod tests {
         let q = p[0].compose(&t);
         assert!((q.x - p[1].x).abs() < 1e-12 && (q.y - p[1].y).abs() < 1e-12);
         assert!(wrap_angle(q.theta - p[1].theta).abs() < 1e-12);
-        // the correction is symmetric: the midpoint of the two ends stays put
-        assert!(((p[0].x + p[1].x) / 2.0 - 1.5).abs() < 0.5);
+        // the correction is symmetric (p_i += c·r, p_j −= c·r), so the sum of
+        // the two ends, hence their midpoint (1.5, 0.5) and mean heading 0.2,
+        // is invariant; only rounding (an ulp of the coordinates per pass)
+        // can move it
+        let mid = |a: f64, b: f64| (a + b) / 2.0;
+        assert!((mid(p[0].x, p[1].x) - 1.5).abs() < 1e-12, "{p:?}");
+        assert!((mid(p[0].y, p[1].y) - 0.5).abs() < 1e-12, "{p:?}");
+        assert!((mid(p[0].theta, p[1].theta) - 0.2).abs() < 1e-12, "{p:?}");
     }
 
     #[test]

@@ -21,6 +21,15 @@ fn gauss_nll(x: &DVector<f64>, mean: &DVector<f64>, cov: &DMatrix<f64>) -> f64 {
     0.5 * (n * (2.0 * PI).ln() + cov.determinant().ln() + (d.transpose() * inv * &d)[(0, 0)])
 }
 
+/// `KL[N(m, s) ‖ N(pm, ps)] = ½ (tr(ps⁻¹ s) + (pm − m)ᵀ ps⁻¹ (pm − m) − n + ln det ps − ln det s)`.
+fn gauss_kl(m: &DVector<f64>, s: &DMatrix<f64>, pm: &DVector<f64>, ps: &DMatrix<f64>) -> f64 {
+    let inv = ps.clone().try_inverse().unwrap();
+    let d = pm - m;
+    let n = m.len() as f64;
+    0.5 * ((&inv * s).trace() + (d.transpose() * &inv * &d)[(0, 0)] - n + ps.determinant().ln()
+        - s.determinant().ln())
+}
+
 fn simulate(m: &LinearGaussian, t: usize, seed: u64) -> (Vec<DVector<f64>>, Vec<DVector<f64>>) {
     use crate::generative::SampleModel;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -50,7 +59,18 @@ fn free_energy_equals_negative_log_evidence_at_exact_posterior() {
         let nle = gauss_nll(&obs[t], &(m.c() * prior.mean()), &s);
         let f = post.free_energy.total();
         assert!((f - nle).abs() < 1e-10, "t={t}: F={f} −ln p={nle}");
-        assert!(post.free_energy.complexity >= 0.0);
+        // complexity = KL[q ‖ prior], by the Gaussian formula on plain matrices
+        let kl = gauss_kl(
+            post.belief.mean(),
+            post.belief.cov(),
+            prior.mean(),
+            prior.cov(),
+        );
+        let c = post.free_energy.complexity;
+        assert!(
+            kl > 1e-3 && (c - kl).abs() < 1e-10,
+            "t={t}: complexity {c} KL {kl}"
+        );
         if t + 1 < posts.len() {
             prior = m.predict(&post.belief, &acts[t]).unwrap();
         }

@@ -133,8 +133,16 @@ mod tests {
         let gs = ev.evaluate(&model, &b, &straight, 0).unwrap();
         let gt = ev.evaluate(&model, &b, &turn, 0).unwrap();
         assert!(gs.total() > gt.total() + 300.0);
-        // risk + ambiguity and −utility − info gain still agree
-        gs.check_consistency(1e-9).unwrap();
+        // the wrapper adds exactly `penalty` nats per bump step to the inner
+        // evaluator's risk and G, and leaves the ambiguity alone
+        let inner = ev.inner.evaluate(&model, &b, &straight, 0).unwrap();
+        let bump = 100.0 * ev.bump_steps(model.dt, &straight) as f64;
+        assert!(
+            (gs.risk - (inner.risk + bump)).abs() < 1e-9,
+            "{gs:?} {inner:?}"
+        );
+        assert!((gs.total() - (inner.total() + bump)).abs() < 1e-9);
+        assert_eq!(gs.ambiguity, inner.ambiguity);
         // no scan, no penalty
         ev.obstacles.clear();
         assert_eq!(ev.bump_steps(0.2, &straight), 0);

@@ -36,8 +36,20 @@ fn same_seed_same_map_and_a_complete_report() {
     assert_eq!(ra.maps.len(), 4);
     let full = &ra.maps[0];
     assert!(full.nodes >= 2 && full.map_rmse.is_finite());
-    // memory is the map's: bytes per node times nodes (plus a constant)
-    assert!(full.memory_bytes as f64 >= full.bytes_per_node * full.nodes as f64 - 1.0);
+    // The memory figure is the full map's, recomputed from the saved map's own
+    // sizes: per node its f64 latent state (the model's dimension), the node
+    // record and petgraph's two u32 edge-list heads; per link the link record
+    // and petgraph's two u32 next pointers and two u32 endpoints; plus the map.
+    use actinf::generative::location::{Experience, Link};
+    let saved = ExperienceMap::load(a.join("map.json")).unwrap();
+    assert_eq!((saved.len(), saved.link_count()), (full.nodes, full.links));
+    let dim = SsmConfig::tiny().state_dim;
+    assert!(saved.graph().node_weights().all(|e| e.state.len() == dim));
+    let per_node = dim * size_of::<f64>() + size_of::<Experience>() + 2 * size_of::<u32>();
+    let per_link = size_of::<Link>() + 4 * size_of::<u32>();
+    let expected = full.nodes * per_node + full.links * per_link + size_of::<ExperienceMap>();
+    assert_eq!(full.memory_bytes, expected, "{full:?}");
+    assert!((full.bytes_per_node * full.nodes as f64 - expected as f64).abs() < 1e-6);
     assert_eq!(ra.episodes.len(), 2);
     // the upper-bound run with the true pose, as many episodes
     assert_eq!(ra.oracle_episodes.len(), 2);

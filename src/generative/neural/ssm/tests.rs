@@ -1,7 +1,7 @@
 //! Tests of the deep state-space model on a tiny configuration and a short warehouse
 //! sequence recorded with the world's recorder.
 
-use super::{DeepSsm, SsmConfig, SsmImage};
+use super::{DeepSsm, SsmBelief, SsmConfig, SsmImage};
 use crate::Error;
 use crate::generative::{GenerativeModel, SampleModel};
 use crate::inference::ssm::training::{
@@ -15,7 +15,26 @@ use crate::world::record::{self, DrivePolicy, RecordConfig};
 use crate::world::{CameraConfig, Difficulty};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
+use std::f64::consts::{E, PI};
 use std::path::Path;
+
+/// `KL[N(m, diag e^lv) ‖ N(pm, diag e^plv)]` of two beliefs, in f64 from their f32 moments.
+fn kl_beliefs(q: &SsmBelief, p: &SsmBelief) -> f64 {
+    (0..q.mean.len())
+        .map(|k| {
+            let (m, lv) = (q.mean[k] as f64, q.log_var[k] as f64);
+            let (pm, plv) = (p.mean[k] as f64, p.log_var[k] as f64);
+            0.5 * (plv - lv + (lv.exp() + (m - pm).powi(2)) / plv.exp() - 1.0)
+        })
+        .sum()
+}
+
+/// The entropy of the fixed-σ image likelihood: `½ ln(2πe σ²)` per pixel value.
+fn pixel_entropy(m: &DeepSsm) -> f64 {
+    let c = m.config();
+    let values = (c.channels * c.height * c.width) as f64;
+    0.5 * values * (2.0 * PI * E * c.obs_sigma * c.obs_sigma).ln()
+}
 
 /// Records `frames` warehouse frames at 20×16 with a random-walk policy.
 pub(crate) fn record(dir: &Path, frames: usize, seed: u64) {
@@ -62,8 +81,6 @@ fn training_decreases_eq13_and_the_ledger_is_consistent() {
     let tail: f64 = rep.losses[35..].iter().sum::<f64>() / 5.0;
     assert!(tail < 0.8 * head, "loss {head} -> {tail}");
     assert!(after.free_energy.total() < before.free_energy.total());
-    // Ledger: F = complexity − accuracy = KL + NLL; KL ≥ 0.
-    assert!(after.free_energy.complexity >= 0.0);
     assert!(after.frames > 0 && after.mse > 0.0);
     // The differentiable loss equals KL + NLL of the same evaluation.
     let (o, a) = {
@@ -82,12 +99,25 @@ fn training_decreases_eq13_and_the_ledger_is_consistent() {
         .unwrap();
     let lv = l.loss.to_scalar::<f32>().unwrap() as f64;
     assert!((lv - (l.kl + l.nll)).abs() < 1e-3 * lv.abs().max(1.0));
-    // Filtering gives a per-step ledger with KL ≥ 0 and accuracy = −NLL ≤ 0 here
-    // (pixel NLL with σ = 0.1 is positive for any reconstruction error above ~0.12/px... )
+    // Filtering: each step's complexity is KL[q ‖ p] of the returned posterior to the
+    // prior it was filtered from (the model's p(s_0) at the start, then the prediction
+    // from the last belief and action), by the diagonal-Gaussian formula here; the
+    // model computes it in f32.
     let (b, fe) = m.filter(None, &[0.0, 0.0], &seq.frames[0]).unwrap();
-    assert!(fe.complexity >= 0.0 && fe.total().is_finite());
-    let (_, fe2) = m.filter(Some(&b), &[0.5, 0.0], &seq.frames[1]).unwrap();
-    assert!(fe2.complexity >= 0.0);
+    let k0 = kl_beliefs(&b, &m.prior());
+    assert!(
+        k0 > 1e-3 && (fe.complexity - k0).abs() < 1e-4 * k0.max(1.0),
+        "step 0: complexity {} KL {k0}",
+        fe.complexity
+    );
+    assert!(fe.total().is_finite());
+    let (b2, fe2) = m.filter(Some(&b), &[0.5, 0.0], &seq.frames[1]).unwrap();
+    let k1 = kl_beliefs(&b2, &m.predict(&b, &[0.5, 0.0]).unwrap());
+    assert!(
+        k1 > 1e-3 && (fe2.complexity - k1).abs() < 1e-4 * k1.max(1.0),
+        "step 1: complexity {} KL {k1}",
+        fe2.complexity
+    );
 }
 
 #[test]
@@ -210,11 +240,65 @@ fn g_low_scores_three_policies_with_standard_errors() {
             e.total()
         );
     }
+    // Ambiguity: the likelihood's closed-form entropy over the ten steps.
+    let h = pixel_entropy(&m);
     for e in &g {
-        e.check_consistency(1e-9).unwrap();
+        assert!((e.ambiguity - 10.0 * h).abs() < 1e-9 * h.abs(), "{e:?}");
         assert!(e.risk > 0.0 && e.std_error.unwrap().total > 0.0);
-        assert!((e.ambiguity - 10.0 * m.likelihood_entropy()).abs() < 1e-9);
     }
+    // Risk: Σ_τ KL[N(m̂_τ, diag v̂_τ) ‖ p̃] of the sampled states' moments, estimated
+    // again here from trajectories drawn one by one through the model's `SampleModel`
+    // (`predict` per sample instead of the batched transition, other noise): the two
+    // estimates of the same quantity at the same N agree within their Monte-Carlo error.
+    // (The goal preference shifted by 1 per dimension, so that the risk is large
+    // against that error.)
+    let shifted = StatePreference {
+        mean: pref.mean.iter().map(|v| v + 1.0).collect(),
+        var: pref.var.clone(),
+    };
+    let three = repeated(&[[0.5, 0.0]], 3).unwrap();
+    let n = 2000;
+    let batched = GLow {
+        samples: n,
+        seed: 5,
+        preference: shifted.clone(),
+    }
+    .evaluate(&m, &b, &three[0], 0)
+    .unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(77);
+    let mut per_step: Vec<Vec<Vec<f64>>> = (0..3).map(|_| Vec::with_capacity(n)).collect();
+    for _ in 0..n {
+        let mut x = m.sample_state(&b, &mut rng);
+        for rows in per_step.iter_mut() {
+            x = m.sample_transition(&x, &[0.5, 0.0], &mut rng);
+            rows.push(x.s.iter().map(|&v| v as f64).collect());
+        }
+    }
+    let nf = n as f64;
+    let direct: f64 = per_step
+        .iter()
+        .map(|rows| {
+            (0..rows[0].len())
+                .map(|k| {
+                    let mean = rows.iter().map(|r| r[k]).sum::<f64>() / nf;
+                    let var = rows.iter().map(|r| (r[k] - mean).powi(2)).sum::<f64>() / (nf - 1.0);
+                    let (pm, pv) = (shifted.mean[k], shifted.var[k]);
+                    0.5 * ((pv / var).ln() + (var + (mean - pm).powi(2)) / pv - 1.0)
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    // both estimates have the jackknife's standard error; their difference √2 of it
+    let tol = 4.0 * std::f64::consts::SQRT_2 * batched.std_error.unwrap().risk;
+    assert!(
+        (batched.risk - direct).abs() < tol,
+        "G_low risk {} vs direct {direct} (tolerance {tol})",
+        batched.risk
+    );
+    assert!(
+        tol < 0.1 * direct,
+        "uninformative: tolerance {tol}, risk {direct}"
+    );
     // Risk at the preference itself vanishes as N grows: a preference equal to the
     // one-step predictive is scored lower than a shifted one.
     let p1 = m.predict(&b, &[0.5, 0.0]).unwrap();
@@ -257,7 +341,8 @@ fn g_low_scores_three_policies_with_standard_errors() {
     );
     let short = repeated(&[[0.0, 1.0], [0.0, -1.0]], 2).unwrap();
     for e in sb.evaluate_all(&m, &b, &short).unwrap() {
-        e.check_consistency(1e-6).unwrap();
-        assert!(e.std_error.is_some());
+        // its ambiguity is the sample mean of the same closed-form entropy, two steps
+        assert!((e.ambiguity - 2.0 * h).abs() < 1e-9 * h.abs(), "{e:?}");
+        assert!(e.total().is_finite() && e.std_error.is_some());
     }
 }
