@@ -63,7 +63,8 @@
 //! # Example
 //!
 //! ```
-//! use actinf::world::{Scene, scenes, OccupancyGrid, Pose2, Renderer, CameraConfig};
+//! use actinf::geometry::Pose2;
+//! use actinf::world::{Scene, scenes, OccupancyGrid, Renderer, CameraConfig};
 //! use actinf::world::{Environment, NavConfig, NavEnv, TaskConfig, Difficulty};
 //! use actinf::world::{ShortestPathExpert, robot::Command};
 //!

@@ -25,8 +25,8 @@
 //! ```
 //! use actinf::generative::location::{ExperienceConfig, ExperienceMap, LocationModel, StatePose};
 //! use actinf::geometry::Pose2;
-//! use actinf::planning::hierarchical::{HierarchicalAgent, NavigatorConfig, PoseGoalEvaluator,
-//!     PoseGaussian, StatePoseBelief, WithPose, PoseOnly, NoState};
+//! use actinf::generative::with_pose::{NoState, PoseGaussian, StatePoseBelief, WithPose};
+//! use actinf::planning::hierarchical::{HierarchicalAgent, NavigatorConfig, PoseGoalEvaluator, PoseOnly};
 //! use actinf::planning::{Planner, policies::ActionPlan};
 //! // a straight corridor of three places 2 m apart, states all alike (aliasing)
 //! let mut map = ExperienceMap::new(ExperienceConfig { pose_threshold: 1.0, ..Default::default() })?;
