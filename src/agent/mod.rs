@@ -8,7 +8,9 @@
 //! dynamics to form the next prior. An [`Episode`] runs the agent against a
 //! [`world::Environment`](crate::world::Environment) in the framework's one run loop
 //! ([`crate::run::Runner`]), where observers see every step for logging, progress
-//! reporting and recording.
+//! reporting and recording. A [`NavEpisode`] does the same for the two-level
+//! [`HierarchicalAgent`](crate::planning::hierarchical::HierarchicalAgent) of paper 003,
+//! with a [`NavPerception`] that turns observations into its belief and location evidence.
 //!
 //! ```
 //! use actinf::agent::Agent;
@@ -47,9 +49,11 @@
 //! ```
 
 mod episode;
+mod navigation;
 mod observer;
 
 pub use episode::Episode;
+pub use navigation::{NavEpisode, NavPerception};
 pub use observer::LogObserver;
 
 use crate::Result;

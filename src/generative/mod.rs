@@ -51,7 +51,8 @@ use rand::Rng;
 
 mod capabilities;
 pub mod gaussian;
-pub use capabilities::{LogLikelihood, ObservationVector, StateVector};
+pub(crate) use capabilities::check_rngs;
+pub use capabilities::{BatchedStateSampling, LogLikelihood, ObservationVector, StateVector};
 pub mod location;
 #[cfg(feature = "neural")]
 pub mod neural;

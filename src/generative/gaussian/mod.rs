@@ -30,7 +30,8 @@ mod noise;
 pub use noise::ObservationNoise;
 
 use super::{
-    GenerativeModel, LikelihoodEntropy, LogLikelihood, ObservationVector, SampleModel, StateVector,
+    BatchedStateSampling, GenerativeModel, LikelihoodEntropy, LogLikelihood, ObservationVector,
+    SampleModel, StateVector,
 };
 use crate::belief::Gaussian;
 use crate::belief::gaussian::{check_symmetric, cholesky_lower};
@@ -325,6 +326,9 @@ impl LogLikelihood for LinearGaussian {
         self.noise.ln_density_residual(state, &r)
     }
 }
+
+/// One trajectory after another (the trait's default): a linear step is cheap.
+impl BatchedStateSampling for LinearGaussian {}
 
 impl StateVector for LinearGaussian {
     fn state_vector(&self, state: &DVector<f64>) -> DVector<f64> {

@@ -21,6 +21,13 @@
 //!   `H[q(o_τ)]` from the leave-one-out mixture density
 //!   `q̂(o_i) = 1/(N−1) Σ_{j≠i} p(o_i | x_j)` ([`LogLikelihood`]). Standard
 //!   errors from the per-trajectory sums.
+//! * [`StateMomentMatched`] — estimator (c), eq. (12) of paper `003` as its
+//!   lower level uses it: state trajectories only, drawn through the model's
+//!   [`BatchedStateSampling`] (one batch for all policies); risk is the KL of
+//!   the diagonal moment-matched `q(x_τ)` to a preferred diagonal Gaussian,
+//!   ambiguity the sample mean of [`LikelihoodEntropy`]. For models with
+//!   image observations and preferences over latent states. Standard errors by
+//!   the leave-one-out jackknife.
 //!
 //! **Reproducibility.** Each evaluation seeds a ChaCha8 generator with `seed`
 //! and selects ChaCha stream `stream` (the policy's index in
@@ -48,6 +55,7 @@
 //! ```
 //!
 //! [`LikelihoodEntropy`]: crate::generative::LikelihoodEntropy
+//! [`BatchedStateSampling`]: crate::generative::BatchedStateSampling
 //! [`LogLikelihood`]: crate::generative::LogLikelihood
 //! [`StateVector`]: crate::generative::StateVector
 //! [`ObservationVector`]: crate::generative::ObservationVector
@@ -56,9 +64,11 @@
 
 mod moment_matched;
 mod sample_based;
+mod state_moments;
 
 pub use moment_matched::{JACKKNIFE_GROUPS, MomentMatched};
 pub use sample_based::SampleBased;
+pub use state_moments::{StateMomentMatched, StatePreference};
 
 use crate::generative::SampleModel;
 use crate::{Error, Result};

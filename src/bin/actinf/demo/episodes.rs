@@ -21,6 +21,7 @@ use actinf::inference::path_integration::PathIntegrator;
 use actinf::inference::pose_particles::{ParticleConfig, PoseParticleFilter};
 use actinf::planning::hierarchical::{FreeSpace, NavStep, NavigatorConfig};
 use actinf::planning::route::plan_route;
+use actinf::run::{Iterate, ObserverMode, Recorder, Runner};
 use actinf::world::fmm::FmmOrder;
 use actinf::world::metrics::{EpisodeLog, nav_metrics};
 use actinf::world::robot::{self, Command, Twist};
@@ -53,7 +54,30 @@ struct EpisodeState {
     turn_queue: Vec<[f64; 2]>,
     detours: usize,
     bumps: usize,
-    trace: Vec<TraceRow>,
+}
+
+/// One goal episode as a process of the framework's run loop: each step is
+/// [`Navigation::step`]; it ends when the agent stops at the goal or after `max_steps`
+/// moves. Its records are the trace rows.
+struct GoalRun<'n, 'a> {
+    nav: &'n mut Navigation<'a>,
+    e: EpisodeState,
+    goal_node: usize,
+    goal_cell: [f64; 3],
+    stopped: bool,
+}
+
+impl Iterate for GoalRun<'_, '_> {
+    type Record = TraceRow;
+
+    fn iterate(&mut self, _t: usize) -> Result<Option<TraceRow>> {
+        if self.stopped || self.e.steps >= self.nav.s.max_steps {
+            return Ok(None);
+        }
+        let (row, stopped) = self.nav.step(&mut self.e, self.goal_node, self.goal_cell)?;
+        self.stopped = stopped;
+        Ok(Some(row))
+    }
 }
 
 /// The navigation run: the world, the agent, its perception state and the timings.
@@ -202,17 +226,25 @@ impl Navigation<'_> {
         self.agent.set_goal(goal.node)?;
         self.tm.goal_s += t0.elapsed().as_secs_f64();
         let start = self.pose;
-        let mut e = EpisodeState {
+        let e = EpisodeState {
             positions: vec![self.pose.position()],
             ..EpisodeState::default()
         };
         self.free.clear();
         let goal_cell = self.agent.high().expected_evidence(goal.node)?.pose;
-        while e.steps < self.s.max_steps {
-            if self.step(&mut e, goal.node, goal_cell)? {
-                break;
-            }
-        }
+        let mut trace = Recorder::default();
+        let run = GoalRun {
+            nav: self,
+            e,
+            goal_node: goal.node,
+            goal_cell,
+            stopped: false,
+        };
+        let e = Runner::new(run)
+            .observe(&mut trace, ObserverMode::Always)
+            .run()?
+            .process
+            .e;
         let final_distance = goal.field.at(self.pose.position()).unwrap_or(f64::INFINITY);
         let log = EpisodeLog {
             positions: e.positions.clone(),
@@ -239,17 +271,18 @@ impl Navigation<'_> {
             metrics: nav_metrics(&log)?,
             trajectory: e.positions.iter().map(|p: &Vec2| [p.x, p.y]).collect(),
             first_route: e.first_route,
-            trace: e.trace,
+            trace: trace.records,
         })
     }
 
-    /// One perceive → localise → plan → act step; true when the agent stopped at the goal.
+    /// One perceive → localise → plan → act step: its trace row, and true when the agent
+    /// stopped at the goal.
     fn step(
         &mut self,
         e: &mut EpisodeState,
         goal_node: usize,
         goal_cell: [f64; 3],
-    ) -> Result<bool> {
+    ) -> Result<(TraceRow, bool)> {
         let t0 = Instant::now();
         self.renderer.render_into(&self.pose, &mut self.frame);
         let frame = &self.frame;
@@ -311,19 +344,17 @@ impl Navigation<'_> {
             collided: false,
         };
         if st.at_goal {
-            e.trace.push(row);
             e.called_stop = true;
             self.odo = Pose2::default();
             self.action = [0.0, 0.0];
-            return Ok(true);
+            return Ok((row, true));
         }
         let (a, collided) = self.act(e, &st, goal_node)?;
         row.action = a;
         row.collided = collided;
-        e.trace.push(row);
         e.positions.push(self.pose.position());
         e.steps += 1;
-        Ok(false)
+        Ok((row, false))
     }
 
     /// The map-frame pose estimate: the odometry since the anchor node, corrected as the

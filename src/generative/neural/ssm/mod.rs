@@ -29,6 +29,7 @@ mod config;
 pub mod dynamics;
 mod image;
 mod model;
+mod rollout;
 pub mod shipped;
 #[cfg(test)]
 mod tests;
