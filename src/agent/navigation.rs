@@ -145,14 +145,21 @@ mod tests {
         }
     }
 
-    /// Reads the pose off the observation; counts the actions it is told of.
-    #[derive(Default)]
-    struct ReadPose(usize);
-    impl NavPerception<WithPose<NoState>, ExperienceMap, [f64; 3]> for ReadPose {
+    /// Reads the pose off the observation, with a view that is the same everywhere
+    /// (pure aliasing: only the pose localises); counts the actions it is told of.
+    struct ReadPose(usize, Vec<f64>);
+    impl Default for ReadPose {
+        fn default() -> Self {
+            Self(0, vec![1.0, 0.0])
+        }
+    }
+    impl<L: LocationModel<Evidence = StatePose>> NavPerception<WithPose<NoState>, L, [f64; 3]>
+        for ReadPose
+    {
         fn perceive(&mut self, o: &[f64; 3]) -> Result<(StatePoseBelief<()>, StatePose)> {
             let pose = PoseGaussian::new(*o, [0.01; 3])?;
             let ev = StatePose {
-                state: vec![1.0, 0.0],
+                state: self.1.clone(),
                 pose: *o,
             };
             Ok((StatePoseBelief { state: (), pose }, ev))
@@ -163,13 +170,8 @@ mod tests {
         }
     }
 
-    type Nav = NavEpisode<
-        WithPose<NoState>,
-        ExperienceMap,
-        PoseGoalEvaluator<PoseOnly>,
-        ReadPose,
-        PoseWorld,
-    >;
+    type Nav<L = ExperienceMap> =
+        NavEpisode<WithPose<NoState>, L, PoseGoalEvaluator<PoseOnly>, ReadPose, PoseWorld>;
 
     /// A straight corridor of five places 2 cells apart, all looking alike.
     fn episode() -> Nav {
@@ -185,7 +187,16 @@ mod tests {
             };
             map.learn(&e, &Pose2::new(2.0, 0.0, 0.0)).unwrap();
         }
-        let policies = [[1.0, 0.0], [0.0, 0.8], [0.0, -0.8]]
+        on(map, 4, ReadPose::default(), 1.0)
+    }
+
+    /// The episode of the pose-only navigator on `map` towards `goal`, driving at
+    /// `speed` (cells per second, 0.5 s steps, four-step policies).
+    fn on<L>(map: L, goal: usize, perception: ReadPose, speed: f64) -> Nav<L>
+    where
+        L: LocationModel<Evidence = StatePose>,
+    {
+        let policies = [[speed, 0.0], [0.0, 0.8], [0.0, -0.8]]
             .iter()
             .map(|a| ActionPlan::repeat(*a, 4).unwrap())
             .collect();
@@ -198,9 +209,9 @@ mod tests {
             NavigatorConfig::default(),
         )
         .unwrap();
-        agent.set_goal(4).unwrap();
+        agent.set_goal(goal).unwrap();
         let world = PoseWorld(PoseGaussian::new([0.0; 3], [0.01; 3]).unwrap());
-        NavEpisode::start(agent, ReadPose::default(), world, 0).unwrap()
+        NavEpisode::start(agent, perception, world, 0).unwrap()
     }
 
     #[test]
@@ -236,5 +247,40 @@ mod tests {
         assert_eq!(out.steps, 3);
         assert!(!out.process.finished());
         assert_eq!(out.process.perception.0, 3);
+    }
+
+    /// The same navigator runs on paper 000's topological map (metric poses, nodes
+    /// 0.8 m apart, Algorithm 1 built from distinct views) as on the experience map:
+    /// nothing in the agent depends on which location model it plans on.
+    #[test]
+    fn the_same_navigator_runs_on_the_topological_map() {
+        use crate::generative::location::{TopologicalConfig, TopologicalMap};
+        let mut map = TopologicalMap::new(TopologicalConfig::default()).unwrap();
+        for i in 0..5 {
+            let mut h = vec![0.0; 5];
+            h[i] = 1.0;
+            let e = StatePose {
+                state: h,
+                pose: [0.8 * i as f64, 0.0, 0.0],
+            };
+            assert!(map.learn(&e, &Pose2::default()).unwrap().created);
+        }
+        assert_eq!(map.edges().count(), 4);
+        // every view looks the same to the agent (s = 1/√5 with every node): the
+        // distance gate of the soft localisation does the work; 0.2 m steps, so a
+        // four-step policy spans one 0.8 m link
+        let perception = ReadPose(0, vec![1.0; 5]);
+        let mut seen = Recorder::default();
+        let out = Runner::new(on(map, 4, perception, 0.4))
+            .observe(&mut seen, ObserverMode::Always)
+            .max_steps(60)
+            .run()
+            .unwrap();
+        assert!(out.process.finished(), "{} steps", out.steps);
+        assert!(seen.records.last().unwrap().at_goal);
+        let route = seen.records[0].route.as_ref().unwrap();
+        assert_eq!(route.locations, vec![0, 1, 2, 3, 4]);
+        let end = out.process.world.0.mean;
+        assert!((end[0] - 3.2).abs() < 0.6 && end[1].abs() < 0.3, "{end:?}");
     }
 }

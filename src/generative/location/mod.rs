@@ -12,6 +12,10 @@
 //! * [`ExperienceMap`] — the RatSLAM-style implementor: nodes hold a latent
 //!   state and a pose, links hold odometric transforms, graph relaxation
 //!   (eq. 16) keeps it consistent after loop closures.
+//! * [`TopologicalMap`] — the two-factor topological memory of paper 000
+//!   (Algorithm 1): nodes hold an embedding and an odometry pose, localisation is
+//!   verified by similarity and by distance, crowded neighbourhoods replace their
+//!   earliest node.
 //! * [`align_similarity`] — the least-squares similarity (or rigid) transform
 //!   between two point sets, for measuring map error against ground truth.
 //!
@@ -37,12 +41,14 @@ mod io;
 mod relax;
 mod relax_jacobi;
 mod relax_schedule;
+mod topological;
 
 pub use align::{Similarity2, align_similarity};
 pub use experience::{Experience, ExperienceConfig, ExperienceMap, Link, StatePose};
 pub use relax::{relax_links, relax_links_reference};
 pub use relax_jacobi::relax_links_jacobi;
 pub use relax_schedule::{RelaxationSchedule, relax_links_with};
+pub use topological::{TopologicalConfig, TopologicalMap, TopologicalNode};
 
 use crate::belief::Categorical;
 use crate::{Error, Result};
