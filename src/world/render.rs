@@ -245,57 +245,7 @@ impl Renderer {
                 self.cell_start[ci] as usize,
                 self.cell_start[ci + 1] as usize,
             );
-            for &fi in &self.cell_faces[s..e] {
-                let f = &self.faces[fi as usize];
-                let den = d.cross(f.e);
-                if den.abs() < 1e-12 {
-                    continue;
-                }
-                let wv = f.a - o;
-                let t = wv.cross(f.e) / den;
-                let sp = wv.cross(d) / den;
-                if t <= 1e-6 || !(0.0..=1.0).contains(&sp) || t >= t_occ {
-                    continue;
-                }
-                let front = d.dot(f.normal) < 0.0;
-                let k = hits[..n].iter().position(|h| h.obj == f.obj);
-                let k = match k {
-                    Some(k) => k,
-                    None => {
-                        if n == MAX_HITS {
-                            continue;
-                        }
-                        hits[n] = Hit {
-                            obj: f.obj,
-                            t_in: f64::INFINITY,
-                            u_in: 0.0,
-                            light: 1.0,
-                            t_out: f64::INFINITY,
-                        };
-                        n += 1;
-                        n - 1
-                    }
-                };
-                let hk = &mut hits[k];
-                if front {
-                    if t < hk.t_in {
-                        hk.t_in = t;
-                        hk.u_in = sp * f.len;
-                        hk.light = (0.7 + 0.3 * f.normal.dot(LIGHT)) as f32;
-                        let ob = &self.objs[f.obj as usize];
-                        // Occluder: a floor-to-ceiling wall, or any face that at this
-                        // distance spans every row of the column.
-                        let cam_h = self.cam.height_m;
-                        if ob.occluder
-                            || (ob.z1 >= cam_h + self.y_top * t && ob.z0 <= cam_h - self.y_bot * t)
-                        {
-                            t_occ = t_occ.min(t);
-                        }
-                    }
-                } else if t < hk.t_out || hk.t_out.is_infinite() {
-                    hk.t_out = t;
-                }
-            }
+            self.hit_faces(&self.cell_faces[s..e], o, d, hits, &mut n, &mut t_occ);
             let t_exit = t_max_x.min(t_max_y);
             if t_occ <= t_exit {
                 return (n, t_occ);
@@ -309,6 +259,75 @@ impl Renderer {
             }
         }
         (n, t_occ.min(t_max_x.min(t_max_y)))
+    }
+
+    /// Intersects the ray `o + t d` with the faces `faces` of one grid cell (nearer than
+    /// the occluding distance `t_occ`): records entry and exit distances per object in
+    /// `hits[..n]` (adding objects while there is room) and lowers `t_occ` when an entry
+    /// face occludes the whole column.
+    fn hit_faces(
+        &self,
+        faces: &[u32],
+        o: Vec2,
+        d: Vec2,
+        hits: &mut [Hit; MAX_HITS],
+        count: &mut usize,
+        occ: &mut f64,
+    ) {
+        let (mut n, mut t_occ) = (*count, *occ);
+        for &fi in faces {
+            let f = &self.faces[fi as usize];
+            let den = d.cross(f.e);
+            if den.abs() < 1e-12 {
+                continue;
+            }
+            let wv = f.a - o;
+            let t = wv.cross(f.e) / den;
+            let sp = wv.cross(d) / den;
+            if t <= 1e-6 || !(0.0..=1.0).contains(&sp) || t >= t_occ {
+                continue;
+            }
+            let front = d.dot(f.normal) < 0.0;
+            let k = hits[..n].iter().position(|h| h.obj == f.obj);
+            let k = match k {
+                Some(k) => k,
+                None => {
+                    if n == MAX_HITS {
+                        continue;
+                    }
+                    hits[n] = Hit {
+                        obj: f.obj,
+                        t_in: f64::INFINITY,
+                        u_in: 0.0,
+                        light: 1.0,
+                        t_out: f64::INFINITY,
+                    };
+                    n += 1;
+                    n - 1
+                }
+            };
+            let hk = &mut hits[k];
+            if front {
+                if t < hk.t_in {
+                    hk.t_in = t;
+                    hk.u_in = sp * f.len;
+                    hk.light = (0.7 + 0.3 * f.normal.dot(LIGHT)) as f32;
+                    let ob = &self.objs[f.obj as usize];
+                    // Occluder: a floor-to-ceiling wall, or any face that at this
+                    // distance spans every row of the column.
+                    let cam_h = self.cam.height_m;
+                    if ob.occluder
+                        || (ob.z1 >= cam_h + self.y_top * t && ob.z0 <= cam_h - self.y_bot * t)
+                    {
+                        t_occ = t_occ.min(t);
+                    }
+                }
+            } else if t < hk.t_out || hk.t_out.is_infinite() {
+                hk.t_out = t;
+            }
+        }
+        *count = n;
+        *occ = t_occ;
     }
 
     fn paint_column(

@@ -304,6 +304,15 @@ impl DiscreteModel {
     /// # Errors
     /// As [`DiscreteModel::new`].
     pub fn validate(&self) -> Result<()> {
+        self.validate_sizes()?;
+        self.validate_modalities()?;
+        self.validate_factors()?;
+        self.validate_priors()
+    }
+
+    /// Dependency lists, the number of modalities and factors, and no empty state or
+    /// action axis.
+    fn validate_sizes(&self) -> Result<()> {
         let nf = self.num_states.len();
         let nm = self.num_obs.len();
         check_deps("B_dependencies", &self.b_dependencies, nf, nf)?;
@@ -332,6 +341,13 @@ impl DiscreteModel {
                 )));
             }
         }
+        Ok(())
+    }
+
+    /// `A[m]` (shape, non-negative, normalised columns) and `C[m]` (shape, finite) of
+    /// every modality.
+    fn validate_modalities(&self) -> Result<()> {
+        let nm = self.num_obs.len();
         for m in 0..nm {
             if self.num_obs[m] == 0 {
                 return Err(Error::Config(format!("num_obs[{m}] is 0")));
@@ -372,6 +388,12 @@ impl DiscreteModel {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// `B[f]` (shape, non-negative, normalised columns) and `D[f]` of every factor.
+    fn validate_factors(&self) -> Result<()> {
+        let nf = self.num_states.len();
         for f in 0..nf {
             let name = format!("B[{f}]");
             let want = self.b_shape(f);
@@ -389,6 +411,12 @@ impl DiscreteModel {
             check_columns(&name, &self.b[f])?;
             check_vector(&format!("D[{f}]"), &self.d[f], self.num_states[f], true)?;
         }
+        Ok(())
+    }
+
+    /// The optional habit prior `E` and the Dirichlet priors `pA`, `pB`, `pD`.
+    fn validate_priors(&self) -> Result<()> {
+        let (nf, nm) = (self.num_states.len(), self.num_obs.len());
         if let Some(e) = &self.e {
             let t = Tensor::new(vec![e.len()], e.clone())?;
             check_nonneg("E", &t)?;

@@ -58,10 +58,8 @@ const REFRESH: usize = 64;
 /// first. `sin θ`, `cos θ` are carried through the heading corrections (a
 /// short series for the small angle) and recomputed every 64 passes, and in
 /// any pass that turns a node by 0.05 rad or more. Agrees with a direct
-/// implementation of the update to 1e-12 (tested). Measured on the shared
-/// 2-core machine, 5000 links × 20 passes: 0.40–0.49 ms (median) in a quiet
-/// spell, 0.6–0.7 ms under load, about 3× less than [`relax_links`](super::relax_links) in the
-/// same run (`examples/location_speed.rs`).
+/// implementation of the update to 1e-12 (tested). Timings against
+/// [`relax_links`](super::relax_links): `cargo run --release --example location_speed`.
 ///
 /// Reference: `papers/hierarchical-active-inference.md` (eq. 16).
 ///

@@ -89,6 +89,7 @@ pub fn apartment(split: Split, index: usize) -> Result<Scene> {
     )))
 }
 
+/// One layout from `rng`: the outer walls, the rooms of [`partition`] and their furniture.
 fn generate(name: &str, rng: &mut ChaCha8Rng) -> Scene {
     let w = snap(rng.random_range(8.0..13.0));
     let h = snap(rng.random_range(6.0..10.0));
@@ -105,10 +106,33 @@ fn generate(name: &str, rng: &mut ChaCha8Rng) -> Scene {
         ),
     )
     .material("ceiling", Material::solid([240, 240, 238]));
-    let mut wall_id = 0usize;
-    let mut wall_mat = |b: &mut Builder, rng: &mut ChaCha8Rng| -> String {
-        let name = format!("wall{wall_id}");
-        wall_id += 1;
+    let mut walls = WallMaterials { next: 0 };
+    let m: [String; 4] = std::array::from_fn(|_| walls.add(&mut b, rng));
+    b.enclosure([&m[0], &m[1], &m[2], &m[3]]);
+    // Region edges are wall centre lines; the outer edges are the interior faces.
+    let outer = Rect {
+        x0: WALL,
+        y0: WALL,
+        x1: w + WALL,
+        y1: h + WALL,
+    };
+    let (rooms, doors) = partition(&mut b, rng, &mut walls, outer);
+    for (k, r) in rooms.iter().enumerate() {
+        furnish(&mut b, rng, k, r, &doors);
+    }
+    b.finish()
+}
+
+/// The wall materials of one layout, numbered `wall0`, `wall1`, … in the order drawn.
+struct WallMaterials {
+    next: usize,
+}
+
+impl WallMaterials {
+    /// Adds the next wall material (a palette colour with faint noise) and returns its name.
+    fn add(&mut self, b: &mut Builder, rng: &mut ChaCha8Rng) -> String {
+        let name = format!("wall{}", self.next);
+        self.next += 1;
         let c = PALETTE[rng.random_range(0..PALETTE.len())];
         b.material(
             &name,
@@ -123,16 +147,18 @@ fn generate(name: &str, rng: &mut ChaCha8Rng) -> Scene {
             ),
         );
         name
-    };
-    let m: [String; 4] = std::array::from_fn(|_| wall_mat(&mut b, rng));
-    b.enclosure([&m[0], &m[1], &m[2], &m[3]]);
-    // Region edges are wall centre lines; the outer edges are the interior faces.
-    let outer = Rect {
-        x0: WALL,
-        y0: WALL,
-        x1: w + WALL,
-        y1: h + WALL,
-    };
+    }
+}
+
+/// Binary space partition of `outer` into rooms: each region (up to depth 3, longer than
+/// 4.2 m) is split across its longer side by a wall with one door; returns the rooms and
+/// the doors.
+fn partition(
+    b: &mut Builder,
+    rng: &mut ChaCha8Rng,
+    walls: &mut WallMaterials,
+    outer: Rect,
+) -> (Vec<Rect>, Vec<Door>) {
     let mut doors: Vec<Door> = Vec::new();
     let mut rooms = Vec::new();
     let mut stack = vec![(outer, 0usize)];
@@ -145,19 +171,7 @@ fn generate(name: &str, rng: &mut ChaCha8Rng) -> Scene {
         }
         let vertical = rw >= rh; // wall along y, splitting x
         let (lo, hi) = if vertical { (r.x0, r.x1) } else { (r.y0, r.y1) };
-        // Pick a split that does not end in a door gap of the region's boundary walls.
-        let mut at = None;
-        for _ in 0..20 {
-            let c = snap(lo + (hi - lo) * rng.random_range(0.35..0.65));
-            let clash = doors
-                .iter()
-                .any(|d| d.horizontal == vertical && c > d.lo - 0.3 && c < d.lo + DOOR + 0.3);
-            if !clash {
-                at = Some(c);
-                break;
-            }
-        }
-        let Some(at) = at else {
+        let Some(at) = split_position(rng, &doors, vertical, lo, hi) else {
             rooms.push(r);
             continue;
         };
@@ -167,7 +181,7 @@ fn generate(name: &str, rng: &mut ChaCha8Rng) -> Scene {
             continue;
         }
         let door_lo = snap(rng.random_range(span_lo + 0.4..span_hi - 0.4 - DOOR));
-        let mat = wall_mat(&mut b, rng);
+        let mat = walls.add(b, rng);
         if vertical {
             b.wall_y(at, span_lo, door_lo, &mat);
             b.wall_y(at, door_lo + DOOR, span_hi, &mat);
@@ -188,10 +202,28 @@ fn generate(name: &str, rng: &mut ChaCha8Rng) -> Scene {
         stack.push((a, depth + 1));
         stack.push((c, depth + 1));
     }
-    for (k, r) in rooms.iter().enumerate() {
-        furnish(&mut b, rng, k, r, &doors);
+    (rooms, doors)
+}
+
+/// A split position in `[lo, hi]` (35–65 %, up to 20 tries) that does not end in a door
+/// gap of the region's boundary walls; `None` when every try clashed.
+fn split_position(
+    rng: &mut ChaCha8Rng,
+    doors: &[Door],
+    vertical: bool,
+    lo: f64,
+    hi: f64,
+) -> Option<f64> {
+    for _ in 0..20 {
+        let c = snap(lo + (hi - lo) * rng.random_range(0.35..0.65));
+        let clash = doors
+            .iter()
+            .any(|d| d.horizontal == vertical && c > d.lo - 0.3 && c < d.lo + DOOR + 0.3);
+        if !clash {
+            return Some(c);
+        }
     }
-    b.finish()
+    None
 }
 
 /// Distance-free test: does the box overlap the clearance zone (1 m) of any door?
@@ -206,10 +238,33 @@ fn near_door(x: [f64; 2], y: [f64; 2], doors: &[Door]) -> bool {
     })
 }
 
+/// Furnishes room `k` (its walls' centre lines `r`): a rug, a poster and one to three
+/// pieces of furniture against the walls, none in front of a door.
 fn furnish(b: &mut Builder, rng: &mut ChaCha8Rng, k: usize, r: &Rect, doors: &[Door]) {
     let inset = WALL / 2.0;
     let (x0, y0, x1, y1) = (r.x0 + inset, r.y0 + inset, r.x1 - inset, r.y1 - inset);
-    // Rug: a room-specific floor marking (does not block).
+    let inner = Rect { x0, y0, x1, y1 };
+    rug(b, rng, k, &inner);
+    poster(b, rng, k, &inner, doors);
+    // Furniture against the walls.
+    let mut placed: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    let n = rng.random_range(1..=3);
+    for j in 0..n {
+        let (class, dims, height, color, pattern) = furniture_kind(rng);
+        let mat = format!("furn{k}_{j}");
+        let c: [u8; 3] = color.map(|v: u8| v.saturating_add(rng.random_range(0..40)));
+        b.material(&mat, Material::patterned(c, c.map(|v| v / 2), pattern));
+        if let Some((bx, by)) = place_against_wall(rng, &inner, dims, &placed, doors) {
+            b.boxed(class, &mat, bx, by, [0.0, height]);
+            placed.push((bx, by));
+        }
+    }
+}
+
+/// A room-specific floor marking (does not block), inset 0.5 m from the walls of rooms
+/// larger than 1.6 m each way.
+fn rug(b: &mut Builder, rng: &mut ChaCha8Rng, k: usize, r: &Rect) {
+    let (x0, y0, x1, y1) = (r.x0, r.y0, r.x1, r.y1);
     let rug = format!("rug{k}");
     let c = PALETTE[rng.random_range(0..PALETTE.len())].map(|v| v / 2 + 40);
     let a = c.map(|v| v / 2 + 60);
@@ -224,7 +279,12 @@ fn furnish(b: &mut Builder, rng: &mut ChaCha8Rng, k: usize, r: &Rect, doors: &[D
             [0.0, 0.01],
         );
     }
-    // Poster on one of the four walls, away from doors.
+}
+
+/// A poster centred on one of the four walls of room `k`, left out where it would be
+/// near a door.
+fn poster(b: &mut Builder, rng: &mut ChaCha8Rng, k: usize, r: &Rect, doors: &[Door]) {
+    let (x0, y0, x1, y1) = (r.x0, r.y0, r.x1, r.y1);
     let poster = format!("poster{k}");
     b.material(
         &poster,
@@ -259,88 +319,93 @@ fn furnish(b: &mut Builder, rng: &mut ChaCha8Rng, k: usize, r: &Rect, doors: &[D
     if !near_door(px, py, doors) {
         b.boxed(SemanticClass::Wall, &poster, px, py, [1.1, 1.7]);
     }
-    // Furniture against the walls.
-    let mut placed: Vec<([f64; 2], [f64; 2])> = Vec::new();
-    let n = rng.random_range(1..=3);
-    for j in 0..n {
-        let (class, dims, height, color, pattern) = match rng.random_range(0..4) {
-            0 => (
-                SemanticClass::Bed,
-                (rng.random_range(1.3..1.7), 2.0),
-                0.55,
-                [200, 200, 230],
-                Pattern::Solid,
-            ),
-            1 => (
-                SemanticClass::Seat,
-                (rng.random_range(1.6..2.2), 0.9),
-                0.85,
-                [120, 60, 60],
-                Pattern::Solid,
-            ),
-            2 => (
-                SemanticClass::Table,
-                (rng.random_range(0.8..1.4), rng.random_range(0.7..1.0)),
-                0.75,
-                [150, 100, 60],
-                Pattern::Solid,
-            ),
-            _ => (
-                SemanticClass::Shelf,
-                (rng.random_range(0.8..1.6), 0.4),
-                1.8,
-                [90, 70, 50],
-                Pattern::HBands {
-                    period: 0.4,
-                    width: 0.04,
-                },
-            ),
-        };
-        let mat = format!("furn{k}_{j}");
-        let c: [u8; 3] = color.map(|v: u8| v.saturating_add(rng.random_range(0..40)));
-        b.material(&mat, Material::patterned(c, c.map(|v| v / 2), pattern));
-        for _ in 0..10 {
-            let wall = rng.random_range(0..4);
-            let (lx, ly) = if wall < 2 {
-                (dims.0, dims.1)
-            } else {
-                (dims.1, dims.0)
-            };
-            if lx > x1 - x0 - 1.0 || ly > y1 - y0 - 1.0 {
-                continue;
-            }
-            let (bx, by) = match wall {
-                0 => {
-                    let s = rng.random_range(x0..x1 - lx);
-                    ([s, s + lx], [y0, y0 + ly])
-                }
-                1 => {
-                    let s = rng.random_range(x0..x1 - lx);
-                    ([s, s + lx], [y1 - ly, y1])
-                }
-                2 => {
-                    let s = rng.random_range(y0..y1 - ly);
-                    ([x0, x0 + lx], [s, s + ly])
-                }
-                _ => {
-                    let s = rng.random_range(y0..y1 - ly);
-                    ([x1 - lx, x1], [s, s + ly])
-                }
-            };
-            let overlap = placed.iter().any(|(qx, qy)| {
-                bx[0] < qx[1] + 0.6
-                    && bx[1] > qx[0] - 0.6
-                    && by[0] < qy[1] + 0.6
-                    && by[1] > qy[0] - 0.6
-            });
-            if overlap || near_door(bx, by, doors) {
-                continue;
-            }
-            b.boxed(class, &mat, bx, by, [0.0, height]);
-            placed.push((bx, by));
-            break;
-        }
+}
+
+/// One piece of furniture drawn at random: its class, footprint `(along, across)` the
+/// wall (m), height (m), base colour and pattern.
+fn furniture_kind(rng: &mut ChaCha8Rng) -> (SemanticClass, (f64, f64), f64, [u8; 3], Pattern) {
+    match rng.random_range(0..4) {
+        0 => (
+            SemanticClass::Bed,
+            (rng.random_range(1.3..1.7), 2.0),
+            0.55,
+            [200, 200, 230],
+            Pattern::Solid,
+        ),
+        1 => (
+            SemanticClass::Seat,
+            (rng.random_range(1.6..2.2), 0.9),
+            0.85,
+            [120, 60, 60],
+            Pattern::Solid,
+        ),
+        2 => (
+            SemanticClass::Table,
+            (rng.random_range(0.8..1.4), rng.random_range(0.7..1.0)),
+            0.75,
+            [150, 100, 60],
+            Pattern::Solid,
+        ),
+        _ => (
+            SemanticClass::Shelf,
+            (rng.random_range(0.8..1.6), 0.4),
+            1.8,
+            [90, 70, 50],
+            Pattern::HBands {
+                period: 0.4,
+                width: 0.04,
+            },
+        ),
     }
+}
+
+/// A footprint of `dims` against a random wall of the room `r` (up to 10 tries), clear
+/// by 0.6 m of the pieces already `placed` and of the doors; `None` when no try fits.
+fn place_against_wall(
+    rng: &mut ChaCha8Rng,
+    r: &Rect,
+    dims: (f64, f64),
+    placed: &[([f64; 2], [f64; 2])],
+    doors: &[Door],
+) -> Option<([f64; 2], [f64; 2])> {
+    let (x0, y0, x1, y1) = (r.x0, r.y0, r.x1, r.y1);
+    for _ in 0..10 {
+        let wall = rng.random_range(0..4);
+        let (lx, ly) = if wall < 2 {
+            (dims.0, dims.1)
+        } else {
+            (dims.1, dims.0)
+        };
+        if lx > x1 - x0 - 1.0 || ly > y1 - y0 - 1.0 {
+            continue;
+        }
+        let (bx, by) = match wall {
+            0 => {
+                let s = rng.random_range(x0..x1 - lx);
+                ([s, s + lx], [y0, y0 + ly])
+            }
+            1 => {
+                let s = rng.random_range(x0..x1 - lx);
+                ([s, s + lx], [y1 - ly, y1])
+            }
+            2 => {
+                let s = rng.random_range(y0..y1 - ly);
+                ([x0, x0 + lx], [s, s + ly])
+            }
+            _ => {
+                let s = rng.random_range(y0..y1 - ly);
+                ([x1 - lx, x1], [s, s + ly])
+            }
+        };
+        let overlap = placed.iter().any(|(qx, qy)| {
+            bx[0] < qx[1] + 0.6 && bx[1] > qx[0] - 0.6 && by[0] < qy[1] + 0.6 && by[1] > qy[0] - 0.6
+        });
+        if overlap || near_door(bx, by, doors) {
+            continue;
+        }
+        return Some((bx, by));
+    }
+    None
 }
 
 #[cfg(test)]

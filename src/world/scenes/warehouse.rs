@@ -32,6 +32,16 @@ pub const AISLE_LOOP: [(f64, f64); 8] = [
 /// (x ∈ [3, 8] and [10, 15]), giving four long aisles and three cross aisles.
 pub fn warehouse() -> Scene {
     let mut b = Builder::new("warehouse", [0.0, 0.0, 18.2, 13.2], 3.5);
+    materials(&mut b);
+    b.enclosure(["wall_s", "wall_e", "wall_n", "wall_w"]);
+    racks(&mut b);
+    landmarks(&mut b);
+    b.finish()
+}
+
+/// The floor, ceiling, rack and upright materials, and one faintly textured colour per
+/// wall.
+fn materials(b: &mut Builder) {
     b.material(
         "floor",
         Material::patterned(
@@ -77,7 +87,10 @@ pub fn warehouse() -> Scene {
             ),
         );
     }
-    b.enclosure(["wall_s", "wall_e", "wall_n", "wall_w"]);
+}
+
+/// The three rack rows of 2 × 2 identical units, each a shelf block between two uprights.
+fn racks(b: &mut Builder) {
     for &yc in &RACK_ROWS {
         for x0 in [3.0, 10.0] {
             for k in 0..2 {
@@ -107,6 +120,10 @@ pub fn warehouse() -> Scene {
             }
         }
     }
+}
+
+/// Posters on the four walls (not blocking: they start above the robot) and a door.
+fn landmarks(b: &mut Builder) {
     // Landmarks on the walls: posters (not blocking: they start above the robot) and a door.
     let posters = [
         ("poster_red", [200, 40, 40], [4.0, 5.2], 'S'),
@@ -155,5 +172,4 @@ pub fn warehouse() -> Scene {
         [t, t + 0.03],
         [0.0, 2.1],
     );
-    b.finish()
 }

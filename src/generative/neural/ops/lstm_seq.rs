@@ -213,7 +213,6 @@ impl CustomOp3 for LstmSeqBwd<'_> {
         l3: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
         let d = self.d;
-        let (tn, b, i, h, k) = (d.t, d.b, d.i, d.h, d.k());
         let guard = self.op.saved.lock().expect("lstm cache poisoned");
         let Some(saved) = guard.as_ref() else {
             candle_core::bail!("lstm_sequence: backward without forward")
@@ -222,98 +221,114 @@ impl CustomOp3 for LstmSeqBwd<'_> {
             let packed = slice::<T>(s1, l1, "lstm_sequence_bwd")?;
             let g = slice::<T>(s2, l2, "lstm_sequence_bwd")?;
             let w = slice::<T>(s3, l3, "lstm_sequence_bwd")?;
-            let (ni, ns) = (tn * b * i, b * 2 * h);
-            let xs = &packed[..ni];
-            let s0 = &packed[ni..ni + ns];
-            let out = &packed[ni + ns..];
-            let zero = T::from_f64(0.0);
-            let w_ih = MatRef {
-                data: w,
-                rows: 4 * h,
-                cols: i,
-                rs: k,
-                cs: 1,
-            };
-            let w_hh = MatRef {
-                data: &w[i..],
-                rows: 4 * h,
-                cols: h,
-                rs: k,
-                cs: 1,
-            };
-            // h_{t-1} for t = 1..T as a (T·B, H) matrix.
-            let mut hprev = vec![zero; tn * b * h];
-            for t in 0..tn {
-                for r in 0..b {
-                    let src = if t == 0 {
-                        &s0[r * 2 * h..r * 2 * h + h]
-                    } else {
-                        &out[((t - 1) * b + r) * 2 * h..((t - 1) * b + r) * 2 * h + h]
-                    };
-                    hprev[(t * b + r) * h..(t * b + r + 1) * h].copy_from_slice(src);
-                }
-            }
-            let mut da = vec![zero; tn * b * 4 * h];
-            let mut dh = vec![zero; b * h]; // recurrent ∂h_{t} carried backwards
-            let mut dc = vec![0.0f64; b * h];
-            for t in (0..tn).rev() {
-                let gt = &saved.gates[t * b * 4 * h..(t + 1) * b * 4 * h];
-                let dat = &mut da[t * b * 4 * h..(t + 1) * b * 4 * h];
-                for r in 0..b {
-                    for j in 0..h {
-                        let q = |n: usize| r * 4 * h + n * h + j;
-                        let (ig, fg, gg, og) = (gt[q(0)], gt[q(1)], gt[q(2)], gt[q(3)]);
-                        let cn = saved.cells[(t + 1) * b * h + r * h + j];
-                        let cp = saved.cells[t * b * h + r * h + j];
-                        let tc = cn.tanh();
-                        let go = &g[(t * b + r) * 2 * h..(t * b + r + 1) * 2 * h];
-                        let dht = go[j].to_f64() + dh[r * h + j].to_f64();
-                        let dct = go[h + j].to_f64() + dc[r * h + j] + dht * og * (1.0 - tc * tc);
-                        dat[q(0)] = T::from_f64(dct * gg * ig * (1.0 - ig));
-                        dat[q(1)] = T::from_f64(dct * cp * fg * (1.0 - fg));
-                        dat[q(2)] = T::from_f64(dct * ig * (1.0 - gg * gg));
-                        dat[q(3)] = T::from_f64(dht * tc * og * (1.0 - og));
-                        dc[r * h + j] = dct * fg;
-                    }
-                }
-                // ∂h_{t-1} = ∂a_t · W_hh
-                gemm(&mut dh, h, MatRef::dense(dat, b, 4 * h), w_hh, false, true);
-            }
-            let mut res = vec![zero; ni + ns + 4 * h * k];
-            let (dxs, rest) = res.split_at_mut(ni);
-            let (ds0, dw) = rest.split_at_mut(ns);
-            let da_m = MatRef::dense(&da, tn * b, 4 * h);
-            if tn * b > 0 {
-                gemm(dxs, i, da_m, w_ih, false, true);
-                gemm(dw, k, da_m.t(), MatRef::dense(xs, tn * b, i), false, true);
-                gemm(
-                    &mut dw[i..],
-                    k,
-                    da_m.t(),
-                    MatRef::dense(&hprev, tn * b, h),
-                    false,
-                    true,
-                );
-            }
-            for row in 0..4 * h {
-                let mut s = 0.0;
-                for n in 0..tn * b {
-                    s += da[n * 4 * h + row].to_f64();
-                }
-                dw[row * k + i + h] = T::from_f64(s);
-            }
-            for r in 0..b {
-                for j in 0..h {
-                    ds0[r * 2 * h + j] = dh[r * h + j];
-                    ds0[r * 2 * h + h + j] = T::from_f64(dc[r * h + j]);
-                }
-            }
+            let res = backward(d, saved, packed, g, w);
             Ok((
                 T::to_cpu_storage_owned(res),
-                Shape::from(ni + ns + 4 * h * k),
+                Shape::from(d.t * d.b * d.i + d.b * 2 * d.h + 4 * d.h * d.k()),
             ))
         })
     }
+}
+
+/// `h_{t−1}` for `t = 1..T` as a `(T·B, H)` matrix: `h₀` from the initial state, then the
+/// hidden half of each output row.
+fn previous_hidden<T: WithDType>(d: Dims, s0: &[T], out: &[T]) -> Vec<T> {
+    let (tn, b, h) = (d.t, d.b, d.h);
+    let mut hprev = vec![T::from_f64(0.0); tn * b * h];
+    for t in 0..tn {
+        for r in 0..b {
+            let src = if t == 0 {
+                &s0[r * 2 * h..r * 2 * h + h]
+            } else {
+                &out[((t - 1) * b + r) * 2 * h..((t - 1) * b + r) * 2 * h + h]
+            };
+            hprev[(t * b + r) * h..(t * b + r + 1) * h].copy_from_slice(src);
+        }
+    }
+    hprev
+}
+
+/// Back-propagation through time (the module docs' backward equations): from the packed
+/// inputs `[xs | s0 | out]`, the output gradient `g` `(T, B, 2H)` and the weight, returns
+/// `[∂xs | ∂s0 | ∂W]` flattened.
+fn backward<T: WithDType>(d: Dims, saved: &Saved, packed: &[T], g: &[T], w: &[T]) -> Vec<T> {
+    let (tn, b, i, h, k) = (d.t, d.b, d.i, d.h, d.k());
+    let (ni, ns) = (tn * b * i, b * 2 * h);
+    let xs = &packed[..ni];
+    let s0 = &packed[ni..ni + ns];
+    let out = &packed[ni + ns..];
+    let zero = T::from_f64(0.0);
+    let w_ih = MatRef {
+        data: w,
+        rows: 4 * h,
+        cols: i,
+        rs: k,
+        cs: 1,
+    };
+    let w_hh = MatRef {
+        data: &w[i..],
+        rows: 4 * h,
+        cols: h,
+        rs: k,
+        cs: 1,
+    };
+    let hprev = previous_hidden(d, s0, out);
+    let mut da = vec![zero; tn * b * 4 * h];
+    let mut dh = vec![zero; b * h]; // recurrent ∂h_{t} carried backwards
+    let mut dc = vec![0.0f64; b * h];
+    for t in (0..tn).rev() {
+        let gt = &saved.gates[t * b * 4 * h..(t + 1) * b * 4 * h];
+        let dat = &mut da[t * b * 4 * h..(t + 1) * b * 4 * h];
+        for r in 0..b {
+            for j in 0..h {
+                let q = |n: usize| r * 4 * h + n * h + j;
+                let (ig, fg, gg, og) = (gt[q(0)], gt[q(1)], gt[q(2)], gt[q(3)]);
+                let cn = saved.cells[(t + 1) * b * h + r * h + j];
+                let cp = saved.cells[t * b * h + r * h + j];
+                let tc = cn.tanh();
+                let go = &g[(t * b + r) * 2 * h..(t * b + r + 1) * 2 * h];
+                let dht = go[j].to_f64() + dh[r * h + j].to_f64();
+                let dct = go[h + j].to_f64() + dc[r * h + j] + dht * og * (1.0 - tc * tc);
+                dat[q(0)] = T::from_f64(dct * gg * ig * (1.0 - ig));
+                dat[q(1)] = T::from_f64(dct * cp * fg * (1.0 - fg));
+                dat[q(2)] = T::from_f64(dct * ig * (1.0 - gg * gg));
+                dat[q(3)] = T::from_f64(dht * tc * og * (1.0 - og));
+                dc[r * h + j] = dct * fg;
+            }
+        }
+        // ∂h_{t-1} = ∂a_t · W_hh
+        gemm(&mut dh, h, MatRef::dense(dat, b, 4 * h), w_hh, false, true);
+    }
+    let mut res = vec![zero; ni + ns + 4 * h * k];
+    let (dxs, rest) = res.split_at_mut(ni);
+    let (ds0, dw) = rest.split_at_mut(ns);
+    let da_m = MatRef::dense(&da, tn * b, 4 * h);
+    if tn * b > 0 {
+        gemm(dxs, i, da_m, w_ih, false, true);
+        gemm(dw, k, da_m.t(), MatRef::dense(xs, tn * b, i), false, true);
+        gemm(
+            &mut dw[i..],
+            k,
+            da_m.t(),
+            MatRef::dense(&hprev, tn * b, h),
+            false,
+            true,
+        );
+    }
+    for row in 0..4 * h {
+        let mut s = 0.0;
+        for n in 0..tn * b {
+            s += da[n * 4 * h + row].to_f64();
+        }
+        dw[row * k + i + h] = T::from_f64(s);
+    }
+    for r in 0..b {
+        for j in 0..h {
+            ds0[r * 2 * h + j] = dh[r * h + j];
+            ds0[r * 2 * h + h + j] = T::from_f64(dc[r * h + j]);
+        }
+    }
+    res
 }
 
 /// Runs an LSTM over a whole sequence: `xs` `(T, B, I)`, `state0 = [h₀ | c₀]` `(B, 2H)`,
