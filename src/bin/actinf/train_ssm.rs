@@ -2,8 +2,10 @@
 //! held-out reconstruction error, KL and free energy per frame.
 
 use actinf::generative::neural::ssm::{DeepSsm, SsmConfig};
+use actinf::generative::neural::train::TrainReport;
 use actinf::inference::ssm::training::{
-    SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train, train_prior,
+    SsmEvaluation, SsmSequence, SsmTrainConfig, evaluate, load_sequence, sequence_dirs, train,
+    train_prior,
 };
 use actinf::{Error, Result};
 use clap::Args;
@@ -106,72 +108,9 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     let dirs = sequence_dirs(&a.data)?;
     let first = actinf::io::tum::TumSequence::open(&dirs[0], 0.02)?;
     let f0 = first.frame(0)?;
-    let base = if a.tiny {
-        SsmConfig::tiny()
-    } else {
-        SsmConfig::default()
-    };
-    let strides = match &a.filters {
-        Some(f) => (0..f.len())
-            .map(|i| if i % 2 == 0 { 2 } else { 1 })
-            .collect(),
-        None => base.strides.clone(),
-    };
-    let cfg = SsmConfig {
-        width: a.width.unwrap_or(f0.width),
-        height: a.height.unwrap_or(f0.height),
-        state_dim: a.state_dim,
-        filters: a.filters.clone().unwrap_or_else(|| base.filters.clone()),
-        strides,
-        hidden: a.hidden.unwrap_or(base.hidden),
-        lstm: a.lstm.unwrap_or(base.lstm),
-        obs_sigma: a.obs_sigma.unwrap_or(base.obs_sigma),
-        ..base
-    };
+    let cfg = model_config(a, f0.width, f0.height);
     cfg.validate()?;
-    let mut seqs = dirs
-        .iter()
-        .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
-        .collect::<Result<Vec<_>>>()?;
-    let (train_set, test_set, split) = if let Some(t) = &a.test {
-        let test = sequence_dirs(t)?
-            .iter()
-            .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
-            .collect::<Result<Vec<_>>>()?;
-        let names: Vec<&str> = test.iter().map(|s| s.source.as_str()).collect();
-        let s = format!("held out sequence(s) {}", names.join(", "));
-        (seqs, test, s)
-    } else if seqs.len() > 1 {
-        if a.holdout == 0 || a.holdout >= seqs.len() {
-            return Err(Error::Config(format!(
-                "--holdout {} must be between 1 and {} (the number of sequences − 1)",
-                a.holdout,
-                seqs.len() - 1
-            )));
-        }
-        let test = seqs.split_off(seqs.len() - a.holdout);
-        let names: Vec<&str> = test.iter().map(|s| s.source.as_str()).collect();
-        let s = format!("held out sequence(s) {}", names.join(", "));
-        (seqs, test, s)
-    } else {
-        let s = seqs.pop().expect("one sequence");
-        let cut = s.frames.len() * 4 / 5;
-        let test = actinf::inference::ssm::training::SsmSequence {
-            source: format!("{} [{cut}..]", s.source),
-            frames: s.frames[cut..].to_vec(),
-            actions: s.actions[cut..].to_vec(),
-        };
-        let tr = actinf::inference::ssm::training::SsmSequence {
-            source: format!("{} [..{cut}]", s.source),
-            frames: s.frames[..cut].to_vec(),
-            actions: s.actions[..cut].to_vec(),
-        };
-        (
-            vec![tr],
-            vec![test],
-            format!("held out frames {cut}.. of the only sequence"),
-        )
-    };
+    let (train_set, test_set, split) = split_data(a, &cfg, &dirs)?;
     let model = match &a.init {
         Some(p) => DeepSsm::load_init(&cfg, p)?,
         None => DeepSsm::new(cfg.clone(), a.seed)?,
@@ -202,7 +141,105 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
     if let Some(b) = &a.bundle {
         model.save_bundle(b)?;
     }
-    let fe = |e: &actinf::inference::ssm::training::SsmEvaluation| {
+    Ok(report(
+        a, &model, &cfg, &rep, &train_set, &split, &before, &after,
+    ))
+}
+
+/// The network configuration: Table 1's (or the tiny test networks with `--tiny`) with
+/// the sizes given on the command line, images `width × height` unless overridden.
+fn model_config(a: &TrainSsmArgs, width: usize, height: usize) -> SsmConfig {
+    let base = if a.tiny {
+        SsmConfig::tiny()
+    } else {
+        SsmConfig::default()
+    };
+    let strides = match &a.filters {
+        Some(f) => (0..f.len())
+            .map(|i| if i % 2 == 0 { 2 } else { 1 })
+            .collect(),
+        None => base.strides.clone(),
+    };
+    SsmConfig {
+        width: a.width.unwrap_or(width),
+        height: a.height.unwrap_or(height),
+        state_dim: a.state_dim,
+        filters: a.filters.clone().unwrap_or_else(|| base.filters.clone()),
+        strides,
+        hidden: a.hidden.unwrap_or(base.hidden),
+        lstm: a.lstm.unwrap_or(base.lstm),
+        obs_sigma: a.obs_sigma.unwrap_or(base.obs_sigma),
+        ..base
+    }
+}
+
+/// Loads the sequences under `dirs` and splits them into training and held-out sets
+/// (`--test`, else the last `--holdout` sequences, else the last 20 % of the only one);
+/// returns both with a line saying what was held out.
+fn split_data(
+    a: &TrainSsmArgs,
+    cfg: &SsmConfig,
+    dirs: &[PathBuf],
+) -> Result<(Vec<SsmSequence>, Vec<SsmSequence>, String)> {
+    let mut seqs = dirs
+        .iter()
+        .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(if let Some(t) = &a.test {
+        let test = sequence_dirs(t)?
+            .iter()
+            .map(|d| load_sequence(d, cfg.width, cfg.height, a.resize))
+            .collect::<Result<Vec<_>>>()?;
+        let names: Vec<&str> = test.iter().map(|s| s.source.as_str()).collect();
+        let s = format!("held out sequence(s) {}", names.join(", "));
+        (seqs, test, s)
+    } else if seqs.len() > 1 {
+        if a.holdout == 0 || a.holdout >= seqs.len() {
+            return Err(Error::Config(format!(
+                "--holdout {} must be between 1 and {} (the number of sequences − 1)",
+                a.holdout,
+                seqs.len() - 1
+            )));
+        }
+        let test = seqs.split_off(seqs.len() - a.holdout);
+        let names: Vec<&str> = test.iter().map(|s| s.source.as_str()).collect();
+        let s = format!("held out sequence(s) {}", names.join(", "));
+        (seqs, test, s)
+    } else {
+        let s = seqs.pop().expect("one sequence");
+        let cut = s.frames.len() * 4 / 5;
+        let test = SsmSequence {
+            source: format!("{} [{cut}..]", s.source),
+            frames: s.frames[cut..].to_vec(),
+            actions: s.actions[cut..].to_vec(),
+        };
+        let tr = SsmSequence {
+            source: format!("{} [..{cut}]", s.source),
+            frames: s.frames[..cut].to_vec(),
+            actions: s.actions[..cut].to_vec(),
+        };
+        (
+            vec![tr],
+            vec![test],
+            format!("held out frames {cut}.. of the only sequence"),
+        )
+    })
+}
+
+/// The report: model size, training throughput and loss, and the held-out free energy
+/// per frame (eq. 13's KL and NLL terms) before and after training.
+#[allow(clippy::too_many_arguments)]
+fn report(
+    a: &TrainSsmArgs,
+    model: &DeepSsm,
+    cfg: &SsmConfig,
+    rep: &TrainReport,
+    train_set: &[SsmSequence],
+    split: &str,
+    before: &SsmEvaluation,
+    after: &SsmEvaluation,
+) -> String {
+    let fe = |e: &SsmEvaluation| {
         format!(
             "KL {:.3}  NLL {:.3}  F {:.3} nats/frame, pixel MSE {:.5} ({} frames)",
             e.free_energy.complexity,
@@ -212,7 +249,7 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
             e.frames
         )
     };
-    Ok(format!(
+    format!(
         "trained SSM ({} parameters, {}x{} images, d = {}) for {} steps on {} sequence(s) at \
          {:.1} frames/s; final training loss {:.3}\n{split}\nheld-out before: {}\nheld-out after:  {}\n\
          checkpoint: {}{}",
@@ -224,12 +261,12 @@ pub fn run(a: &TrainSsmArgs) -> Result<String> {
         train_set.len(),
         rep.samples_per_sec,
         rep.final_loss,
-        fe(&before),
-        fe(&after),
+        fe(before),
+        fe(after),
         a.out.display(),
         a.bundle
             .as_ref()
             .map(|b| format!("\nbundle: {}", b.display()))
             .unwrap_or_default()
-    ))
+    )
 }

@@ -162,6 +162,53 @@ impl WaypointExperts {
     }
 }
 
+impl Recording {
+    /// An empty recording with room for `frames` frames, the robot at `pose`.
+    fn with_capacity(frames: usize, pose: Pose2) -> Self {
+        Self {
+            true_poses: Vec::with_capacity(frames),
+            odometry: Vec::with_capacity(frames),
+            actions: Vec::with_capacity(frames),
+            latents: Vec::with_capacity(frames),
+            scans: Vec::with_capacity(frames),
+            last_belief: None,
+            end_pose: pose,
+            end_odometry: Pose2::default(),
+            end_action: [0.0, 0.0],
+            render_s: 0.0,
+            ssm_s: 0.0,
+            drive_s: 0.0,
+        }
+    }
+}
+
+/// The twist towards waypoint `route[*wp]` ([`pursue`]), moving on to the next waypoints
+/// (wrapping) while the current one is reached; turning on the spot at 0.5 rad/s if none
+/// gives a twist.
+fn next_twist(
+    experts: &WaypointExperts,
+    route: &[(f64, f64)],
+    wp: &mut usize,
+    pose: &Pose2,
+    dt: f64,
+) -> Twist {
+    let mut twist = None;
+    for _ in 0..route.len() {
+        match pursue(experts.expert(route[*wp]), pose, dt) {
+            Some(tw) => {
+                twist = Some(tw);
+                break;
+            }
+            None => *wp = (*wp + 1) % route.len(),
+        }
+    }
+    twist.unwrap_or(Twist {
+        v: 0.0,
+        omega: 0.5,
+        dt,
+    })
+}
+
 /// Drives `frames` frames of `dt` seconds along the laps, rendering each frame
 /// and filtering it through the model, encoder batched `batch` frames at a time.
 #[allow(clippy::too_many_arguments)]
@@ -189,20 +236,7 @@ pub fn record(
     scene.check_pose(&pose, robot.radius)?;
     let route: Vec<(f64, f64)> = LAPS.iter().flat_map(|l| l.iter().copied()).collect();
     let mut wp = 0usize;
-    let mut rec = Recording {
-        true_poses: Vec::with_capacity(frames),
-        odometry: Vec::with_capacity(frames),
-        actions: Vec::with_capacity(frames),
-        latents: Vec::with_capacity(frames),
-        scans: Vec::with_capacity(frames),
-        last_belief: None,
-        end_pose: pose,
-        end_odometry: Pose2::default(),
-        end_action: [0.0, 0.0],
-        render_s: 0.0,
-        ssm_s: 0.0,
-        drive_s: 0.0,
-    };
+    let mut rec = Recording::with_capacity(frames, pose);
     let mut odo = Pose2::default();
     let mut action = [0.0, 0.0];
     let mut pending: Vec<SsmImage> = Vec::with_capacity(batch);
@@ -246,21 +280,7 @@ pub fn record(
             flush(&mut pending, &mut pending_actions, &mut belief, &mut rec)?;
         }
         let t = Instant::now();
-        let mut twist = None;
-        for _ in 0..route.len() {
-            match pursue(experts.expert(route[wp]), &pose, dt) {
-                Some(tw) => {
-                    twist = Some(tw);
-                    break;
-                }
-                None => wp = (wp + 1) % route.len(),
-            }
-        }
-        let tw = twist.unwrap_or(Twist {
-            v: 0.0,
-            omega: 0.5,
-            dt,
-        });
+        let tw = next_twist(experts, &route, &mut wp, &pose, dt);
         let m = robot::apply(scene, &robot, &pose, &Command::Twist(tw), &mut rng);
         pose = m.pose;
         odo = Pose2::new(m.odometry.x, m.odometry.y, m.odometry.theta);

@@ -4,7 +4,7 @@
 use super::drive::{Recording, robot_config};
 use actinf::Result;
 use actinf::generative::location::{
-    ExperienceConfig, ExperienceMap, LocationModel, align_similarity,
+    ExperienceConfig, ExperienceMap, LocationModel, Similarity2, align_similarity,
 };
 use actinf::generative::pose::{PoseCellConfig, Scan, ScanMatchConfig, ViewConfig, match_scans};
 use actinf::geometry::Pose2;
@@ -91,7 +91,7 @@ pub struct MapRun {
     /// True pose `(x, y, θ)` (m, rad) where each node was created.
     pub node_truth: Vec<[f64; 3]>,
     /// The alignment map frame → world.
-    pub align: actinf::generative::location::Similarity2,
+    pub align: Similarity2,
     /// The range scan taken where each node was created.
     pub node_scans: Vec<Scan>,
 }
@@ -105,13 +105,9 @@ pub const SHORTCUT_RADIUS: f64 = 0.75;
 /// is seen free only inside what the scan covered.
 pub const SCAN_HALF_FOV: f64 = 40.0 * std::f64::consts::PI / 180.0;
 
-/// The pose-cell configuration of the demo: the paper's 61 × 61 × 36 cube with
-/// 0.30 m cells, so the cube (18.3 m) just spans the 18.2 × 13.2 m warehouse
-/// without the wrap-around aliasing two places. Finer than the 0.35 m used
-/// before (session 6): with δ_p = 4 cells the 9000-frame drives of seeds 1–3
-/// make 24 / 23 / 16 wrong closures instead of 57 / 115 / 46, and navigation
-/// given the true pose on the map reaches 0.43 / 0.58 / 0.25 of its image
-/// goals instead of 0.27 / 0.07 / 0.17 (60 episodes each).
+/// The pose-cell configuration of the demo: the paper's 61 × 61 × 36 cube
+/// (§5.2) with 0.30 m cells, so the cube (18.3 m) just spans the 18.2 × 13.2 m
+/// warehouse without the wrap-around aliasing two places.
 pub fn pose_cell_config() -> PoseCellConfig {
     PoseCellConfig {
         cell_size: 0.30,
@@ -119,9 +115,10 @@ pub fn pose_cell_config() -> PoseCellConfig {
     }
 }
 
-/// The demo's pose threshold δ_p (pose cells, 1.2 m): tighter than paper 003
-/// §5.2's 6 cells, which on the repeated rack aisles merged places up to
-/// 2.5 m apart along an aisle (see [`pose_cell_config`]).
+/// The demo's pose threshold δ_p (pose cells, 1.2 m at the
+/// [`pose_cell_config`] cell size): tighter than paper 003 §5.2's 6 cells,
+/// because the rack aisles repeat and a looser threshold merges distinct
+/// places along an aisle.
 pub const POSE_THRESHOLD: f64 = 4.0;
 
 /// The radius (pose cells, 1.8 m) within which a view match may inject
@@ -133,9 +130,7 @@ pub const INJECTION_RADIUS: f64 = 6.0;
 /// loose view match injects energy at the wrong place — and injections gated
 /// to [`INJECTION_RADIUS`] (paper 003's δ_p of 6 cells): a view corrects
 /// drift within that radius, but cannot teleport the packet to an aliased
-/// aisle. Without the gate the 9000-frame drive's map collapsed (0.35 m
-/// cells: 278 wrong closures, RMSE 5.2 m after alignment, vs 57 and 1.5 m
-/// with it).
+/// aisle.
 pub fn view_config() -> ViewConfig {
     ViewConfig {
         match_threshold: 0.015,
@@ -209,31 +204,9 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64, shortcut_radius: f64) -
         }
         closures += usize::from(up.loop_closure);
     }
-    // shortcut links between nearby nodes whose stored scans saw the
-    // straight path between them free (from either end)
-    let clearance = robot_config().radius + 0.05;
-    let mut wrong_shortcuts = 0;
-    let shortcuts = map.link_nearby(shortcut_radius, |i, j, t| {
-        let back = Pose2::default().relative_to(t);
-        let free = node_scans[i].path_seen_free([t.x, t.y], SCAN_HALF_FOV, clearance)
-            || node_scans[j].path_seen_free([back.x, back.y], SCAN_HALF_FOV, clearance);
-        let (a, b) = (node_truth[i], node_truth[j]);
-        wrong_shortcuts += usize::from(free && (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0);
-        free
-    })?;
-    let pts: Vec<[f64; 2]> = (0..map.len())
-        .map(|i| map.node(i).map(|n| [n.map_pose.x, n.map_pose.y]))
-        .collect::<Result<_>>()?;
-    let truth_xy: Vec<[f64; 2]> = node_truth.iter().map(|t| [t[0], t[1]]).collect();
-    let align = align_similarity(&pts, &truth_xy, true)?;
-    let se: f64 = pts
-        .iter()
-        .zip(&truth_xy)
-        .map(|(p, q)| {
-            let a = align.apply(*p);
-            (a[0] - q[0]).powi(2) + (a[1] - q[1]).powi(2)
-        })
-        .sum();
+    let (shortcuts, wrong_shortcuts) =
+        add_shortcuts(&mut map, &node_scans, &node_truth, shortcut_radius)?;
+    let (align, map_rmse) = align_to_truth(&map, &node_truth)?;
     let stats = MapStats {
         variant,
         nodes: map.len(),
@@ -244,7 +217,7 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64, shortcut_radius: f64) -
         relocalisations: reloc,
         wrong_closures: wrong,
         wrong_nodes: wrong_node.iter().filter(|w| **w).count(),
-        map_rmse: (se / pts.len() as f64).sqrt(),
+        map_rmse,
         align_scale: align.scale,
         memory_bytes: map.memory_bytes(),
         bytes_per_node: map.memory_per_node(),
@@ -261,6 +234,49 @@ pub fn build(rec: &Recording, variant: Variant, dt: f64, shortcut_radius: f64) -
         align,
         node_scans,
     })
+}
+
+/// Adds the shortcut links within `radius` (m, map frame) between nodes whose stored
+/// scans saw the straight path between them free, from either end
+/// ([`ExperienceMap::link_nearby`]); returns how many were added and how many of those
+/// join nodes created more than 1 m apart in truth.
+fn add_shortcuts(
+    map: &mut ExperienceMap,
+    node_scans: &[Scan],
+    node_truth: &[[f64; 3]],
+    radius: f64,
+) -> Result<(usize, usize)> {
+    let clearance = robot_config().radius + 0.05;
+    let mut wrong_shortcuts = 0;
+    let shortcuts = map.link_nearby(radius, |i, j, t| {
+        let back = Pose2::default().relative_to(t);
+        let free = node_scans[i].path_seen_free([t.x, t.y], SCAN_HALF_FOV, clearance)
+            || node_scans[j].path_seen_free([back.x, back.y], SCAN_HALF_FOV, clearance);
+        let (a, b) = (node_truth[i], node_truth[j]);
+        wrong_shortcuts += usize::from(free && (a[0] - b[0]).hypot(a[1] - b[1]) > 1.0);
+        free
+    })?;
+    Ok((shortcuts, wrong_shortcuts))
+}
+
+/// The least-squares similarity transform from the map frame to the true positions where
+/// the nodes were created ([`align_similarity`]), and the RMS error (m) of the node
+/// positions after it.
+fn align_to_truth(map: &ExperienceMap, node_truth: &[[f64; 3]]) -> Result<(Similarity2, f64)> {
+    let pts: Vec<[f64; 2]> = (0..map.len())
+        .map(|i| map.node(i).map(|n| [n.map_pose.x, n.map_pose.y]))
+        .collect::<Result<_>>()?;
+    let truth_xy: Vec<[f64; 2]> = node_truth.iter().map(|t| [t[0], t[1]]).collect();
+    let align = align_similarity(&pts, &truth_xy, true)?;
+    let se: f64 = pts
+        .iter()
+        .zip(&truth_xy)
+        .map(|(p, q)| {
+            let a = align.apply(*p);
+            (a[0] - q[0]).powi(2) + (a[1] - q[1]).powi(2)
+        })
+        .sum();
+    Ok((align, (se / pts.len() as f64).sqrt()))
 }
 
 /// The navigated map's nodes as CSV (`node,true_x,true_y,true_theta,map_x,map_y,map_theta`):

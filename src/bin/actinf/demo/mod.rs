@@ -37,7 +37,7 @@ mod tests;
 
 use actinf::generative::location::{ExperienceMap, LocationModel};
 use actinf::generative::neural::ssm::DeepSsm;
-use actinf::world::{CameraConfig, OccupancyGrid, Renderer, scenes};
+use actinf::world::{CameraConfig, OccupancyGrid, Renderer, Scene, scenes};
 use actinf::{Error, Result};
 use mapping::{MapRun, MapStats, Variant};
 use navigate::{EpisodeResult, NavSettings};
@@ -72,10 +72,8 @@ pub struct DemoArgs {
     #[arg(long, default_value_t = 250)]
     pub max_steps: usize,
     /// Weight of G_low's latent-state term against its pose term (eq. 12);
-    /// 0 (the default) plans on the pose alone: with the shipped model the
-    /// latent term toward a route node metres away kept the robot turning on
-    /// the spot (2 high-level steps in 10 episodes at weight 1, 57 at 0).
-    /// An untrained model always uses 0.
+    /// 0 (the default) plans on the pose alone. An untrained model always
+    /// uses 0.
     #[arg(long, default_value_t = 0.0)]
     pub state_weight: f64,
     /// Which map (and path integrator) navigation runs on: `full`,
@@ -191,52 +189,10 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         args.seed,
         32,
     )?;
-    let runs: Vec<MapRun> = [
-        Variant::Full,
-        Variant::OdometryOnly,
-        Variant::LatentOnly,
-        Variant::NoScan,
-    ]
-    .iter()
-    .map(|v| mapping::build(&rec, *v, dt, args.shortcut_radius))
-    .collect::<Result<_>>()?;
-    // the full map round-trips through its file format
-    let map_path = args.out.join("map.json");
-    runs[0].map.save(&map_path)?;
-    let back = ExperienceMap::load(&map_path)?;
-    if back.len() != runs[0].map.len() || back.link_count() != runs[0].map.link_count() {
-        return Err(Error::Numerical(
-            "saved map does not reload identically".into(),
-        ));
-    }
-    let nav = NavSettings {
-        episodes: args.episodes,
-        location_episodes: args.location_episodes,
-        max_steps: args.max_steps,
-        dt,
-        samples: 6,
-        horizon: 8,
-        seed: args.seed,
-        state_weight: match source {
-            ModelSource::Untrained(_) => 0.0,
-            ModelSource::File(_) | ModelSource::Shipped => args.state_weight,
-        },
-        localisation: navigate::Localisation::parse(&args.localisation)?,
-        free_space: !args.no_free_space,
-    };
-    let nav_run = match args.nav_map.as_str() {
-        "full" => 0,
-        "odometry" => 1,
-        "no-scan" => 3,
-        other => {
-            return Err(Error::InvalidValue {
-                what: "--nav-map".into(),
-                index: String::new(),
-                value: other.into(),
-                reason: "must be full, odometry or no-scan".into(),
-            });
-        }
-    };
+    let runs = build_maps(&rec, dt, args.shortcut_radius)?;
+    check_saved_map(&args.out.join("map.json"), &runs[0])?;
+    let nav = nav_settings(args, source, dt)?;
+    let nav_run = nav_map_index(&args.nav_map)?;
     let (episodes, nav_t, model) =
         navigate::run(&scene, &renderer, &grid, model, &rec, &runs[nav_run], &nav)?;
     // the same navigation given the true pose on the map: the upper bound
@@ -263,6 +219,103 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     let total_s = t_all.elapsed().as_secs_f64();
     // figures
     let t0 = Instant::now();
+    map_figures(&scene, &rec, &runs, &args.out)?;
+    navigation_figure(&scene, &episodes, &runs[nav_run], &args.out)?;
+    let fig_s = t0.elapsed().as_secs_f64();
+    let timing = Timing {
+        frames: args.frames,
+        setup_s,
+        render_s: rec.render_s,
+        ssm_s: rec.ssm_s,
+        drive_s: rec.drive_s,
+        total_s,
+        fig_s,
+    };
+    actinf::io::fsio::atomic_write(
+        args.out.join("navigation_trace.csv"),
+        navigate::trace_csv(&episodes).as_bytes(),
+    )?;
+    actinf::io::fsio::atomic_write(
+        args.out.join("map_nodes.csv"),
+        mapping::nodes_csv(&runs[nav_run])?.as_bytes(),
+    )?;
+    let md = markdown(args, source, &runs, &episodes, &oracle, &nav_t, &timing);
+    let report_path = args.out.join("report.md");
+    actinf::io::fsio::atomic_write(&report_path, md.as_bytes())?;
+    Ok(DemoOutcome {
+        maps: runs.into_iter().map(|r| r.stats).collect(),
+        episodes,
+        oracle_episodes: oracle,
+        report: report_path,
+        markdown: md,
+    })
+}
+
+/// The experience maps of the four variants (full model, odometry only, latent only, no
+/// scan alignment, in that order) built on the same recording.
+fn build_maps(rec: &drive::Recording, dt: f64, shortcut_radius: f64) -> Result<Vec<MapRun>> {
+    [
+        Variant::Full,
+        Variant::OdometryOnly,
+        Variant::LatentOnly,
+        Variant::NoScan,
+    ]
+    .iter()
+    .map(|v| mapping::build(rec, *v, dt, shortcut_radius))
+    .collect::<Result<_>>()
+}
+
+/// Saves the full map to `path` and checks that it reloads with the same nodes and links
+/// (the map's file format round-trips).
+fn check_saved_map(path: &Path, run: &MapRun) -> Result<()> {
+    run.map.save(path)?;
+    let back = ExperienceMap::load(path)?;
+    if back.len() != run.map.len() || back.link_count() != run.map.link_count() {
+        return Err(Error::Numerical(
+            "saved map does not reload identically".into(),
+        ));
+    }
+    Ok(())
+}
+
+/// The navigation settings of the goal episodes: 6 Monte-Carlo samples over a horizon of
+/// 8 steps (G_low, eq. 12); an untrained model plans on the pose term alone.
+fn nav_settings(args: &DemoArgs, source: &ModelSource, dt: f64) -> Result<NavSettings> {
+    Ok(NavSettings {
+        episodes: args.episodes,
+        location_episodes: args.location_episodes,
+        max_steps: args.max_steps,
+        dt,
+        samples: 6,
+        horizon: 8,
+        seed: args.seed,
+        state_weight: match source {
+            ModelSource::Untrained(_) => 0.0,
+            ModelSource::File(_) | ModelSource::Shipped => args.state_weight,
+        },
+        localisation: navigate::Localisation::parse(&args.localisation)?,
+        free_space: !args.no_free_space,
+    })
+}
+
+/// The index in [`build_maps`]' order of the map `--nav-map` names.
+fn nav_map_index(nav_map: &str) -> Result<usize> {
+    match nav_map {
+        "full" => Ok(0),
+        "odometry" => Ok(1),
+        "no-scan" => Ok(3),
+        other => Err(Error::InvalidValue {
+            what: "--nav-map".into(),
+            index: String::new(),
+            value: other.into(),
+            reason: "must be full, odometry or no-scan".into(),
+        }),
+    }
+}
+
+/// One figure per map variant: the floor plan, the true drive (grey) and the map after
+/// the best similarity transform (blue links and nodes).
+fn map_figures(scene: &Scene, rec: &drive::Recording, runs: &[MapRun], out: &Path) -> Result<()> {
     let truth = report::truth_line(&rec.true_poses);
     for (run, name) in runs.iter().zip([
         "map_full",
@@ -272,7 +325,7 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
     ]) {
         let (pts, links) = report::aligned_map(run)?;
         report::figure(
-            &scene,
+            scene,
             &[
                 report::Layer {
                     lines: vec![truth.clone()],
@@ -293,11 +346,23 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
                     width: 0.06,
                 },
             ],
-            &args.out,
+            out,
             name,
         )?;
     }
-    let (pts, links) = report::aligned_map(&runs[nav_run])?;
+    Ok(())
+}
+
+/// The navigation figure: up to three episodes (given locations first) over the aligned
+/// navigated map, each with its planned route (green) and trajectory (red), starts (blue)
+/// and goals (green dots).
+fn navigation_figure(
+    scene: &Scene,
+    episodes: &[EpisodeResult],
+    run: &MapRun,
+    out: &Path,
+) -> Result<()> {
+    let (pts, links) = report::aligned_map(run)?;
     let show: Vec<&EpisodeResult> = episodes
         .iter()
         .filter(|e| !e.image_goal)
@@ -343,35 +408,7 @@ pub fn run_with(args: &DemoArgs, model: DeepSsm, source: &ModelSource) -> Result
         color: [20, 60, 200],
         width: 0.15,
     });
-    report::figure(&scene, &layers, &args.out, "navigation")?;
-    let fig_s = t0.elapsed().as_secs_f64();
-    let timing = Timing {
-        frames: args.frames,
-        setup_s,
-        render_s: rec.render_s,
-        ssm_s: rec.ssm_s,
-        drive_s: rec.drive_s,
-        total_s,
-        fig_s,
-    };
-    actinf::io::fsio::atomic_write(
-        args.out.join("navigation_trace.csv"),
-        navigate::trace_csv(&episodes).as_bytes(),
-    )?;
-    actinf::io::fsio::atomic_write(
-        args.out.join("map_nodes.csv"),
-        mapping::nodes_csv(&runs[nav_run])?.as_bytes(),
-    )?;
-    let md = markdown(args, source, &runs, &episodes, &oracle, &nav_t, &timing);
-    let report_path = args.out.join("report.md");
-    actinf::io::fsio::atomic_write(&report_path, md.as_bytes())?;
-    Ok(DemoOutcome {
-        maps: runs.into_iter().map(|r| r.stats).collect(),
-        episodes,
-        oracle_episodes: oracle,
-        report: report_path,
-        markdown: md,
-    })
+    report::figure(scene, &layers, out, "navigation")
 }
 
 struct Timing {

@@ -30,6 +30,17 @@ pub(super) fn markdown(
     t: &Timing,
 ) -> String {
     let mut s = String::new();
+    header(&mut s, args, source);
+    map_table(&mut s, args, runs);
+    navigation_table(&mut s, args, eps, oracle);
+    episode_table(&mut s, eps);
+    timings(&mut s, runs, nav, t);
+    figures(&mut s);
+    s
+}
+
+/// The title, the command line that reproduces the run and the state-space model used.
+fn header(s: &mut String, args: &DemoArgs, source: &ModelSource) {
     let _ = writeln!(
         s,
         "# Hierarchical active inference in the warehouse (paper 003)\n"
@@ -58,6 +69,11 @@ pub(super) fn markdown(
         ),
     };
     let _ = writeln!(s, "State-space model: {model}.\n");
+}
+
+/// The map table: one row of [`MapStats`](mapping::MapStats) per variant, and what the
+/// columns mean.
+fn map_table(s: &mut String, args: &DemoArgs, runs: &[MapRun]) {
     let _ = writeln!(s, "## Maps (same drive, three models)\n");
     let _ = writeln!(
         s,
@@ -91,6 +107,16 @@ pub(super) fn markdown(
         args.shortcut_radius,
         runs[0].stats.view_bytes as f64 / 1024.0
     );
+}
+
+/// The navigation table (success, SPL and the rest per kind of goal, with and without the
+/// true pose on the map) and how the episodes run.
+fn navigation_table(
+    s: &mut String,
+    args: &DemoArgs,
+    eps: &[EpisodeResult],
+    oracle: &[EpisodeResult],
+) {
     let _ = writeln!(s, "## Navigation (on the `{}` map)\n", args.nav_map);
     let _ = writeln!(
         s,
@@ -133,6 +159,10 @@ pub(super) fn markdown(
         navigate::Localisation::parse(&args.localisation).map_or("", |l| l.describe()),
         args.max_steps
     );
+}
+
+/// One row per goal episode.
+fn episode_table(s: &mut String, eps: &[EpisodeResult]) {
     let _ = writeln!(
         s,
         "| # | goal | start | goal position | goal node error (m) | steps | final distance (m) | success | SPL | pose error (m) |\n|---|---|---|---|---|---|---|---|---|---|"
@@ -155,6 +185,10 @@ pub(super) fn markdown(
             e.mean_pose_error()
         );
     }
+}
+
+/// The timing table: totals and milliseconds per frame or navigation step.
+fn timings(s: &mut String, runs: &[MapRun], nav: &NavTimings, t: &Timing) {
     let _ = writeln!(s, "\n## Timings\n");
     let f = t.frames.max(1) as f64;
     let ns = nav.steps.max(1) as f64;
@@ -197,9 +231,12 @@ pub(super) fn markdown(
     row("navigation: localise + G_high route + G_low", nav.plan_s);
     let _ = writeln!(s, "| figures | {:.2} | |", t.fig_s);
     let _ = writeln!(s, "| **whole run** (before figures) | {:.1} | |", t.total_s);
+}
+
+/// The list of the figures and files the run wrote.
+fn figures(s: &mut String) {
     let _ = writeln!(
         s,
         "\n## Figures\n\n* `map_full.svg|png`, `map_odometry_only.svg|png`, `map_latent_only.svg|png`, `map_no_scan.svg|png`: floor plan, true drive (grey), experience map after the best similarity transform (blue nodes and links).\n* `navigation.svg|png`: three goal episodes (given locations first): planned route over the aligned map (green), trajectory (red), starts (blue) and goals (green dots).\n* `map.json`: the full model's map (reloaded and checked by the run).\n* `map_nodes.csv`: the navigated map's nodes, true pose where each was created beside its relaxed map pose.\n* `navigation_trace.csv`: one row per navigation step (goal node, true and estimated pose, location, next node, action, collision)."
     );
-    s
 }
