@@ -785,3 +785,181 @@ fn the_checker_sees_a_planted_upward_import_and_circle() {
     let t = without_test_module("use a;\n#[cfg(test)]\nmod tests {\n use crate::agent;\n}\n");
     assert!(!t.contains("agent") && t.lines().count() == 5);
 }
+
+/// Longest function body allowed, in lines (signature to closing brace).
+const MAX_FN_LINES: usize = 100;
+/// Longest library or binary source file allowed, in lines (its trailing test module
+/// left out).
+const MAX_FILE_LINES: usize = 600;
+
+/// The name of the function a line declares (`fn`, with any of `pub`, `pub(…)`,
+/// `const`, `async`, `unsafe` before it), if it declares one.
+fn declared_fn(line: &str) -> Option<&str> {
+    let mut rest = line.trim_start();
+    if let Some(r) = rest.strip_prefix("pub") {
+        let r = match r.strip_prefix('(') {
+            Some(inner) => &inner[inner.find(')')? + 1..],
+            None => r,
+        };
+        if r.starts_with(char::is_whitespace) {
+            rest = r.trim_start();
+        }
+    }
+    for qualifier in ["const", "async", "unsafe"] {
+        if let Some(r) = rest.strip_prefix(qualifier) {
+            if r.starts_with(char::is_whitespace) {
+                rest = r.trim_start();
+            }
+        }
+    }
+    let r = rest.strip_prefix("fn")?;
+    if !r.starts_with(char::is_whitespace) {
+        return None;
+    }
+    let r = r.trim_start();
+    let end = r
+        .find(|c: char| !(c.is_alphanumeric() || c == '_'))
+        .unwrap_or(r.len());
+    (end > 0).then(|| &r[..end])
+}
+
+/// Leading whitespace of a line, in characters.
+fn indent(line: &str) -> usize {
+    line.chars().take_while(|c| c.is_whitespace()).count()
+}
+
+/// The size rules on one file's text: a function longer than [`MAX_FN_LINES`] or a
+/// file longer than [`MAX_FILE_LINES`], one finding each as `path:line`. Lines after a
+/// `#[cfg(test)]` directly followed by `mod name {` are left out. A function runs from
+/// its `fn` line to the first `}` at the same indentation after its opening brace.
+fn size_findings(path: &str, text: &str) -> Vec<String> {
+    let lines: Vec<&str> = text.split('\n').collect();
+    let is_test_mod = |l: &str| {
+        l.strip_prefix("mod ")
+            .and_then(|r| r.split_once(' '))
+            .is_some_and(|(name, tail)| {
+                !name.is_empty()
+                    && name.chars().all(|c| c.is_alphanumeric() || c == '_')
+                    && tail.starts_with('{')
+            })
+    };
+    let end = (0..lines.len())
+        .find(|&i| {
+            lines[i].starts_with("#[cfg(test)]") && lines.get(i + 1).is_some_and(|l| is_test_mod(l))
+        })
+        .unwrap_or(lines.len());
+    let mut out = Vec::new();
+    if end > MAX_FILE_LINES {
+        out.push(format!(
+            "{path}: {end} lines (at most {MAX_FILE_LINES} outside the test module)"
+        ));
+    }
+    for i in 0..end {
+        let Some(name) = declared_fn(lines[i]) else {
+            continue;
+        };
+        if lines[i].trim_end().ends_with(';') {
+            continue;
+        }
+        let ind = indent(lines[i]);
+        let mut j = i;
+        while j < end && !lines[j].contains('{') {
+            if lines[j].trim_end().ends_with(';') {
+                break;
+            }
+            j += 1;
+        }
+        let mut k = j + 1;
+        while k < end && !(indent(lines[k]) == ind && lines[k].trim_start().starts_with('}')) {
+            k += 1;
+        }
+        let n = k - i + 1;
+        if n > MAX_FN_LINES {
+            out.push(format!(
+                "{path}:{}: fn {name} is {n} lines (at most {MAX_FN_LINES})",
+                i + 1
+            ));
+        }
+    }
+    out
+}
+
+/// Every `.rs` file under `dir`, the binary's included, except `tests.rs` files and
+/// `tests/` directories.
+fn all_rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let mut entries: Vec<_> = fs::read_dir(dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| e.expect("directory entry").path())
+        .collect();
+    entries.sort();
+    for p in entries {
+        let name = p.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if p.is_dir() {
+            if name != "tests" {
+                all_rust_files(&p, out);
+            }
+        } else if p.extension().is_some_and(|e| e == "rs") && name != "tests.rs" {
+            out.push(p);
+        }
+    }
+}
+
+#[test]
+fn sizes_stay_small() {
+    let root = src_dir();
+    let mut files = Vec::new();
+    all_rust_files(&root, &mut files);
+    let findings: Vec<String> = files
+        .iter()
+        .flat_map(|p| {
+            let rel = format!("src/{}", p.strip_prefix(&root).unwrap().display());
+            size_findings(&rel, &fs::read_to_string(p).unwrap())
+        })
+        .collect();
+    assert!(
+        findings.is_empty(),
+        "split these into well-named helpers or modules:\n{}",
+        findings.join("\n")
+    );
+}
+
+#[test]
+fn the_size_checker_sees_a_planted_long_function_and_file() {
+    // A function of `n` lines: signature, n − 2 body lines, closing brace.
+    let function = |name: &str, n: usize, ind: &str| {
+        let mut s = format!("{ind}pub(crate) fn {name}() {{\n");
+        for _ in 0..n - 2 {
+            s.push_str(&format!("{ind}    let _ = 1;\n"));
+        }
+        s.push_str(&format!("{ind}}}\n"));
+        s
+    };
+    let text = format!(
+        "{}impl A {{\n{}{}}}\n",
+        function("fits", 100, ""),
+        function("too_long", 101, "    "),
+        function("also_fits", 100, "    ")
+    );
+    assert_eq!(
+        size_findings("src/planted.rs", &text),
+        ["src/planted.rs:102: fn too_long is 101 lines (at most 100)"]
+    );
+    // Declarations without a body are not functions; the trailing test module is left out.
+    let tests = format!(
+        "fn declared();\n#[cfg(test)]\nmod tests {{\n{}}}\n",
+        function("long_test", 300, "    ")
+    );
+    assert!(size_findings("src/planted.rs", &tests).is_empty());
+    // 601 lines (600 newlines, as the checker counts them) is one too many.
+    let long_file = "// a line\n".repeat(600);
+    assert_eq!(
+        size_findings("src/long.rs", &long_file),
+        ["src/long.rs: 601 lines (at most 600 outside the test module)"]
+    );
+    assert!(size_findings("src/long.rs", &"// a line\n".repeat(599)).is_empty());
+    assert_eq!(
+        declared_fn("    pub(super) async unsafe fn go<T>(x: T) {"),
+        Some("go")
+    );
+    assert_eq!(declared_fn("    let f = fnord;"), None);
+}
