@@ -42,6 +42,7 @@ mod relax;
 mod relax_jacobi;
 mod relax_schedule;
 mod topological;
+mod topological_io;
 
 pub use align::{Similarity2, align_similarity};
 pub use experience::{Experience, ExperienceConfig, ExperienceMap, Link, StatePose};

@@ -59,7 +59,7 @@ impl Default for TopologicalConfig {
 }
 
 impl TopologicalConfig {
-    fn check(&self) -> Result<()> {
+    pub(super) fn check(&self) -> Result<()> {
         let positive = [
             ("distance threshold d_th", self.distance_threshold),
             ("neighbourhood radius B", self.radius),
@@ -104,16 +104,16 @@ pub struct TopologicalNode {
 /// The online topological map of paper 000 (module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct TopologicalMap {
-    cfg: TopologicalConfig,
-    nodes: Vec<TopologicalNode>,
-    edges: BTreeSet<(usize, usize)>,
-    current: Option<usize>,
-    clock: u64,
-    replacements: u64,
+    pub(super) cfg: TopologicalConfig,
+    pub(super) nodes: Vec<TopologicalNode>,
+    pub(super) edges: BTreeSet<(usize, usize)>,
+    pub(super) current: Option<usize>,
+    pub(super) clock: u64,
+    pub(super) replacements: u64,
 }
 
 /// Planar distance of two poses.
-fn planar(a: &[f64; 3], b: &[f64; 3]) -> f64 {
+pub(super) fn planar(a: &[f64; 3], b: &[f64; 3]) -> f64 {
     (a[0] - b[0]).hypot(a[1] - b[1])
 }
 
