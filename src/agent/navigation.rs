@@ -266,12 +266,17 @@ mod tests {
             assert!(map.learn(&e, &Pose2::default()).unwrap().created);
         }
         assert_eq!(map.edges().count(), 4);
+        let mut goal_view = vec![0.0; 5];
+        goal_view[4] = 1.0;
         // every view looks the same to the agent (s = 1/√5 with every node): the
         // distance gate of the soft localisation does the work; 0.2 m steps, so a
         // four-step policy spans one 0.8 m link
         let perception = ReadPose(0, vec![1.0; 5]);
         let mut seen = Recorder::default();
-        let out = Runner::new(on(map, 4, perception, 0.4))
+        // the goal is given as a view (paper 000's image goal) and recognised
+        let mut episode = on(map, 0, perception, 0.4);
+        assert_eq!(episode.agent.set_goal_view(&goal_view).unwrap(), 4);
+        let out = Runner::new(episode)
             .observe(&mut seen, ObserverMode::Always)
             .max_steps(60)
             .run()

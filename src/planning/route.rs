@@ -280,6 +280,10 @@ mod tests {
     impl LocationModel for Toy {
         type Evidence = [f64; 2];
         type Motion = ();
+        type View = [f64; 2];
+        fn recognise(&self, v: &[f64; 2]) -> Result<Categorical> {
+            self.localise(v)
+        }
         fn len(&self) -> usize {
             self.pos.len()
         }

@@ -95,6 +95,9 @@ pub trait LocationModel {
     /// The self-motion between two evidence frames (for the experience map, an
     /// odometric transform in the robot's previous frame).
     type Motion;
+    /// What a goal can be given as without a pose: a view of it (paper 000's image
+    /// goal, as an embedding or latent state).
+    type View: ?Sized;
 
     /// Number of locations.
     fn len(&self) -> usize;
@@ -109,6 +112,10 @@ pub trait LocationModel {
 
     /// Localisation `Q(l | evidence)` under a flat prior.
     fn localise(&self, evidence: &Self::Evidence) -> Result<Categorical>;
+
+    /// Goal recognition `Q(l | view)`: which locations look like `view`, with no pose
+    /// (the perceptual factor of the localisation alone), for goals given as images.
+    fn recognise(&self, view: &Self::View) -> Result<Categorical>;
 
     /// Structure learning: absorb one frame of evidence and self-motion,
     /// creating a location when none explains the evidence and linking it to

@@ -251,6 +251,8 @@ impl LocationModel for TopologicalMap {
     /// The odometry increment; unused, since the evidence carries the accumulated pose
     /// `l_t` that both factors need.
     type Motion = Pose2;
+    /// An embedding `h`.
+    type View = [f64];
 
     fn len(&self) -> usize {
         self.nodes.len()
@@ -275,6 +277,26 @@ impl LocationModel for TopologicalMap {
             .factors(evidence, norm)
             .into_iter()
             .map(|(s, d)| self.cfg.sharpness * s - d * d / (2.0 * d_th * d_th))
+            .collect();
+        Categorical::new(crate::math::softmax(&logits))
+    }
+
+    /// `Q(l | h) ∝ exp(κ cos(h, h_l))`: the similarity factor alone.
+    fn recognise(&self, view: &[f64]) -> Result<Categorical> {
+        let probe = StatePose {
+            state: view.to_vec(),
+            pose: [0.0; 3],
+        };
+        let norm = self.check_evidence(&probe)?;
+        if self.nodes.is_empty() {
+            return Err(Error::Config(
+                "cannot recognise a view in an empty topological map".into(),
+            ));
+        }
+        let logits: Vec<f64> = self
+            .factors(&probe, norm)
+            .into_iter()
+            .map(|(s, _)| self.cfg.sharpness * s)
             .collect();
         Categorical::new(crate::math::softmax(&logits))
     }
@@ -487,6 +509,24 @@ mod tests {
         assert!(q.probs()[1] > 0.99);
         let q = m.localise(&at(view(0), 1.6, 0.0, 0.0)).unwrap();
         assert!(q.probs()[2] > q.probs()[1]);
+    }
+
+    /// Goal recognition uses the similarity factor alone: the node with the view wins
+    /// wherever the agent is, and a view of the wrong size is an error.
+    #[test]
+    fn a_goal_view_is_recognised_without_a_pose() {
+        let mut m = map();
+        assert!(m.recognise(&view(0)).is_err(), "empty map");
+        for (i, x) in [0.0, 0.8, 1.6].into_iter().enumerate() {
+            learn(&mut m, &at(view(i), x, 0.0, 0.0));
+        }
+        let q = m.recognise(&view(2)).unwrap();
+        assert!(q.probs()[2] > 0.99, "{:?}", q.probs());
+        let mut mixed = vec![0.0; 8];
+        (mixed[0], mixed[1]) = (0.6, 0.8);
+        let q = m.recognise(&mixed).unwrap();
+        assert!(q.probs()[1] > q.probs()[0] && q.probs()[0] > q.probs()[2]);
+        assert!(matches!(m.recognise(&[1.0, 0.0]), Err(Error::Shape { .. })));
     }
 
     #[test]

@@ -229,6 +229,17 @@ where
         Ok(())
     }
 
+    /// Sets the goal from a view of it, with no pose (paper 000's image goal): the
+    /// mode of [`LocationModel::recognise`]. Returns the goal location.
+    ///
+    /// # Errors
+    /// The location model's recognition errors (an empty map, a view of the wrong size).
+    pub fn set_goal_view(&mut self, view: &L::View) -> Result<usize> {
+        let goal = mode(&self.high.recognise(view)?)?;
+        self.set_goal(goal)?;
+        Ok(goal)
+    }
+
     /// Forgets the location belief (e.g. after the agent was moved), so the
     /// next step localises under a flat prior.
     pub fn reset_location(&mut self) {

@@ -636,6 +636,10 @@ struct Metric(ExperienceMap, f64);
 impl LocationModel for Metric {
     type Evidence = StatePose;
     type Motion = Pose2;
+    type View = [f64];
+    fn recognise(&self, v: &[f64]) -> crate::Result<crate::belief::Categorical> {
+        self.0.recognise(v)
+    }
     fn len(&self) -> usize {
         self.0.len()
     }

@@ -8,7 +8,7 @@ use super::map_frame::MapEvidence;
 use super::mapping::MapRun;
 use super::navigate::{
     APPROACH, EpisodeResult, Localisation, MCL_SCAN_POINTS, NavAgent, NavSettings, NavTimings,
-    TraceRow, build_agent, node_scan_field, recognise,
+    TraceRow, build_agent, node_scan_field,
 };
 use actinf::generative::location::{LocationModel, StatePose};
 use actinf::generative::neural::ssm::{DeepSsm, SsmBelief};
@@ -198,7 +198,9 @@ impl Navigation<'_> {
             let model = &self.agent.low().inner;
             let goal_img = latent::frame_image(model, &self.renderer.render(&goal))?;
             let gl = latent::goal_latent(model, &goal_img, 5)?;
-            recognise(&self.agent.high().map, &latent::to_f64(&gl.mean))?
+            let q = self.agent.high().recognise(&latent::to_f64(&gl.mean))?;
+            actinf::math::argmax_first(q.probs())
+                .ok_or_else(|| Error::Numerical("goal recognition is empty or NaN".into()))?
         } else {
             // evaluation-side choice of the goal location (no image)
             (0..truth.len())

@@ -54,6 +54,10 @@ impl MapFrame {
 impl LocationModel for MapFrame {
     type Evidence = MapEvidence;
     type Motion = Pose2;
+    type View = [f64];
+    fn recognise(&self, view: &[f64]) -> Result<Categorical> {
+        self.map.recognise(view)
+    }
     fn len(&self) -> usize {
         self.map.len()
     }

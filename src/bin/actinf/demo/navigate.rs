@@ -5,7 +5,7 @@ use super::map_frame::MapFrame;
 use super::mapping::{MapRun, pose_cell_config};
 use actinf::generative::location::{ExperienceMap, LocationModel};
 use actinf::generative::neural::ssm::DeepSsm;
-use actinf::generative::pose::{LikelihoodField, Scan, cosine_distance};
+use actinf::generative::pose::{LikelihoodField, Scan};
 use actinf::generative::with_pose::WithPose;
 use actinf::geometry::Pose2;
 use actinf::planning::Planner;
@@ -306,18 +306,6 @@ pub(super) fn node_state_variance(map: &ExperienceMap) -> Result<Vec<f64>> {
         }
     }
     Ok(v.into_iter().map(|x| x.max(1e-6)).collect())
-}
-
-/// The node whose latent state is closest (cosine) to the goal image's.
-pub(super) fn recognise(map: &ExperienceMap, goal: &[f64]) -> Result<usize> {
-    let mut best = (0, f64::INFINITY);
-    for i in 0..map.len() {
-        let d = cosine_distance(goal, &map.node(i)?.state)?;
-        if d < best.1 {
-            best = (i, d);
-        }
-    }
-    Ok(best.0)
 }
 
 /// The lower-level planner of the demo: eq. 12 with the pose term and the bump outcome.

@@ -4,7 +4,7 @@
 use super::relax_schedule::relax_links_with;
 use super::{LocationModel, MapUpdate, Move};
 use crate::belief::Categorical;
-use crate::generative::pose::{cosine_distance_with_norms, state_norm};
+use crate::generative::pose::{cosine_distance, cosine_distance_with_norms, state_norm};
 use crate::geometry::Pose2;
 use crate::{Error, Result};
 use petgraph::Direction;
@@ -438,6 +438,8 @@ impl ExperienceMap {
 impl LocationModel for ExperienceMap {
     type Evidence = StatePose;
     type Motion = Pose2;
+    /// A latent state `s`.
+    type View = [f64];
 
     fn len(&self) -> usize {
         self.graph.node_count()
@@ -457,6 +459,23 @@ impl LocationModel for ExperienceMap {
             .distances(evidence, norm)
             .map(|(_, ds, dp)| 1.0 / (self.combined(ds, dp) + eps))
             .collect();
+        let s: f64 = w.iter().sum();
+        Categorical::new(w.into_iter().map(|v| v / s).collect())
+    }
+
+    /// `Q(l | s) ∝ 1 / (d_cos(s, s_l)/δ_s + ε)`: the state term of [`Self::localise`].
+    fn recognise(&self, view: &[f64]) -> Result<Categorical> {
+        if self.graph.node_count() == 0 {
+            return Err(Error::Config(
+                "cannot recognise a view in an empty map".into(),
+            ));
+        }
+        let (ts, eps) = (self.cfg.state_threshold, self.cfg.distance_floor);
+        let w = self
+            .graph
+            .node_weights()
+            .map(|n| Ok(1.0 / (cosine_distance(view, &n.state)? / ts + eps)))
+            .collect::<Result<Vec<f64>>>()?;
         let s: f64 = w.iter().sum();
         Categorical::new(w.into_iter().map(|v| v / s).collect())
     }
