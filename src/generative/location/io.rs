@@ -33,6 +33,28 @@ struct MapFile {
     links: Vec<LinkRecord>,
 }
 
+/// Errors unless a map file's `(format, version)` is the `expected` one.
+pub(super) fn check_header(
+    source_name: &str,
+    found: (&str, u32),
+    expected: (&str, u32),
+) -> Result<()> {
+    let message = if found.0 != expected.0 {
+        format!("format is {:?}, expected {:?}", found.0, expected.0)
+    } else if found.1 != expected.1 {
+        format!(
+            "version {} is not supported (expected {})",
+            found.1, expected.1
+        )
+    } else {
+        return Ok(());
+    };
+    Err(Error::Parse {
+        source_name: source_name.into(),
+        message,
+    })
+}
+
 impl ExperienceMap {
     /// Serialises the map to a JSON string.
     pub fn to_json(&self) -> Result<String> {
@@ -68,18 +90,7 @@ impl ExperienceMap {
             message,
         };
         let file: MapFile = serde_json::from_str(json).map_err(|e| parse(e.to_string()))?;
-        if file.format != FORMAT {
-            return Err(parse(format!(
-                "format is {:?}, expected {FORMAT:?}",
-                file.format
-            )));
-        }
-        if file.version != VERSION {
-            return Err(parse(format!(
-                "version {} is not supported (expected {VERSION})",
-                file.version
-            )));
-        }
+        check_header(source_name, (&file.format, file.version), (FORMAT, VERSION))?;
         file.config.validate()?;
         let n = file.nodes.len();
         let mut graph = DiGraph::with_capacity(n, file.links.len());

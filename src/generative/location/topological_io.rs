@@ -1,6 +1,7 @@
 //! Saving and loading the topological map as JSON, atomically, with every field
 //! validated on load (a corrupt or hand-edited file is a typed error, never a panic).
 
+use super::io::check_header;
 use super::topological::{TopologicalConfig, TopologicalMap, TopologicalNode, planar};
 use crate::generative::pose::state_norm;
 use crate::io::fsio;
@@ -60,18 +61,7 @@ impl TopologicalMap {
             message,
         };
         let file: TopologicalFile = serde_json::from_str(json).map_err(|e| parse(e.to_string()))?;
-        if file.format != FORMAT {
-            return Err(parse(format!(
-                "format is {:?}, expected {FORMAT:?}",
-                file.format
-            )));
-        }
-        if file.version != VERSION {
-            return Err(parse(format!(
-                "version {} is not supported (expected {VERSION})",
-                file.version
-            )));
-        }
+        check_header(source_name, (&file.format, file.version), (FORMAT, VERSION))?;
         file.config.check()?;
         check_nodes(&file.nodes, file.clock, source_name)?;
         let n = file.nodes.len();

@@ -116,6 +116,15 @@ impl MonteCarloConfig {
     }
 }
 
+/// The jackknife standard error of `G` replicates `θ_k` (each leaving out one group, or
+/// one trajectory): `√((G − 1)/G · Σ (θ_k − θ̄)²)`.
+pub(crate) fn jackknife_se(reps: &[f64]) -> f64 {
+    let g = reps.len() as f64;
+    let mean = reps.iter().sum::<f64>() / g;
+    let ss: f64 = reps.iter().map(|v| (v - mean).powi(2)).sum();
+    ((g - 1.0) / g * ss).sqrt()
+}
+
 /// `N` sampled trajectories: `states[τ][i]`, `observations[τ][i]` for τ = 1…H.
 #[derive(Debug, Clone)]
 pub struct Trajectories<S, O> {

@@ -1,6 +1,6 @@
 //! Estimator (a): moment-matched Gaussians of sampled states and observations.
 
-use super::{MonteCarloConfig, check_samples, sample_trajectories};
+use super::{MonteCarloConfig, check_samples, jackknife_se, sample_trajectories};
 use crate::belief::gaussian::{cholesky_lower, kl_from_cholesky, ln_det_from_cholesky};
 use crate::generative::{ObservationVector, SampleModel, StateVector};
 use crate::planning::gaussian_efe::GaussianPreference;
@@ -290,12 +290,8 @@ fn step_stats<M: StateVector + ObservationVector>(
 /// Delete-a-group jackknife standard errors from the `G` replicates:
 /// `√((G − 1)/G · Σ (θ_k − θ̄)²)` per term.
 fn jackknife_std_error(reps: &[Efe]) -> EfeStdError {
-    let g = reps.len();
     let se = |f: &dyn Fn(&Efe) -> f64| -> f64 {
-        let vals: Vec<f64> = reps.iter().map(f).collect();
-        let mean = vals.iter().sum::<f64>() / g as f64;
-        let ss: f64 = vals.iter().map(|v| (v - mean).powi(2)).sum();
-        ((g as f64 - 1.0) / g as f64 * ss).sqrt()
+        jackknife_se(&reps.iter().map(f).collect::<Vec<f64>>())
     };
     EfeStdError {
         total: se(&|e| e.total()),

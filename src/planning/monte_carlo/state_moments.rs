@@ -1,5 +1,6 @@
 //! Estimator (c): moment-matched diagonal state marginals, eq. (12) of paper `003`.
 
+use super::jackknife_se;
 use crate::generative::{BatchedStateSampling, LikelihoodEntropy, StateVector};
 use crate::planning::policies::ActionPlan;
 use crate::planning::{Efe, EfeStdError, PolicyEvaluator};
@@ -77,13 +78,6 @@ fn moments(rows: &[Vec<f64>], skip: Option<usize>) -> (Vec<f64>, Vec<f64>) {
         *x = x.max(1e-12);
     }
     (m, v)
-}
-
-/// The leave-one-out jackknife standard error `√((N − 1)/N · Σ (θ_(i) − θ̄)²)`.
-fn leave_one_out_se(reps: &[f64]) -> f64 {
-    let n = reps.len() as f64;
-    let mean = reps.iter().sum::<f64>() / n;
-    ((n - 1.0) / n * reps.iter().map(|r| (r - mean).powi(2)).sum::<f64>()).sqrt()
 }
 
 impl StateMomentMatched {
@@ -208,13 +202,13 @@ impl StateMomentMatched {
             .zip(&amb_reps)
             .map(|(r, a)| r + a)
             .collect();
-        let se_risk = leave_one_out_se(&risk_reps);
-        let se_amb = leave_one_out_se(&amb_reps);
+        let se_risk = jackknife_se(&risk_reps);
+        let se_amb = jackknife_se(&amb_reps);
         // a constant entropy adds nothing to the spread of G
         let se_total = if se_amb == 0.0 {
             se_risk
         } else {
-            leave_one_out_se(&total_reps)
+            jackknife_se(&total_reps)
         };
         let mut efe = Efe::from_terms(-(risk + ambiguity), 0.0, 0.0, ambiguity);
         efe.std_error = Some(EfeStdError {

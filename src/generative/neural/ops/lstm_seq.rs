@@ -67,11 +67,10 @@ struct LstmSeq {
     saved: Mutex<Option<Saved>>,
 }
 
-fn forward<T: WithDType>(d: Dims, xs: &[T], s0: &[T], w: &[T]) -> (Vec<T>, Saved) {
-    let (tn, b, i, h, k) = (d.t, d.b, d.i, d.h, d.k());
-    let zero = T::from_f64(0.0);
-    // Pre-activations of all steps: A = X·W_ihᵀ  (T·B, 4H), one GEMM.
-    let mut a = vec![zero; tn * b * 4 * h];
+/// The packed weight rows `[W_ih | W_hh | b]` (row stride `k = i + h + 1`) as the two
+/// matrix views `W_ih` (4H × I) and `W_hh` (4H × H).
+fn weight_views<T>(d: Dims, w: &[T]) -> (MatRef<'_, T>, MatRef<'_, T>) {
+    let (i, h, k) = (d.i, d.h, d.k());
     let w_ih = MatRef {
         data: w,
         rows: 4 * h,
@@ -86,6 +85,15 @@ fn forward<T: WithDType>(d: Dims, xs: &[T], s0: &[T], w: &[T]) -> (Vec<T>, Saved
         rs: k,
         cs: 1,
     };
+    (w_ih, w_hh)
+}
+
+fn forward<T: WithDType>(d: Dims, xs: &[T], s0: &[T], w: &[T]) -> (Vec<T>, Saved) {
+    let (tn, b, i, h, k) = (d.t, d.b, d.i, d.h, d.k());
+    let zero = T::from_f64(0.0);
+    // Pre-activations of all steps: A = X·W_ihᵀ  (T·B, 4H), one GEMM.
+    let mut a = vec![zero; tn * b * 4 * h];
+    let (w_ih, w_hh) = weight_views(d, w);
     if tn * b > 0 {
         gemm(
             &mut a,
@@ -258,20 +266,7 @@ fn backward<T: WithDType>(d: Dims, saved: &Saved, packed: &[T], g: &[T], w: &[T]
     let s0 = &packed[ni..ni + ns];
     let out = &packed[ni + ns..];
     let zero = T::from_f64(0.0);
-    let w_ih = MatRef {
-        data: w,
-        rows: 4 * h,
-        cols: i,
-        rs: k,
-        cs: 1,
-    };
-    let w_hh = MatRef {
-        data: &w[i..],
-        rows: 4 * h,
-        cols: h,
-        rs: k,
-        cs: 1,
-    };
+    let (w_ih, w_hh) = weight_views(d, w);
     let hprev = previous_hidden(d, s0, out);
     let mut da = vec![zero; tn * b * 4 * h];
     let mut dh = vec![zero; b * h]; // recurrent ∂h_{t} carried backwards
