@@ -288,4 +288,67 @@ mod tests {
         let end = out.process.world.0.mean;
         assert!((end[0] - 3.2).abs() < 0.6 && end[1].abs() < 0.3, "{end:?}");
     }
+
+    /// A location replaced under the navigator (rule b of paper 000) changes the map's
+    /// revision, and the navigator then localises afresh: its next step equals a fresh
+    /// agent's. A refresh that replaces nothing keeps the history (and differs).
+    #[test]
+    fn a_replaced_location_resets_the_navigators_location_belief() {
+        use crate::generative::location::{TopologicalConfig, TopologicalMap};
+        let view = |i: usize| {
+            let mut h = vec![0.0; 8];
+            h[i] = 1.0;
+            h
+        };
+        let mut map = TopologicalMap::new(TopologicalConfig::default()).unwrap();
+        for (i, x) in [0.0, 0.6, 1.2, 2.0].into_iter().enumerate() {
+            let e = StatePose {
+                state: view(i),
+                pose: [x, 0.0, 0.0],
+            };
+            map.learn(&e, &Pose2::default()).unwrap();
+        }
+        let belief = |p: [f64; 3]| StatePoseBelief {
+            state: (),
+            pose: PoseGaussian::new(p, [0.01; 3]).unwrap(),
+        };
+        let probe = StatePose {
+            state: view(1),
+            pose: [1.0, 0.1, 0.0],
+        };
+        let run = |replace: bool| {
+            let mut ep = on(map.clone(), 3, ReadPose::default(), 0.4);
+            let at_start = StatePose {
+                state: view(3),
+                pose: [2.0, 0.0, 0.0],
+            };
+            ep.agent.step(&belief(at_start.pose), &at_start).unwrap();
+            let before = ep.agent.high().revision();
+            // a crowded new place (replaces node 0) or a view seen again (refreshes node 3)
+            let frame = if replace {
+                StatePose {
+                    state: view(4),
+                    pose: [0.6, 0.5, 0.0],
+                }
+            } else {
+                at_start.clone()
+            };
+            ep.agent
+                .high_mut()
+                .learn(&frame, &Pose2::default())
+                .unwrap();
+            assert_eq!(ep.agent.high().revision() - before, u64::from(replace));
+            let mut fresh = on(ep.agent.high().clone(), 3, ReadPose::default(), 0.4);
+            let a = ep.agent.step(&belief(probe.pose), &probe).unwrap();
+            let b = fresh.agent.step(&belief(probe.pose), &probe).unwrap();
+            (a.location_prob, b.location_prob)
+        };
+        let (kept, fresh) = run(true);
+        assert_eq!(kept, fresh);
+        let (kept, fresh) = run(false);
+        assert_ne!(
+            kept, fresh,
+            "without a replacement the history still counts"
+        );
+    }
 }

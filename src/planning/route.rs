@@ -284,6 +284,9 @@ mod tests {
         fn recognise(&self, v: &[f64; 2]) -> Result<Categorical> {
             self.localise(v)
         }
+        fn revision(&self) -> u64 {
+            0
+        }
         fn len(&self) -> usize {
             self.pos.len()
         }

@@ -113,6 +113,12 @@ pub trait LocationModel {
     /// Localisation `Q(l | evidence)` under a flat prior.
     fn localise(&self, evidence: &Self::Evidence) -> Result<Categorical>;
 
+    /// A counter that changes whenever existing locations are replaced, moved or merged
+    /// (not when one is added): a belief over locations, a route or a cost computed
+    /// before a change refers to places that are no longer there. The navigator drops
+    /// its location belief and route when it sees the counter change.
+    fn revision(&self) -> u64;
+
     /// Goal recognition `Q(l | view)`: which locations look like `view`, with no pose
     /// (the perceptual factor of the localisation alone), for goals given as images.
     fn recognise(&self, view: &Self::View) -> Result<Categorical>;

@@ -147,11 +147,15 @@ fn relaxation_closes_a_drifted_square_loop() {
     assert_eq!(open.len(), 40);
     assert_eq!(open.link_count(), 39);
     assert!(open.link_residual() < 1e-9, "a tree is already consistent");
+    assert_eq!(open.revision(), 0, "relaxing a consistent tree moves no node");
     let before = align_similarity(&raw, &truth, false).unwrap().rms;
     // close the loop: the start is seen again and the laps repeat
     let (map, _, _) = drive_square(3);
     assert_eq!(map.len(), 40, "revisits must not create nodes");
     assert_eq!(map.link_count(), 40, "exactly one loop-closure link");
+    assert!(map.revision() > 0, "the loop closure moved nodes");
+    let loaded = ExperienceMap::from_json(&map.to_json().unwrap(), "m").unwrap();
+    assert_eq!(loaded.revision(), 0, "the count is not saved");
     let relaxed: Vec<[f64; 2]> = (0..40)
         .map(|k| {
             let p = map.node(k).unwrap().map_pose;

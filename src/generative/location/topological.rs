@@ -281,6 +281,11 @@ impl LocationModel for TopologicalMap {
         Categorical::new(crate::math::softmax(&logits))
     }
 
+    /// The replacements so far (rule b moves a node to the new place).
+    fn revision(&self) -> u64 {
+        self.replacements
+    }
+
     /// `Q(l | h) ∝ exp(κ cos(h, h_l))`: the similarity factor alone.
     fn recognise(&self, view: &[f64]) -> Result<Categorical> {
         let probe = StatePose {
@@ -480,7 +485,7 @@ mod tests {
         // 0.78, 0.5 and 0.78 m from nodes 0, 1 and 2 (1.49 m from node 3): three within B
         let up = learn(&mut m, &at(view(4), 0.6, 0.5, 0.0));
         assert_eq!((up.location, up.created, m.len()), (0, false, 4));
-        assert_eq!(m.replacements(), 1);
+        assert_eq!((m.replacements(), m.revision()), (1, 1));
         let n0 = m.node(0).unwrap();
         assert_eq!((n0.pose, n0.embedding.clone()), ([0.6, 0.5, 0.0], view(4)));
         assert!(n0.created > m.node(3).unwrap().created);

@@ -102,6 +102,8 @@ pub struct HierarchicalAgent<M: GenerativeModel, L, V: PolicyEvaluator<M>> {
     target: Option<usize>,
     /// Steps the target has been held.
     target_age: usize,
+    /// The location model's [`LocationModel::revision`] the caches above refer to.
+    map_revision: u64,
 }
 
 impl<M, L, V> HierarchicalAgent<M, L, V>
@@ -146,6 +148,7 @@ where
                 cfg.relocalise
             )));
         }
+        let map_revision = high.revision();
         Ok(Self {
             low,
             high,
@@ -161,6 +164,7 @@ where
             cost_to_go: None,
             target: None,
             target_age: 0,
+            map_revision,
         })
     }
 
@@ -307,6 +311,14 @@ where
             .goal
             .ok_or_else(|| Error::Config("navigator step without a goal: call set_goal".into()))?;
         self.high.check_location(goal)?;
+        if self.high.revision() != self.map_revision {
+            // locations were replaced or moved: the old belief and route are stale
+            self.map_revision = self.high.revision();
+            self.q_location = None;
+            self.route = None;
+            self.cost_to_go = None;
+            self.target = None;
+        }
         let q = self.localise(evidence)?;
         let location = mode(&q)?;
         let location_prob = q.probs()[location];

@@ -640,6 +640,9 @@ impl LocationModel for Metric {
     fn recognise(&self, v: &[f64]) -> crate::Result<crate::belief::Categorical> {
         self.0.recognise(v)
     }
+    fn revision(&self) -> u64 {
+        self.0.revision()
+    }
     fn len(&self) -> usize {
         self.0.len()
     }

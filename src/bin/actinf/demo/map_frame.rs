@@ -58,6 +58,9 @@ impl LocationModel for MapFrame {
     fn recognise(&self, view: &[f64]) -> Result<Categorical> {
         self.map.recognise(view)
     }
+    fn revision(&self) -> u64 {
+        self.map.revision()
+    }
     fn len(&self) -> usize {
         self.map.len()
     }

@@ -81,6 +81,8 @@ pub struct ExperienceMap {
     pub(super) rel: Pose2,
     /// Largest pose movement of the last relaxation pass.
     pub(super) movement: f64,
+    /// Relaxations that moved a node ([`LocationModel::revision`]); not saved.
+    pub(super) revision: u64,
 }
 
 impl ExperienceMap {
@@ -93,6 +95,7 @@ impl ExperienceMap {
             current: None,
             rel: Pose2::default(),
             movement: 0.0,
+            revision: 0,
         })
     }
 
@@ -176,9 +179,13 @@ impl ExperienceMap {
             self.cfg.relax_tolerance,
         )
         .unwrap_or(f64::INFINITY);
+        // a node moved by at least the settling tolerance is a changed location
+        let mut moved = false;
         for (e, p) in self.graph.node_weights_mut().zip(poses) {
+            moved |= e.map_pose.distance(&p) >= self.cfg.relax_tolerance;
             e.map_pose = p;
         }
+        self.revision += u64::from(moved);
         self.movement = r;
         r
     }
@@ -461,6 +468,13 @@ impl LocationModel for ExperienceMap {
             .collect();
         let s: f64 = w.iter().sum();
         Categorical::new(w.into_iter().map(|v| v / s).collect())
+    }
+
+    /// The number of relaxations that moved a node's map position by at least the
+    /// settling tolerance `relax_tolerance` (distances, and so routes and costs,
+    /// changed); counted from 0 for a map built or loaded here.
+    fn revision(&self) -> u64 {
+        self.revision
     }
 
     /// `Q(l | s) ∝ 1 / (d_cos(s, s_l)/δ_s + ε)`: the state term of [`Self::localise`].
