@@ -147,7 +147,11 @@ fn relaxation_closes_a_drifted_square_loop() {
     assert_eq!(open.len(), 40);
     assert_eq!(open.link_count(), 39);
     assert!(open.link_residual() < 1e-9, "a tree is already consistent");
-    assert_eq!(open.revision(), 0, "relaxing a consistent tree moves no node");
+    assert_eq!(
+        open.revision(),
+        0,
+        "relaxing a consistent tree moves no node"
+    );
     let before = align_similarity(&raw, &truth, false).unwrap().rms;
     // close the loop: the start is seen again and the laps repeat
     let (map, _, _) = drive_square(3);
