@@ -27,6 +27,7 @@ mod evaluator;
 #[cfg(feature = "neural")]
 pub mod g_low;
 pub mod gaussian_efe;
+pub mod goal_belief;
 pub mod monte_carlo;
 mod planner;
 pub mod policies;

@@ -186,7 +186,18 @@ pub fn plan_route<L: LocationModel>(
 ) -> Result<Route> {
     model.check_location(start)?;
     let costs = node_costs(model, goal, cfg)?;
-    let g = move_graph(model, &costs, cfg, false)?;
+    route_with_costs(model, start, goal, &costs, cfg)
+}
+
+/// The least-`G_high` route from `start` to `goal` with given per-location costs.
+pub(crate) fn route_with_costs<L: LocationModel>(
+    model: &L,
+    start: usize,
+    goal: usize,
+    costs: &[RouteStep],
+    cfg: &RouteConfig,
+) -> Result<Route> {
+    let g = move_graph(model, costs, cfg, false)?;
     let (_, path) = petgraph::algo::astar(
         &g,
         NodeIndex::new(start),
