@@ -10,7 +10,9 @@
 
 use crate::belief::Categorical;
 use crate::generative::location::LocationModel;
-use crate::planning::route::{Route, RouteConfig, RouteStep, node_costs, route_with_costs};
+use crate::planning::route::{
+    Route, RouteConfig, RouteStep, move_graph, node_costs, route_on_graph,
+};
 use crate::{Error, Result};
 
 /// The per-location `G_high` under the mixture goal prior (module docs).
@@ -55,7 +57,7 @@ pub fn belief_node_costs<L: LocationModel>(
 /// The route from `start` minimising `G_high(route to g) − ln Q(g)` over the candidate
 /// goals `Q(g) > 0` (module docs); returns the chosen goal and its route. Unreachable
 /// candidates are skipped; ties go to the lowest location number.
-/// Cost: one shortest-path search per candidate.
+/// Cost: one move graph, one shortest-path search per candidate.
 ///
 /// # Errors
 /// A start out of range, a belief of another size, no reachable candidate.
@@ -67,12 +69,13 @@ pub fn plan_route_to_belief<L: LocationModel>(
 ) -> Result<(usize, Route)> {
     model.check_location(start)?;
     let costs = belief_node_costs(model, goal, cfg)?;
+    let graph = move_graph(model, &costs, cfg, false)?;
     let mut best: Option<(f64, usize, Route)> = None;
     for (g, &q) in goal.probs().iter().enumerate() {
         if q <= 0.0 {
             continue;
         }
-        let Ok(route) = route_with_costs(model, start, g, &costs, cfg) else {
+        let Ok(route) = route_on_graph(model, &graph, start, g, &costs, cfg) else {
             continue;
         };
         let total = route.total() - q.ln();

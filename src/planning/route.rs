@@ -186,20 +186,22 @@ pub fn plan_route<L: LocationModel>(
 ) -> Result<Route> {
     model.check_location(start)?;
     let costs = node_costs(model, goal, cfg)?;
-    route_with_costs(model, start, goal, &costs, cfg)
+    let g = move_graph(model, &costs, cfg, false)?;
+    route_on_graph(model, &g, start, goal, &costs, cfg)
 }
 
-/// The least-`G_high` route from `start` to `goal` with given per-location costs.
-pub(crate) fn route_with_costs<L: LocationModel>(
+/// The least-`G_high` route from `start` to `goal` on the move graph `g` built from the
+/// per-location `costs` (by [`move_graph`], not reversed).
+pub(crate) fn route_on_graph<L: LocationModel>(
     model: &L,
+    g: &DiGraph<(), f64>,
     start: usize,
     goal: usize,
     costs: &[RouteStep],
     cfg: &RouteConfig,
 ) -> Result<Route> {
-    let g = move_graph(model, costs, cfg, false)?;
     let (_, path) = petgraph::algo::astar(
-        &g,
+        g,
         NodeIndex::new(start),
         |v| v.index() == goal,
         |e| *e.weight(),
@@ -230,7 +232,7 @@ pub(crate) fn route_with_costs<L: LocationModel>(
 /// The moves as a weighted graph: entering location `to` costs its `G_high`
 /// (`costs[to]`, times the move's length when per metre); `reversed` points
 /// every edge from the move's target back to its source.
-fn move_graph<L: LocationModel>(
+pub(crate) fn move_graph<L: LocationModel>(
     model: &L,
     costs: &[RouteStep],
     cfg: &RouteConfig,

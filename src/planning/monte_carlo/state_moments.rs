@@ -204,12 +204,7 @@ impl StateMomentMatched {
             .collect();
         let se_risk = jackknife_se(&risk_reps);
         let se_amb = jackknife_se(&amb_reps);
-        // a constant entropy adds nothing to the spread of G
-        let se_total = if se_amb == 0.0 {
-            se_risk
-        } else {
-            jackknife_se(&total_reps)
-        };
+        let se_total = jackknife_se(&total_reps);
         let mut efe = Efe::from_terms(-(risk + ambiguity), 0.0, 0.0, ambiguity);
         efe.std_error = Some(EfeStdError {
             total: se_total,
