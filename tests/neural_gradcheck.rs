@@ -347,6 +347,70 @@ fn cbam_and_mbconv() {
 }
 
 #[test]
+fn group_norm_and_basic_block() {
+    let s = ParamStore::new(14);
+    let gn = GroupNorm::new(4, 2, 1e-5, vb(&s).pp("gn")).unwrap();
+    for (i, (_, v)) in s.named_vars().iter().enumerate() {
+        v.set(&(v.as_tensor() + input(&[4], 30 + i as u64).as_tensor() * 0.3).unwrap())
+            .unwrap();
+    }
+    check(
+        "GroupNorm",
+        &s,
+        input(&[2, 4, 3, 3], 15),
+        |x| gn.forward(x),
+        1e-6,
+    );
+
+    // Closed form at γ = 1, β = 0: each (sample, group) has mean 0 and variance 1 − ε/(σ²+ε).
+    let s = ParamStore::new(15);
+    let gn = GroupNorm::new(6, 3, 1e-5, vb(&s).pp("gn")).unwrap();
+    let y = gn.forward(input(&[2, 6, 4, 5], 16).as_tensor()).unwrap();
+    let g = y.reshape((2, 3, 40)).unwrap();
+    let mean = g
+        .mean_keepdim(2)
+        .unwrap()
+        .flatten_all()
+        .unwrap()
+        .to_vec1::<f64>()
+        .unwrap();
+    let var = g
+        .sqr()
+        .unwrap()
+        .mean_keepdim(2)
+        .unwrap()
+        .flatten_all()
+        .unwrap();
+    for (m, v) in mean.iter().zip(var.to_vec1::<f64>().unwrap()) {
+        assert!(
+            m.abs() < 1e-12 && (v - 1.0).abs() < 1e-3,
+            "mean {m} var {v}"
+        );
+    }
+    assert!(GroupNorm::new(6, 4, 1e-5, vb(&s).pp("bad")).is_err());
+
+    for (stride, cin, cout) in [(1, 3, 3), (2, 3, 4)] {
+        let s = ParamStore::new(16);
+        let cfg = BasicBlockConfig {
+            in_channels: cin,
+            out_channels: cout,
+            stride,
+            norm_groups: 2,
+        };
+        let b = BasicBlock::new(&cfg, vb(&s).pp("block")).unwrap();
+        check(
+            &format!("BasicBlock s{stride} {cin}->{cout}"),
+            &s,
+            input(&[2, cin, 5, 6], 17),
+            |x| b.forward(x),
+            1e-6,
+        );
+    }
+    assert_eq!(norm_groups_for(6, 4), 3);
+    assert_eq!(norm_groups_for(7, 4), 1);
+}
+
+#[test]
 fn param_store_is_reproducible_and_order_independent() {
     let a = ParamStore::new(42);
     let b = ParamStore::new(42);

@@ -51,6 +51,8 @@
 mod episode;
 mod navigation;
 mod observer;
+#[cfg(feature = "neural")]
+pub mod place_data;
 
 pub use episode::Episode;
 pub use navigation::{NavEpisode, NavPerception};

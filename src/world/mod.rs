@@ -114,6 +114,7 @@ pub mod material;
 pub mod metrics;
 pub mod nav_env;
 pub mod occupancy;
+pub mod place_pairs;
 pub mod record;
 pub mod render;
 pub mod robot;

@@ -8,6 +8,8 @@ mod bench;
 mod demo;
 mod replay;
 #[cfg(feature = "neural")]
+mod train_fsim;
+#[cfg(feature = "neural")]
 mod train_ssm;
 mod world;
 
@@ -60,6 +62,9 @@ enum Command {
 enum TrainCommand {
     /// The deep state-space model (paper 003, eq. 13) on TUM-layout sequences.
     Ssm(train_ssm::TrainSsmArgs),
+    /// Paper 000's place embedding F_sim on view pairs of the training apartments, with a
+    /// held-out report (same/different similarity, ROC AUC, precision at s_th).
+    Fsim(train_fsim::TrainFsimArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -95,6 +100,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Ssm(a),
         } => train_ssm::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Fsim(a),
+        } => train_fsim::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

@@ -20,10 +20,12 @@
 //! # Ok::<(), candle_core::Error>(())
 //! ```
 
+pub mod bundle;
 pub mod gradcheck;
 pub mod layers;
 pub mod ops;
 pub mod params;
+pub mod place;
 pub mod ssm;
 pub mod threads;
 pub mod train;

@@ -32,6 +32,7 @@ mod graph;
 mod lstm;
 mod mbconv;
 mod norm;
+mod residual;
 
 pub use attention::{AttentionConfig, MultiHeadAttention};
 pub use cbam::{Cbam, CbamConfig, ChannelAttention, SpatialAttention};
@@ -42,4 +43,5 @@ pub use gaussian::{GaussianHead, GaussianHeadConfig, GaussianParams, standard_no
 pub use graph::{GraphConv, normalized_adjacency};
 pub use lstm::{LstmCell, LstmConfig, LstmState};
 pub use mbconv::{MbConv, MbConvConfig};
-pub use norm::LayerNorm;
+pub use norm::{GroupNorm, LayerNorm};
+pub use residual::{BasicBlock, BasicBlockConfig, norm_groups_for};

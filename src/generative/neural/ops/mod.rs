@@ -18,7 +18,7 @@ pub use grad_mode::{NoGradGuard, grad_enabled, no_grad};
 pub use kernels::num_threads;
 pub use lstm::lstm_pointwise;
 pub use lstm_seq::lstm_sequence;
-pub use norm::{layer_norm, log_softmax, softmax};
+pub use norm::{group_norm, layer_norm, log_softmax, softmax};
 pub use pointwise::leaky_relu;
 pub use pool::max_pool2d;
 pub use upsample::upsample_nearest;

@@ -54,3 +54,36 @@ pub fn layer_norm(
     let xn = xc.broadcast_div(&(var + eps)?.sqrt()?)?;
     xn.broadcast_mul(gamma)?.broadcast_add(beta)
 }
+
+/// Group normalisation (Wu & He 2018) of an `(N, C, H, W)` tensor: the `C` channels are
+/// split into `G` groups and each sample's group is normalised over its `C/G · H · W`
+/// values, `y = (x − μ_g) / √(σ_g² + ε) · γ_c + β_c` (biased variance). Unlike batch
+/// normalisation it does not depend on the batch, so training on small CPU batches and
+/// inference on one frame compute the same function. `gamma`/`beta` have `C` elements.
+///
+/// # Errors
+/// A non-4-D input, `G` zero or not dividing `C`, or `gamma`/`beta` of the wrong size.
+pub fn group_norm(
+    x: &Tensor,
+    groups: usize,
+    gamma: &Tensor,
+    beta: &Tensor,
+    eps: f64,
+) -> candle_core::Result<Tensor> {
+    let (n, c, h, w) = x.dims4()?;
+    if groups == 0 || c % groups != 0 {
+        candle_core::bail!("group_norm: {groups} groups do not divide {c} channels");
+    }
+    if gamma.elem_count() != c || beta.elem_count() != c {
+        candle_core::bail!("group_norm: gamma/beta need {c} elements");
+    }
+    let xg = x.reshape((n, groups, (c / groups) * h * w))?;
+    let mu = xg.mean_keepdim(2)?;
+    let xc = xg.broadcast_sub(&mu)?;
+    let var = xc.sqr()?.mean_keepdim(2)?;
+    let xn = xc
+        .broadcast_div(&(var + eps)?.sqrt()?)?
+        .reshape((n, c, h, w))?;
+    xn.broadcast_mul(&gamma.reshape((1, c, 1, 1))?)?
+        .broadcast_add(&beta.reshape((1, c, 1, 1))?)
+}

@@ -6,21 +6,13 @@
 //! ([`super::shipped`]).
 
 use super::{DeepSsm, SsmConfig};
-use crate::generative::neural::train::{AdamW, AdamWConfig, save_safetensors_atomic};
+use crate::generative::neural::bundle::{BundleTensors, write_bundle};
+use crate::generative::neural::train::{AdamW, AdamWConfig};
 use crate::{Error, Result};
-use candle_core::{DType, Device, Tensor};
-use std::collections::HashMap;
 use std::path::Path;
 
 /// Name of the tensor holding the configuration JSON.
 pub const CONFIG_TENSOR: &str = "meta/ssm_config";
-
-fn perr(source: &str, message: impl Into<String>) -> Error {
-    Error::Parse {
-        source_name: source.to_string(),
-        message: message.into(),
-    }
-}
 
 impl DeepSsm {
     /// Writes the parameters and the configuration to one safetensors file (atomically:
@@ -29,19 +21,7 @@ impl DeepSsm {
     /// # Errors
     /// Serialisation or I/O failures ([`Error::Io`] naming the path).
     pub fn save_bundle(&self, path: &Path) -> Result<()> {
-        let json = serde_json::to_vec(self.config())
-            .map_err(|e| Error::Config(format!("serialising SSM config: {e}")))?;
-        let conv = |e: candle_core::Error| perr(&path.display().to_string(), e.to_string());
-        let mut map: HashMap<String, Tensor> = HashMap::new();
-        for (name, var) in self.store().named_vars() {
-            map.insert(format!("param/{name}"), var.as_tensor().detach());
-        }
-        let n = json.len();
-        map.insert(
-            CONFIG_TENSOR.into(),
-            Tensor::from_vec(json, n, &Device::Cpu).map_err(conv)?,
-        );
-        save_safetensors_atomic(&map, path)
+        write_bundle(self.store(), CONFIG_TENSOR, self.config(), path)
     }
 
     /// Reads a bundle written by [`Self::save_bundle`] from memory. `expected`, when given,
@@ -57,17 +37,8 @@ impl DeepSsm {
         expected: Option<&SsmConfig>,
         source: &str,
     ) -> Result<Self> {
-        let map = candle_core::safetensors::load_buffer(bytes, &Device::Cpu)
-            .map_err(|e| perr(source, format!("not a safetensors SSM bundle: {e}")))?;
-        let cfg_t = map
-            .get(CONFIG_TENSOR)
-            .ok_or_else(|| perr(source, format!("missing tensor {CONFIG_TENSOR}")))?;
-        let json = cfg_t
-            .to_dtype(DType::U8)
-            .and_then(|t| t.flatten_all()?.to_vec1::<u8>())
-            .map_err(|e| perr(source, format!("{CONFIG_TENSOR}: {e}")))?;
-        let cfg: SsmConfig = serde_json::from_slice(&json)
-            .map_err(|e| perr(source, format!("{CONFIG_TENSOR} is not an SSM config: {e}")))?;
+        let tensors = BundleTensors::parse(bytes, source, "SSM bundle")?;
+        let cfg: SsmConfig = tensors.config(CONFIG_TENSOR, "an SSM config")?;
         if let Some(exp) = expected {
             if exp != &cfg {
                 return Err(Error::Config(format!(
@@ -77,38 +48,7 @@ impl DeepSsm {
             }
         }
         let model = Self::new(cfg, 0)?;
-        let vars = model.store().named_vars();
-        let n_params = map.keys().filter(|k| k.starts_with("param/")).count();
-        if n_params != vars.len() {
-            return Err(perr(
-                source,
-                format!(
-                    "{n_params} parameter tensors, the configuration has {}",
-                    vars.len()
-                ),
-            ));
-        }
-        for (name, var) in &vars {
-            let key = format!("param/{name}");
-            let t = map
-                .get(&key)
-                .ok_or_else(|| perr(source, format!("missing tensor {key}")))?;
-            if t.shape() != var.shape() {
-                return Err(perr(
-                    source,
-                    format!(
-                        "tensor {key} has shape {:?}, expected {:?}",
-                        t.dims(),
-                        var.dims()
-                    ),
-                ));
-            }
-            let t = t
-                .to_dtype(var.dtype())
-                .map_err(|e| perr(source, format!("{key}: {e}")))?;
-            var.set(&t)
-                .map_err(|e| perr(source, format!("{key}: {e}")))?;
-        }
+        tensors.load_into(model.store())?;
         model.check_weights()?;
         Ok(model)
     }
@@ -141,9 +81,8 @@ impl DeepSsm {
     pub fn load_init(cfg: &SsmConfig, path: &Path) -> Result<Self> {
         let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
         let src = path.display().to_string();
-        let map = candle_core::safetensors::load_buffer(&bytes, &Device::Cpu)
-            .map_err(|e| perr(&src, format!("not a safetensors file: {e}")))?;
-        if map.contains_key(CONFIG_TENSOR) {
+        let tensors = BundleTensors::parse(&bytes, &src, "file")?;
+        if tensors.contains(CONFIG_TENSOR) {
             Self::from_bytes_named(&bytes, Some(cfg), &src)
         } else {
             Self::load_with_config(cfg.clone(), path)
@@ -160,6 +99,7 @@ impl DeepSsm {
 mod tests {
     use super::*;
     use crate::generative::neural::ssm::SsmImage;
+    use candle_core::Device;
 
     #[test]
     fn bundle_round_trips_and_rejects_bad_bytes() {
