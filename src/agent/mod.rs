@@ -49,6 +49,9 @@
 //! ```
 
 mod episode;
+pub mod map_audit;
+#[cfg(feature = "neural")]
+pub mod map_drive;
 mod navigation;
 mod observer;
 #[cfg(feature = "neural")]

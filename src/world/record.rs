@@ -322,6 +322,7 @@ pub fn record(scene: &Scene, cfg: &RecordConfig, out: &Path) -> Result<RecordSum
             start: Some(start.position()),
             goal: None,
             goal_radius: 0.0,
+            graph: None,
         };
         topdown::save(scene, &ov, p)?;
     }

@@ -18,7 +18,24 @@ pub struct Overlay {
     pub goal: Option<Vec2>,
     /// Success radius drawn around the goal (m).
     pub goal_radius: f64,
+    /// A map graph drawn over the plan (the trajectory is then drawn light grey).
+    pub graph: Option<GraphOverlay>,
 }
+
+/// Nodes and edges of a map (world coordinates, m); wrong edges are drawn red.
+#[derive(Clone, Debug, Default)]
+pub struct GraphOverlay {
+    /// Node positions.
+    pub nodes: Vec<Vec2>,
+    /// Edges as node index pairs with a flag: true for a wrong edge.
+    pub edges: Vec<(usize, usize, bool)>,
+}
+
+const TRAJECTORY: [u8; 3] = [208, 16, 16];
+const TRAJECTORY_UNDER_GRAPH: [u8; 3] = [190, 190, 190];
+const EDGE: [u8; 3] = [40, 90, 200];
+const WRONG_EDGE: [u8; 3] = [230, 20, 20];
+const NODE: [u8; 3] = [20, 20, 20];
 
 /// SVG of the scene (1 unit = 1 cm, y up) with the overlay.
 pub fn svg(scene: &Scene, ov: &Overlay) -> String {
@@ -70,11 +87,37 @@ pub fn svg(scene: &Scene, ov: &Overlay) -> String {
                 format!("{x:.1},{y:.1}")
             })
             .collect();
+        let colour = if ov.graph.is_some() {
+            "#bebebe"
+        } else {
+            "#d01010"
+        };
         let _ = writeln!(
             out,
-            r##"<polyline points="{}" fill="none" stroke="#d01010" stroke-width="4"/>"##,
+            r##"<polyline points="{}" fill="none" stroke="{colour}" stroke-width="4"/>"##,
             pts.join(" ")
         );
+    }
+    if let Some(g) = &ov.graph {
+        for wrong in [false, true] {
+            for &(a, b, _) in g.edges.iter().filter(|e| e.2 == wrong) {
+                if let (Some(&pa), Some(&pb)) = (g.nodes.get(a), g.nodes.get(b)) {
+                    let ((xa, ya), (xb, yb)) = (tx(pa), tx(pb));
+                    let c = if wrong { "#e61414" } else { "#285ac8" };
+                    let _ = writeln!(
+                        out,
+                        r##"<line x1="{xa:.1}" y1="{ya:.1}" x2="{xb:.1}" y2="{yb:.1}" stroke="{c}" stroke-width="4"/>"##
+                    );
+                }
+            }
+        }
+        for &p in &g.nodes {
+            let (x, y) = tx(p);
+            let _ = writeln!(
+                out,
+                r##"<circle cx="{x:.1}" cy="{y:.1}" r="6" fill="#141414"/>"##
+            );
+        }
     }
     if let Some(p) = ov.start {
         let (x, y) = tx(p);
@@ -124,46 +167,88 @@ pub fn raster(scene: &Scene, ov: &Overlay, px_per_m: f64) -> (usize, usize, Vec<
             }
         }
     }
-    let dot = |p: Vec2, rad: f64, color: [u8; 3], img: &mut Vec<u8>| {
-        let cx = (p.x - x0) * px_per_m;
-        let cy = (y1 - p.y) * px_per_m;
-        let rp = (rad * px_per_m).max(1.0);
+    let mut canvas = Canvas {
+        img,
+        w,
+        h,
+        x0,
+        y1,
+        px_per_m,
+    };
+    let traj = if ov.graph.is_some() {
+        TRAJECTORY_UNDER_GRAPH
+    } else {
+        TRAJECTORY
+    };
+    for seg in ov.trajectory.windows(2) {
+        canvas.line(seg[0], seg[1], 0.03, traj);
+    }
+    if let Some(g) = &ov.graph {
+        // wrong edges last, so that they stay visible
+        for wrong in [false, true] {
+            for &(a, b, _) in g.edges.iter().filter(|e| e.2 == wrong) {
+                if let (Some(&pa), Some(&pb)) = (g.nodes.get(a), g.nodes.get(b)) {
+                    let c = if wrong { WRONG_EDGE } else { EDGE };
+                    canvas.line(pa, pb, 0.025, c);
+                }
+            }
+        }
+        for &p in &g.nodes {
+            canvas.dot(p, 0.06, NODE);
+        }
+    }
+    if let Some(p) = ov.start {
+        canvas.dot(p, 0.12, [16, 64, 208]);
+    }
+    if let Some(p) = ov.goal {
+        canvas.dot(p, 0.12, [16, 160, 48]);
+    }
+    let img = canvas.img;
+    (w, h, img)
+}
+
+/// An RGB raster in world coordinates.
+struct Canvas {
+    img: Vec<u8>,
+    w: usize,
+    h: usize,
+    x0: f64,
+    y1: f64,
+    px_per_m: f64,
+}
+
+impl Canvas {
+    /// A filled disc of radius `rad` (m, at least one pixel).
+    fn dot(&mut self, p: Vec2, rad: f64, color: [u8; 3]) {
+        let (w, h) = (self.w, self.h);
+        let cx = (p.x - self.x0) * self.px_per_m;
+        let cy = (self.y1 - p.y) * self.px_per_m;
+        let rp = (rad * self.px_per_m).max(1.0);
         let (r0, r1) = (
             (cy - rp).floor().max(0.0) as usize,
-            ((cy + rp).ceil() as usize).min(h),
+            ((cy + rp).ceil().max(0.0) as usize).min(h),
         );
         let (c0, c1) = (
             (cx - rp).floor().max(0.0) as usize,
-            ((cx + rp).ceil() as usize).min(w),
+            ((cx + rp).ceil().max(0.0) as usize).min(w),
         );
         for r in r0..r1 {
             for c in c0..c1 {
                 let (dx, dy) = (c as f64 + 0.5 - cx, r as f64 + 0.5 - cy);
                 if dx * dx + dy * dy <= rp * rp {
-                    img[3 * (r * w + c)..3 * (r * w + c) + 3].copy_from_slice(&color);
+                    self.img[3 * (r * w + c)..3 * (r * w + c) + 3].copy_from_slice(&color);
                 }
             }
         }
-    };
-    for seg in ov.trajectory.windows(2) {
-        let n = ((seg[1].dist(seg[0]) * px_per_m * 2.0).ceil() as usize).max(1);
+    }
+
+    /// A segment of half-width `rad` (m) as discs every half pixel.
+    fn line(&mut self, a: Vec2, b: Vec2, rad: f64, color: [u8; 3]) {
+        let n = ((b.dist(a) * self.px_per_m * 2.0).ceil() as usize).max(1);
         for k in 0..=n {
-            let t = k as f64 / n as f64;
-            dot(
-                seg[0] + (seg[1] - seg[0]).scale(t),
-                0.03,
-                [208, 16, 16],
-                &mut img,
-            );
+            self.dot(a + (b - a).scale(k as f64 / n as f64), rad, color);
         }
     }
-    if let Some(p) = ov.start {
-        dot(p, 0.12, [16, 64, 208], &mut img);
-    }
-    if let Some(p) = ov.goal {
-        dot(p, 0.12, [16, 160, 48], &mut img);
-    }
-    (w, h, img)
 }
 
 /// Writes the map as SVG or PNG depending on the extension of `path` (atomic).
@@ -193,6 +278,7 @@ mod tests {
             start: Some(Vec2::new(0.5, 0.5)),
             goal: Some(Vec2::new(3.0, 0.5)),
             goal_radius: 1.0,
+            graph: None,
         };
         let text = svg(&s, &ov);
         assert_eq!(text.matches("<polygon").count(), s.objects.len());
@@ -211,5 +297,33 @@ mod tests {
         };
         assert_eq!(px(1.75, 0.5), [208, 16, 16]);
         assert_eq!(px(2.0, 2.0), s.materials["table"].color);
+        // A graph: the right edge red, the left blue, nodes dark, the trajectory grey.
+        let graph = GraphOverlay {
+            nodes: vec![
+                Vec2::new(0.5, 3.0),
+                Vec2::new(1.5, 3.0),
+                Vec2::new(2.5, 3.0),
+            ],
+            edges: vec![(0, 1, false), (1, 2, true), (2, 7, true)],
+        };
+        let ov = Overlay {
+            graph: Some(graph),
+            ..ov
+        };
+        let (w2, _, img) = raster(&s, &ov, 20.0);
+        assert_eq!(w2, w);
+        let px = |x: f64, y: f64| {
+            let c = ((x - s.bounds[0]) * 20.0) as usize;
+            let r = ((s.bounds[3] - y) * 20.0) as usize;
+            [
+                img[3 * (r * w + c)],
+                img[3 * (r * w + c) + 1],
+                img[3 * (r * w + c) + 2],
+            ]
+        };
+        assert_eq!(px(1.0, 3.0), EDGE);
+        assert_eq!(px(2.0, 3.0), WRONG_EDGE);
+        assert_eq!(px(1.5, 3.0), NODE);
+        assert_eq!(px(1.75, 0.5), TRAJECTORY_UNDER_GRAPH);
     }
 }

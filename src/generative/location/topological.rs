@@ -42,6 +42,16 @@ pub struct TopologicalConfig {
     /// The pose estimate within this many metres of a node counts as arriving there
     /// ([`LocationModel::reached`]).
     pub reach_radius: f64,
+    /// Use the odometry factor (the paper's two-factor map, default). Off, the map is the
+    /// similarity-only baseline of paper 000's ablation: verification by `s_k ≥ s_th`
+    /// alone, no distance veto, no edge-length limit, no `M`-within-`B` replacement and no
+    /// distance gate in the soft localisation.
+    #[serde(default = "odometry_on")]
+    pub odometry_factor: bool,
+}
+
+fn odometry_on() -> bool {
+    true
 }
 
 impl Default for TopologicalConfig {
@@ -54,6 +64,7 @@ impl Default for TopologicalConfig {
             radius: 1.2,
             sharpness: 10.0,
             reach_radius: 0.5,
+            odometry_factor: true,
         }
     }
 }
@@ -180,14 +191,19 @@ impl TopologicalMap {
         Ok(norm)
     }
 
-    /// The two factors of every node: `(s_i, d_i)`.
+    /// The two factors of every node: `(s_i, d_i)` (`d_i = 0` without the odometry factor).
     fn factors(&self, e: &StatePose, norm: f64) -> Vec<(f64, f64)> {
         self.nodes
             .iter()
             .map(|n| {
                 let nn: f64 = n.embedding.iter().map(|v| v * v).sum::<f64>().sqrt();
                 let dot: f64 = n.embedding.iter().zip(&e.state).map(|(a, b)| a * b).sum();
-                (dot / (nn * norm), planar(&n.pose, &e.pose))
+                let d = if self.cfg.odometry_factor {
+                    planar(&n.pose, &e.pose)
+                } else {
+                    0.0
+                };
+                (dot / (nn * norm), d)
             })
             .collect()
     }
@@ -195,8 +211,9 @@ impl TopologicalMap {
     /// Adds edge `(a, b)` when it is not a self-loop and not longer than `d_th`;
     /// returns whether a new edge was added.
     fn link(&mut self, a: usize, b: usize) -> bool {
-        if a == b || planar(&self.nodes[a].pose, &self.nodes[b].pose) > self.cfg.distance_threshold
-        {
+        let too_long = self.cfg.odometry_factor
+            && planar(&self.nodes[a].pose, &self.nodes[b].pose) > self.cfg.distance_threshold;
+        if a == b || too_long {
             return false;
         }
         self.edges.insert((a.min(b), a.max(b)))
@@ -226,7 +243,7 @@ impl TopologicalMap {
         let nearby: Vec<usize> = (0..self.nodes.len())
             .filter(|&i| planar(&self.nodes[i].pose, &e.pose) <= self.cfg.radius)
             .collect();
-        if nearby.len() < self.cfg.max_nearby {
+        if !self.cfg.odometry_factor || nearby.len() < self.cfg.max_nearby {
             self.nodes.push(fresh);
             return (self.nodes.len() - 1, true);
         }
@@ -404,9 +421,9 @@ mod tests {
         }
     }
 
-    /// A unit embedding with a one in slot `i` of 8: distinct views have `s = 0`.
+    /// A unit embedding with a one in slot `i` of 16: distinct views have `s = 0`.
     fn view(i: usize) -> Vec<f64> {
-        let mut v = vec![0.0; 8];
+        let mut v = vec![0.0; 16];
         v[i] = 1.0;
         v
     }
@@ -449,6 +466,26 @@ mod tests {
         }
         let up = learn(&mut sim_only, &at(view(0), 3.2, 0.0, 0.0));
         assert_eq!((up.location, up.loop_closure), (0, true));
+        // the similarity-only baseline (no odometry factor) makes the same false closure,
+        // and keeps every new place: no replacement by odometry neighbourhood
+        let cfg = TopologicalConfig {
+            odometry_factor: false,
+            ..TopologicalConfig::default()
+        };
+        let mut sim_only = TopologicalMap::new(cfg).unwrap();
+        for (i, x) in [0.0, 0.8, 1.6, 2.4].into_iter().enumerate() {
+            learn(&mut sim_only, &at(view(i), x, 0.0, 0.0));
+        }
+        let up = learn(&mut sim_only, &at(view(0), 3.2, 0.0, 0.0));
+        assert_eq!((up.location, up.loop_closure), (0, true));
+        for k in 0..6 {
+            learn(&mut sim_only, &at(view(10 + k), 0.1 * k as f64, 0.0, 0.0));
+        }
+        assert_eq!(sim_only.len(), 10);
+        assert_eq!(sim_only.replacements(), 0);
+        let q = sim_only.localise(&at(view(2), 50.0, 0.0, 0.0)).unwrap();
+        let best = (0..q.len()).max_by(|&a, &b| q.probs()[a].total_cmp(&q.probs()[b]));
+        assert_eq!(best, Some(2), "no distance gate: the view alone localises");
     }
 
     /// Fig. 5, rotation: the same place seen at a right angle with a heading-tolerant
@@ -527,7 +564,7 @@ mod tests {
         }
         let q = m.recognise(&view(2)).unwrap();
         assert!(q.probs()[2] > 0.99, "{:?}", q.probs());
-        let mut mixed = vec![0.0; 8];
+        let mut mixed = vec![0.0; 16];
         (mixed[0], mixed[1]) = (0.6, 0.8);
         let q = m.recognise(&mixed).unwrap();
         assert!(q.probs()[1] > q.probs()[0] && q.probs()[0] > q.probs()[2]);
@@ -544,7 +581,7 @@ mod tests {
             m.learn(&short, &Pose2::default()),
             Err(Error::Shape { .. })
         ));
-        let zero = at(vec![0.0; 8], 0.0, 0.0, 0.0);
+        let zero = at(vec![0.0; 16], 0.0, 0.0, 0.0);
         assert!(m.learn(&zero, &Pose2::default()).is_err());
         let nan = at(view(1), f64::NAN, 0.0, 0.0);
         assert!(matches!(

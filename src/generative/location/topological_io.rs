@@ -78,7 +78,8 @@ impl TopologicalMap {
                 }
             }
             let d = planar(&file.nodes[a].pose, &file.nodes[b].pose);
-            if a >= b || d > file.config.distance_threshold || !edges.insert((a, b)) {
+            let too_long = file.config.odometry_factor && d > file.config.distance_threshold;
+            if a >= b || too_long || !edges.insert((a, b)) {
                 return Err(Error::InvalidValue {
                     what,
                     index: format!("({a}, {b})"),
