@@ -41,8 +41,8 @@ impl OnlineTopologicalMap {
     }
 
     /// One frame: integrate the odometry increment, run Algorithm 1 on `(h_t, l_t)`, record
-    /// `true_pose` for a node just placed. A refused frame (NaN embedding, wrong size)
-    /// changes nothing.
+    /// `true_pose` (when known: evaluation only) for a node just placed. A refused frame
+    /// (NaN embedding, wrong size) changes nothing.
     ///
     /// # Errors
     /// The map's errors for invalid evidence.
@@ -50,7 +50,7 @@ impl OnlineTopologicalMap {
         &mut self,
         embedding: Vec<f64>,
         odometry_increment: &Pose2,
-        true_pose: &Pose2,
+        true_pose: Option<&Pose2>,
     ) -> Result<MapUpdate> {
         let l = self.odometry.compose(odometry_increment);
         let e = StatePose {
@@ -59,7 +59,9 @@ impl OnlineTopologicalMap {
         };
         let up = self.map.learn(&e, odometry_increment)?;
         self.odometry = l;
-        self.truth.record(&self.map, &up, true_pose);
+        if let Some(p) = true_pose {
+            self.truth.record(&self.map, &up, p);
+        }
         Ok(up)
     }
 
@@ -126,7 +128,7 @@ impl EmbeddedDrive {
     pub fn build_map(&self, cfg: TopologicalConfig) -> Result<OnlineTopologicalMap> {
         let mut m = OnlineTopologicalMap::new(cfg)?;
         for ((h, dp), p) in self.embeddings.iter().zip(&self.odometry).zip(&self.poses) {
-            m.observe(h.clone(), dp, p)?;
+            m.observe(h.clone(), dp, Some(p))?;
         }
         Ok(m)
     }

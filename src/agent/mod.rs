@@ -49,6 +49,9 @@
 //! ```
 
 mod episode;
+pub mod free_space;
+pub mod image_goal;
+pub mod image_goal_table;
 pub mod map_audit;
 #[cfg(feature = "neural")]
 pub mod map_drive;
@@ -56,6 +59,8 @@ mod navigation;
 mod observer;
 #[cfg(feature = "neural")]
 pub mod place_data;
+#[cfg(feature = "neural")]
+pub mod topo_nav;
 
 pub use episode::Episode;
 pub use navigation::{NavEpisode, NavPerception};

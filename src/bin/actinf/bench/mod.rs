@@ -2,6 +2,8 @@
 use clap::Subcommand;
 
 #[cfg(feature = "neural")]
+mod imagegoal;
+#[cfg(feature = "neural")]
 mod neural;
 #[cfg(feature = "neural")]
 mod ssm;
@@ -12,6 +14,10 @@ mod pomdp;
 /// What to benchmark.
 #[derive(Subcommand, Debug)]
 pub enum BenchCommand {
+    /// Paper 000's image-goal benchmark (Table I protocol) on unseen test apartments, with
+    /// the map quality (wrong edges) of each map variant.
+    #[cfg(feature = "neural")]
+    Imagegoal(imagegoal::ImageGoalArgs),
     /// infer_states / infer_policies on the T-maze, a 5x5 grid (64 policies) and a
     /// 2x20-state model (729 policies), against jitted pymdp 1.0.4 where importable.
     Pomdp {
@@ -107,6 +113,8 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
             no_torch,
             python,
         } => ssm(steps, rounds, threads, no_torch, python),
+        #[cfg(feature = "neural")]
+        BenchCommand::Imagegoal(a) => imagegoal::run(&a),
     }
 }
 

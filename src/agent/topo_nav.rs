@@ -1,0 +1,311 @@
+//! An image-goal navigator on paper 000's topological memory, without a learned policy
+//! (the "w/o TMFT" family of the benchmark): the map is built online from `F_sim`
+//! embeddings and odometry (Algorithm 1); the goal image is recognised among the nodes by
+//! cosine similarity; a recognised goal is reached along the shortest route over the map's
+//! edges, node pose by node pose; until then the agent explores towards the free direction
+//! whose end point lies farthest from every node (novelty in the map), checked against the
+//! depth image ([`free_space`](super::free_space)).
+//!
+//! With `use_map = false` the same agent keeps no memory (the ablation): it explores the
+//! most open direction and recognises the goal only in its current view.
+
+use super::free_space::{FreeRay, free_rays, range_towards};
+use super::image_goal::GoalPolicy;
+use super::map_drive::OnlineTopologicalMap;
+use super::place_data::place_view;
+use crate::generative::location::{LocationModel, TopologicalConfig};
+use crate::generative::neural::place::{PlaceEncoder, cosine};
+use crate::geometry::{Pose2, Vec2, wrap_angle};
+use crate::world::NavObservation;
+use crate::world::camera::{CameraConfig, Frame};
+use crate::world::robot::DiscreteAction;
+use crate::{Error, Result};
+use std::sync::Arc;
+
+/// Settings of a [`TopoNavigator`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TopoNavConfig {
+    /// The map's thresholds (Algorithm 1).
+    pub map: TopologicalConfig,
+    /// Keep the topological memory (false: the memoryless ablation).
+    pub use_map: bool,
+    /// Cosine similarity to the goal image above which a node (or the current view) is
+    /// taken for the goal.
+    pub goal_threshold: f64,
+    /// A waypoint this close (m, odometry) is reached.
+    pub waypoint_radius: f64,
+    /// Exploration targets lie at most this far (m).
+    pub explore_horizon: f64,
+    /// Heading error (rad) above which the agent turns instead of moving.
+    pub turn_tolerance: f64,
+    /// Steps after which an exploration target is re-chosen.
+    pub target_age: usize,
+}
+
+impl Default for TopoNavConfig {
+    /// The paper's map; goal at `s ≥ 0.7`; 0.35 m waypoints; 2 m exploration horizon;
+    /// 20° turn tolerance; targets renewed every 30 steps.
+    fn default() -> Self {
+        Self {
+            map: TopologicalConfig::default(),
+            use_map: true,
+            goal_threshold: 0.7,
+            waypoint_radius: 0.35,
+            explore_horizon: 2.0,
+            turn_tolerance: 20f64.to_radians(),
+            target_age: 30,
+        }
+    }
+}
+
+/// The navigator (module docs).
+#[derive(Debug)]
+pub struct TopoNavigator {
+    cfg: TopoNavConfig,
+    encoder: Arc<PlaceEncoder>,
+    camera: CameraConfig,
+    online: OnlineTopologicalMap,
+    goal: Vec<f64>,
+    rejected: Vec<usize>,
+    explore: Option<(Vec2, usize)>,
+    pending_turns: usize,
+    turn_left: bool,
+}
+
+/// Shortest route (by edge length) from `from` to `to` over the map's moves; the nodes
+/// after `from`, or `None` when `to` is not reachable.
+fn route(
+    map: &crate::generative::location::TopologicalMap,
+    from: usize,
+    to: usize,
+) -> Option<Vec<usize>> {
+    let n = map.len();
+    let mut dist = vec![f64::INFINITY; n];
+    let mut prev = vec![usize::MAX; n];
+    let mut done = vec![false; n];
+    dist[from] = 0.0;
+    for _ in 0..n {
+        let u = (0..n)
+            .filter(|&i| !done[i] && dist[i].is_finite())
+            .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))?;
+        if u == to {
+            break;
+        }
+        done[u] = true;
+        for m in map.moves(u).ok()? {
+            if dist[u] + m.length < dist[m.to] {
+                dist[m.to] = dist[u] + m.length;
+                prev[m.to] = u;
+            }
+        }
+    }
+    if !dist[to].is_finite() {
+        return None;
+    }
+    let mut path = vec![to];
+    while let Some(&last) = path.last() {
+        if last == from {
+            break;
+        }
+        path.push(prev[last]);
+    }
+    path.reverse();
+    Some(path.into_iter().skip(1).collect())
+}
+
+impl TopoNavigator {
+    /// A navigator embedding frames of `camera` with `encoder`.
+    ///
+    /// # Errors
+    /// An invalid map configuration, or a camera of another size than the encoder's input.
+    pub fn new(
+        cfg: TopoNavConfig,
+        encoder: Arc<PlaceEncoder>,
+        camera: CameraConfig,
+    ) -> Result<Self> {
+        let e = encoder.config();
+        if (camera.height, camera.width) != (e.height, e.width) {
+            return Err(Error::Config(format!(
+                "camera {}x{} does not match the place encoder's {}x{} input",
+                camera.height, camera.width, e.height, e.width
+            )));
+        }
+        Ok(Self {
+            online: OnlineTopologicalMap::new(cfg.map)?,
+            cfg,
+            encoder,
+            camera,
+            goal: Vec::new(),
+            rejected: Vec::new(),
+            explore: None,
+            pending_turns: 0,
+            turn_left: true,
+        })
+    }
+
+    /// The map built so far.
+    pub fn map(&self) -> &OnlineTopologicalMap {
+        &self.online
+    }
+
+    fn embed(&self, frame: &Frame) -> Result<Vec<f64>> {
+        let v = place_view(frame, self.encoder.config())?;
+        Ok(self.encoder.embed(&[v])?.remove(0))
+    }
+
+    fn pose(&self) -> Pose2 {
+        self.online.odometry()
+    }
+
+    /// The goal node's waypoint, if the goal is recognised in the map.
+    fn goal_waypoint(&mut self) -> Option<Vec2> {
+        let map = self.online.map();
+        let here = self.pose().position();
+        loop {
+            let (k, s) = (0..map.len())
+                .filter(|i| !self.rejected.contains(i))
+                .filter_map(|i| Some((i, cosine(&self.goal, &map.node(i).ok()?.embedding))))
+                .max_by(|a, b| a.1.total_cmp(&b.1))?;
+            if s < self.cfg.goal_threshold {
+                return None;
+            }
+            let at = |i: usize| {
+                let p = map.node(i).expect("a node of the map").pose;
+                Vec2::new(p[0], p[1])
+            };
+            if at(k).dist(here) < self.cfg.waypoint_radius {
+                // standing on the recognised node without success: a false match
+                self.rejected.push(k);
+                continue;
+            }
+            let path = map
+                .current()
+                .and_then(|c| route(map, c, k))
+                .unwrap_or_else(|| vec![k]);
+            let next = path
+                .into_iter()
+                .find(|&i| at(i).dist(here) >= self.cfg.waypoint_radius)
+                .unwrap_or(k);
+            return Some(at(next));
+        }
+    }
+
+    /// Novelty of a point: its distance to the nearest node (the most open point wins
+    /// without a map).
+    fn novelty(&self, p: Vec2, range: f64) -> f64 {
+        if !self.cfg.use_map {
+            return range;
+        }
+        let map = self.online.map();
+        (0..map.len())
+            .filter_map(|i| map.node(i).ok())
+            .map(|n| p.dist(Vec2::new(n.pose[0], n.pose[1])))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// A new exploration target among the free visible directions, or `None`.
+    fn pick_exploration(&self, rays: &[FreeRay]) -> Option<Vec2> {
+        let pose = self.pose();
+        let mut best: Option<(f64, Vec2)> = None;
+        for ray in rays.iter().step_by(4).filter(|r| r.range >= 1.0) {
+            let d = (ray.range - 0.4).min(self.cfg.explore_horizon);
+            let phi = pose.theta + ray.bearing;
+            let p = pose.position() + Vec2::new(phi.cos(), phi.sin()).scale(d);
+            let score = self.novelty(p, ray.range);
+            if best.is_none_or(|(b, _)| score > b) {
+                best = Some((score, p));
+            }
+        }
+        let min_novelty = if self.cfg.use_map { 0.75 } else { 0.0 };
+        best.filter(|(s, _)| *s >= min_novelty).map(|(_, p)| p)
+    }
+
+    /// Turn towards `target`, or move forward when facing it and the way is free.
+    fn steer(&mut self, target: Vec2, rays: &[FreeRay]) -> DiscreteAction {
+        let pose = self.pose();
+        let d = target - pose.position();
+        let bearing = wrap_angle(d.y.atan2(d.x) - pose.theta);
+        if bearing.abs() > self.cfg.turn_tolerance {
+            return if bearing > 0.0 {
+                DiscreteAction::TurnLeft
+            } else {
+                DiscreteAction::TurnRight
+            };
+        }
+        if range_towards(rays, bearing, 0.2) > 0.5 {
+            return DiscreteAction::MoveForward;
+        }
+        self.blocked(rays)
+    }
+
+    /// The way ahead is blocked: drop the exploration target and turn to the more open side.
+    fn blocked(&mut self, rays: &[FreeRay]) -> DiscreteAction {
+        self.explore = None;
+        let left = range_towards(rays, 0.6, 0.2);
+        let right = range_towards(rays, -0.6, 0.2);
+        self.turn_left = left >= right;
+        self.pending_turns = 2;
+        self.turn()
+    }
+
+    fn turn(&mut self) -> DiscreteAction {
+        self.pending_turns = self.pending_turns.saturating_sub(1);
+        if self.turn_left {
+            DiscreteAction::TurnLeft
+        } else {
+            DiscreteAction::TurnRight
+        }
+    }
+}
+
+impl GoalPolicy for TopoNavigator {
+    fn begin(&mut self, goal: &Frame) -> Result<()> {
+        self.goal = self.embed(goal)?;
+        self.online = OnlineTopologicalMap::new(self.cfg.map)?;
+        self.rejected.clear();
+        self.explore = None;
+        self.pending_turns = 0;
+        Ok(())
+    }
+
+    fn act(&mut self, obs: &NavObservation) -> Result<DiscreteAction> {
+        let h = self.embed(&obs.frame)?;
+        let s_view = cosine(&h, &self.goal);
+        self.online.observe(h, &obs.odometry, None)?;
+        let rays = free_rays(&obs.frame, &self.camera);
+        if obs.collided {
+            return Ok(self.blocked(&rays));
+        }
+        if self.pending_turns > 0 {
+            return Ok(self.turn());
+        }
+        let pose = self.pose();
+        let goal = if self.cfg.use_map {
+            self.goal_waypoint()
+        } else if s_view >= self.cfg.goal_threshold {
+            Some(pose.position() + pose.forward().scale(1.0))
+        } else {
+            None
+        };
+        if let Some(t) = goal {
+            return Ok(self.steer(t, &rays));
+        }
+        let stale = self.explore.is_none_or(|(t, age)| {
+            age >= self.cfg.target_age || t.dist(pose.position()) < self.cfg.waypoint_radius
+        });
+        if stale {
+            self.explore = self.pick_exploration(&rays).map(|t| (t, 0));
+        }
+        match &mut self.explore {
+            Some((t, age)) => {
+                *age += 1;
+                let t = *t;
+                Ok(self.steer(t, &rays))
+            }
+            None => {
+                self.pending_turns = 3;
+                Ok(self.turn())
+            }
+        }
+    }
+}

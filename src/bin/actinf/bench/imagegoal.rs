@@ -1,0 +1,243 @@
+//! `actinf bench imagegoal`: paper 000's image-goal benchmark (Table I) on unseen test
+//! apartments, with the map quality of each map variant along expert drives.
+
+use actinf::agent::image_goal::{EpisodeOutcome, GoalPolicy, ImageGoalSuite, run_suite};
+use actinf::agent::image_goal_table::{markdown_table, summarise};
+use actinf::agent::map_audit::{WrongEdge, audit_edges};
+use actinf::agent::map_drive::{MapDriveConfig, embedded_drive};
+use actinf::agent::place_data::place_camera;
+use actinf::agent::topo_nav::{TopoNavConfig, TopoNavigator};
+use actinf::generative::location::{LocationModel, TopologicalConfig};
+use actinf::generative::neural::place::PlaceEncoder;
+use actinf::world::scenes::apartment;
+use actinf::{Error, Result};
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Arguments of `actinf bench imagegoal`.
+#[derive(Args, Debug, Clone)]
+pub struct ImageGoalArgs {
+    /// Test apartments (indices 0..N of the test split; the paper has 7 test scenes).
+    #[arg(long, default_value_t = 7)]
+    pub scenes: usize,
+    /// Episodes per difficulty (the paper: 210, so 630 in all).
+    #[arg(long, default_value_t = 210)]
+    pub episodes: usize,
+    /// Step limit per episode.
+    #[arg(long, default_value_t = 300)]
+    pub max_steps: usize,
+    /// Seed of the episodes and noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// F_sim bundle (default: the shipped one).
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Methods, comma-separated, of: expert, memoryless, similarity, topological.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "expert,memoryless,similarity,topological"
+    )]
+    pub methods: Vec<String>,
+    /// Also run the topological navigator at s_th = 0.3, 0.5, 0.6, 0.7.
+    #[arg(long)]
+    pub sweep: bool,
+    /// Steps of the expert drive per test apartment for the map-quality table (0: none).
+    #[arg(long, default_value_t = 600)]
+    pub drive_steps: usize,
+    /// Write the report (markdown) here too.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+fn method_config(name: &str, s_th: f64) -> Result<Option<TopoNavConfig>> {
+    let base = TopoNavConfig::default();
+    let map = TopologicalConfig {
+        similarity_threshold: s_th,
+        ..base.map
+    };
+    Ok(match name {
+        "expert" => None,
+        "memoryless" => Some(TopoNavConfig {
+            use_map: false,
+            ..base
+        }),
+        "similarity" => Some(TopoNavConfig {
+            map: TopologicalConfig {
+                odometry_factor: false,
+                ..map
+            },
+            ..base
+        }),
+        "topological" => Some(TopoNavConfig { map, ..base }),
+        other => {
+            return Err(Error::Config(format!(
+                "unknown method {other} (expert, memoryless, similarity, topological)"
+            )));
+        }
+    })
+}
+
+fn label(name: &str) -> &'static str {
+    match name {
+        "expert" => "shortest-path expert (true pose; upper bound)",
+        "memoryless" => "explorer without memory (ablation)",
+        "similarity" => "similarity-only topological map + route planner",
+        _ => "two-factor topological map + route planner (w/o TMFT)",
+    }
+}
+
+fn run_method(
+    suite: &ImageGoalSuite,
+    enc: &Arc<PlaceEncoder>,
+    nav: Option<TopoNavConfig>,
+) -> Result<Vec<EpisodeOutcome>> {
+    run_suite(suite, || {
+        Ok(match nav {
+            None => None,
+            Some(c) => {
+                Some(Box::new(TopoNavigator::new(c, enc.clone(), suite.camera)?)
+                    as Box<dyn GoalPolicy>)
+            }
+        })
+    })
+}
+
+/// Map quality of each variant along one expert drive per test apartment.
+fn map_quality(a: &ImageGoalArgs, enc: &PlaceEncoder) -> Result<String> {
+    let paper = TopologicalConfig::default();
+    let variants = [
+        ("two-factor (paper defaults)".to_string(), paper),
+        (
+            "similarity only".to_string(),
+            TopologicalConfig {
+                odometry_factor: false,
+                ..paper
+            },
+        ),
+    ]
+    .into_iter()
+    .chain([0.3, 0.5, 0.6, 0.7].map(|s| {
+        (
+            format!("two-factor, s_th = {s}"),
+            TopologicalConfig {
+                similarity_threshold: s,
+                ..paper
+            },
+        )
+    }));
+    let mut totals: Vec<(String, [usize; 5])> = variants.map(|(n, _)| (n, [0; 5])).collect();
+    let configs: Vec<TopologicalConfig> = [
+        paper,
+        TopologicalConfig {
+            odometry_factor: false,
+            ..paper
+        },
+    ]
+    .into_iter()
+    .chain([0.3, 0.5, 0.6, 0.7].map(|s| TopologicalConfig {
+        similarity_threshold: s,
+        ..paper
+    }))
+    .collect();
+    for i in 0..a.scenes {
+        let scene = apartment(actinf::world::scenes::Split::Test, i)?;
+        let cfg = MapDriveConfig {
+            steps: a.drive_steps,
+            seed: a.seed ^ i as u64,
+            ..MapDriveConfig::default()
+        };
+        let drive = embedded_drive(&scene, enc, &cfg)?;
+        for (t, c) in totals.iter_mut().zip(&configs) {
+            let m = drive.build_map(*c)?;
+            let audit = audit_edges(m.map(), m.truth(), &scene);
+            let count = |k: WrongEdge| audit.wrong.iter().filter(|w| w.2 == k).count();
+            let add = [
+                m.map().len(),
+                audit.edges,
+                audit.wrong_count(),
+                count(WrongEdge::TooLong),
+                count(WrongEdge::Blocked),
+            ];
+            t.1.iter_mut().zip(add).for_each(|(x, y)| *x += y);
+        }
+    }
+    let mut s = format!(
+        "\n## Map quality along expert drives ({} steps in each of {} test apartments, moderate noise)\n\n\
+         | map | nodes | edges | wrong edges | > d_th in truth | through a wall |\n|---|---|---|---|---|---|\n",
+        a.drive_steps, a.scenes
+    );
+    for (n, t) in totals {
+        let _ = writeln!(
+            s,
+            "| {n} | {} | {} | {} | {} | {} |",
+            t[0], t[1], t[2], t[3], t[4]
+        );
+    }
+    Ok(s)
+}
+
+/// Runs the benchmark; returns the markdown report.
+pub fn run(a: &ImageGoalArgs) -> Result<String> {
+    let enc = Arc::new(match &a.model {
+        Some(p) => PlaceEncoder::load_bundle(p, None)?,
+        None => return Err(Error::Config("give --model (an F_sim bundle)".into())),
+    });
+    let suite = ImageGoalSuite {
+        episodes_per_difficulty: a.episodes,
+        max_steps: a.max_steps,
+        camera: place_camera(enc.config()),
+        ..ImageGoalSuite::paper(a.scenes, a.seed)
+    };
+    let mut rows = Vec::new();
+    let mut timing = String::new();
+    for m in &a.methods {
+        let t0 = Instant::now();
+        let out = run_method(&suite, &enc, method_config(m, 0.4)?)?;
+        let _ = writeln!(
+            timing,
+            "- {}: {:.0} s",
+            label(m),
+            t0.elapsed().as_secs_f64()
+        );
+        rows.push((label(m).to_string(), out));
+    }
+    let mut report = format!(
+        "# Image-goal navigation (paper 000, Table I protocol)\n\n{} episodes per difficulty in \
+         test apartments 0..{}, {} steps at most, success within {} m (geodesic, no STOP), \
+         moderate actuation and odometry noise, RGB-D {}x{} at 90° HFOV, seed {}. SR with \
+         Wilson 95 % intervals; SPL and DTS as mean ± 95 % half-width; DTS = closest distance \
+         minus 1 m (paper eq. 14).\n\n",
+        a.episodes,
+        a.scenes,
+        a.max_steps,
+        suite.success_distance,
+        suite.camera.height,
+        suite.camera.width,
+        a.seed
+    );
+    report.push_str(&markdown_table(&rows));
+    if a.sweep {
+        report.push_str("\n## s_th sweep (two-factor map + route planner)\n\n| s_th | SR | SPL | DTS |\n|---|---|---|---|\n");
+        for s in [0.3, 0.4, 0.5, 0.6, 0.7] {
+            let out = run_method(&suite, &enc, method_config("topological", s)?)?;
+            let (_, t) = summarise(&out);
+            let _ = writeln!(
+                report,
+                "| {s} | {:.3} | {:.3} | {:.3} |",
+                t.sr.mean, t.spl.mean, t.dts.mean
+            );
+        }
+    }
+    if a.drive_steps > 0 {
+        report.push_str(&map_quality(a, &enc)?);
+    }
+    let _ = write!(report, "\n## Wall time (2 threads)\n\n{timing}");
+    if let Some(p) = &a.out {
+        actinf::io::fsio::atomic_write(p, report.as_bytes())?;
+    }
+    Ok(report)
+}
