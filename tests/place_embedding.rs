@@ -30,6 +30,8 @@ fn training_separates_places_in_unseen_apartments() {
     assert_eq!(poses.len(), train.len());
     let (_, test) = place_pairs(&data(Split::Test, 4, 100, 1), &cfg).unwrap();
     let untrained = PlaceEncoder::new(cfg.clone(), 0).unwrap();
+    let views: Vec<_> = train.iter().flat_map(|p| [&p.a, &p.b]).collect();
+    untrained.calibrate(&views).unwrap();
     let before = evaluate_place_encoder(&untrained, &test, 0.4).unwrap();
     let enc = PlaceEncoder::new(cfg.clone(), 0).unwrap();
     let tc = PlaceTrainConfig {
@@ -72,6 +74,22 @@ fn training_is_deterministic_and_refuses_bad_input() {
     assert_eq!(run(), run());
     let enc = PlaceEncoder::new(cfg.clone(), 9).unwrap();
     assert!(train_place_encoder(&enc, &[], &tc).is_err());
+    // Calibration sets the population statistics: the calibration views' standardised
+    // features then have zero mean, so their embeddings (a linear map of them) average to 0.
+    let views: Vec<_> = pairs.iter().flat_map(|p| [&p.a, &p.b]).collect();
+    enc.calibrate(&views).unwrap();
+    let owned: Vec<_> = views.iter().map(|v| (*v).clone()).collect();
+    let h = enc.embed(&owned).unwrap();
+    for d in 0..cfg.embedding_dim {
+        let m = h.iter().map(|e| e[d]).sum::<f64>() / h.len() as f64;
+        assert!(m.abs() < 1e-3, "dimension {d}: mean {m}");
+    }
+    assert!(enc.calibrate(&views[..1]).is_err());
+    let x = enc.batch(&views[..1]).unwrap();
+    assert!(
+        enc.forward_train(&x).is_err(),
+        "a batch of one has no statistics"
+    );
     // A frame of another size is a shape error.
     assert!(place_view(&Frame::new(20, 20), &cfg).is_err());
     assert!(place_view(&Frame::new(cfg.width, cfg.height), &cfg).is_ok());

@@ -1,8 +1,10 @@
 //! An image-goal navigator on paper 000's topological memory, without a learned policy
 //! (the "w/o TMFT" family of the benchmark): the map is built online from `F_sim`
-//! embeddings and odometry (Algorithm 1); the goal image is recognised among the nodes by
-//! cosine similarity; a recognised goal is reached along the shortest route over the map's
-//! edges, node pose by node pose; until then the agent explores towards the free direction
+//! embeddings and odometry (Algorithm 1); the goal image is recognised among the nodes as a
+//! goal belief `Q(g)` (the nodes within the similarity threshold, weighted by the map's
+//! recognition); the route minimising `G_high − ln Q(g)` over the map's edges
+//! ([`plan_route_to_belief`], paper 003's eq. 11 with the goal as a belief) is followed node
+//! pose by node pose; until then the agent explores towards the free direction
 //! whose end point lies farthest from every node (novelty in the map), checked against the
 //! depth image ([`free_space`](super::free_space)).
 //!
@@ -13,9 +15,12 @@ use super::free_space::{FreeRay, free_rays, range_towards};
 use super::image_goal::GoalPolicy;
 use super::map_drive::OnlineTopologicalMap;
 use super::place_data::place_view;
+use crate::belief::Categorical;
 use crate::generative::location::{LocationModel, TopologicalConfig};
 use crate::generative::neural::place::{PlaceEncoder, cosine};
 use crate::geometry::{Pose2, Vec2, wrap_angle};
+use crate::planning::goal_belief::plan_route_to_belief;
+use crate::planning::route::RouteConfig;
 use crate::world::NavObservation;
 use crate::world::camera::{CameraConfig, Frame};
 use crate::world::robot::DiscreteAction;
@@ -70,47 +75,7 @@ pub struct TopoNavigator {
     explore: Option<(Vec2, usize)>,
     pending_turns: usize,
     turn_left: bool,
-}
-
-/// Shortest route (by edge length) from `from` to `to` over the map's moves; the nodes
-/// after `from`, or `None` when `to` is not reachable.
-fn route(
-    map: &crate::generative::location::TopologicalMap,
-    from: usize,
-    to: usize,
-) -> Option<Vec<usize>> {
-    let n = map.len();
-    let mut dist = vec![f64::INFINITY; n];
-    let mut prev = vec![usize::MAX; n];
-    let mut done = vec![false; n];
-    dist[from] = 0.0;
-    for _ in 0..n {
-        let u = (0..n)
-            .filter(|&i| !done[i] && dist[i].is_finite())
-            .min_by(|&a, &b| dist[a].total_cmp(&dist[b]))?;
-        if u == to {
-            break;
-        }
-        done[u] = true;
-        for m in map.moves(u).ok()? {
-            if dist[u] + m.length < dist[m.to] {
-                dist[m.to] = dist[u] + m.length;
-                prev[m.to] = u;
-            }
-        }
-    }
-    if !dist[to].is_finite() {
-        return None;
-    }
-    let mut path = vec![to];
-    while let Some(&last) = path.last() {
-        if last == from {
-            break;
-        }
-        path.push(prev[last]);
-    }
-    path.reverse();
-    Some(path.into_iter().skip(1).collect())
+    route_cfg: RouteConfig,
 }
 
 impl TopoNavigator {
@@ -140,6 +105,10 @@ impl TopoNavigator {
             explore: None,
             pending_turns: 0,
             turn_left: true,
+            route_cfg: RouteConfig {
+                per_metre: true,
+                ..RouteConfig::default()
+            },
         })
     }
 
@@ -157,35 +126,57 @@ impl TopoNavigator {
         self.online.odometry()
     }
 
-    /// The goal node's waypoint, if the goal is recognised in the map.
-    fn goal_waypoint(&mut self) -> Option<Vec2> {
+    /// The goal belief over the map: `Q(g) ∝ exp(κ s_g)` (the map's
+    /// [`recognise`](LocationModel::recognise)) restricted to the nodes whose similarity to
+    /// the goal image reaches the threshold and that were not found false; `None` when no
+    /// node qualifies.
+    fn goal_belief(&self) -> Option<(Categorical, usize)> {
         let map = self.online.map();
+        let q = map.recognise(&self.goal).ok()?;
+        let mut best = None;
+        let p: Vec<f64> = (0..map.len())
+            .map(|i| {
+                let s = cosine(&self.goal, &map.node(i).expect("a node").embedding);
+                let ok = s >= self.cfg.goal_threshold && !self.rejected.contains(&i);
+                if ok && best.is_none_or(|(_, b)| s > b) {
+                    best = Some((i, s));
+                }
+                if ok { q.probs()[i] } else { 0.0 }
+            })
+            .collect();
+        let z: f64 = p.iter().sum();
+        let (i, _) = best?;
+        Some((Categorical::new(p.iter().map(|v| v / z).collect()).ok()?, i))
+    }
+
+    /// The next waypoint towards the recognised goal: `G_high` towards the goal belief
+    /// ([`plan_route_to_belief`], per-metre accrual), the first route node not yet reached;
+    /// straight to the most similar candidate when no route joins it. A candidate the
+    /// agent stands on without success was a false match and is dropped.
+    fn goal_waypoint(&mut self) -> Option<Vec2> {
         let here = self.pose().position();
         loop {
-            let (k, s) = (0..map.len())
-                .filter(|i| !self.rejected.contains(i))
-                .filter_map(|i| Some((i, cosine(&self.goal, &map.node(i).ok()?.embedding))))
-                .max_by(|a, b| a.1.total_cmp(&b.1))?;
-            if s < self.cfg.goal_threshold {
-                return None;
-            }
+            let (belief, best) = self.goal_belief()?;
+            let map = self.online.map();
             let at = |i: usize| {
                 let p = map.node(i).expect("a node of the map").pose;
                 Vec2::new(p[0], p[1])
             };
-            if at(k).dist(here) < self.cfg.waypoint_radius {
-                // standing on the recognised node without success: a false match
-                self.rejected.push(k);
+            let routed = map
+                .current()
+                .and_then(|c| plan_route_to_belief(map, c, &belief, &self.route_cfg).ok());
+            let (goal, path) = match routed {
+                Some((g, r)) => (g, r.locations),
+                None => (best, vec![best]),
+            };
+            if at(goal).dist(here) < self.cfg.waypoint_radius {
+                self.rejected.push(goal);
                 continue;
             }
-            let path = map
-                .current()
-                .and_then(|c| route(map, c, k))
-                .unwrap_or_else(|| vec![k]);
             let next = path
                 .into_iter()
                 .find(|&i| at(i).dist(here) >= self.cfg.waypoint_radius)
-                .unwrap_or(k);
+                .unwrap_or(goal);
             return Some(at(next));
         }
     }

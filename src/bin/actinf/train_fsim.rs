@@ -142,6 +142,9 @@ pub fn run(a: &TrainFsimArgs) -> Result<String> {
             ..PlaceTrainConfig::default()
         };
         let rep = train_place_encoder(&enc, &train, &tc)?;
+        // the untrained reference gets the same population statistics treatment
+        let views: Vec<_> = train.iter().flat_map(|p| [&p.a, &p.b]).take(4096).collect();
+        untrained.calibrate(&views)?;
         let head = rep.losses.iter().take(50).sum::<f64>() / rep.losses.len().min(50) as f64;
         let tail_n = rep.losses.len().min(50);
         let tail = rep.losses[rep.losses.len() - tail_n..].iter().sum::<f64>() / tail_n as f64;
@@ -182,7 +185,11 @@ pub fn run(a: &TrainFsimArgs) -> Result<String> {
         &evaluate_place_encoder(&enc, &test, th)?,
     ));
     out.push_str(&row(
-        "F_sim (untrained)",
+        if a.steps > 0 {
+            "F_sim (untrained, calibrated)"
+        } else {
+            "F_sim (untrained, uncalibrated)"
+        },
         &SimilarityReport::new(&pair_similarities(&untrained, &test)?, &labels, th)?,
     ));
     out.push_str(&row(

@@ -32,6 +32,12 @@ pub struct ImageGoalArgs {
     /// Seed of the episodes and noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
+    /// Run on training apartments instead (for tuning; report the test split).
+    #[arg(long)]
+    pub train_split: bool,
+    /// Cosine similarity to the goal image at which a node counts as the goal.
+    #[arg(long, default_value_t = 0.7)]
+    pub goal_threshold: f64,
     /// F_sim bundle (default: the shipped one).
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -53,8 +59,11 @@ pub struct ImageGoalArgs {
     pub out: Option<PathBuf>,
 }
 
-fn method_config(name: &str, s_th: f64) -> Result<Option<TopoNavConfig>> {
-    let base = TopoNavConfig::default();
+fn method_config(name: &str, s_th: f64, goal_threshold: f64) -> Result<Option<TopoNavConfig>> {
+    let base = TopoNavConfig {
+        goal_threshold,
+        ..TopoNavConfig::default()
+    };
     let map = TopologicalConfig {
         similarity_threshold: s_th,
         ..base.map
@@ -107,7 +116,11 @@ fn run_method(
 }
 
 /// Map quality of each variant along one expert drive per test apartment.
-fn map_quality(a: &ImageGoalArgs, enc: &PlaceEncoder) -> Result<String> {
+fn map_quality(
+    a: &ImageGoalArgs,
+    enc: &PlaceEncoder,
+    split: actinf::world::scenes::Split,
+) -> Result<String> {
     let paper = TopologicalConfig::default();
     let variants = [
         ("two-factor (paper defaults)".to_string(), paper),
@@ -144,7 +157,7 @@ fn map_quality(a: &ImageGoalArgs, enc: &PlaceEncoder) -> Result<String> {
     }))
     .collect();
     for i in 0..a.scenes {
-        let scene = apartment(actinf::world::scenes::Split::Test, i)?;
+        let scene = apartment(split, i)?;
         let cfg = MapDriveConfig {
             steps: a.drive_steps,
             seed: a.seed ^ i as u64,
@@ -166,7 +179,7 @@ fn map_quality(a: &ImageGoalArgs, enc: &PlaceEncoder) -> Result<String> {
         }
     }
     let mut s = format!(
-        "\n## Map quality along expert drives ({} steps in each of {} test apartments, moderate noise)\n\n\
+        "\n## Map quality along expert drives ({} steps in each of {} apartments of the same split, moderate noise)\n\n\
          | map | nodes | edges | wrong edges | > d_th in truth | through a wall |\n|---|---|---|---|---|---|\n",
         a.drive_steps, a.scenes
     );
@@ -192,11 +205,20 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
         camera: place_camera(enc.config()),
         ..ImageGoalSuite::paper(a.scenes, a.seed)
     };
+    let suite = if a.train_split {
+        ImageGoalSuite {
+            split: actinf::world::scenes::Split::Train,
+            ..suite
+        }
+    } else {
+        suite
+    };
+    let split = if a.train_split { "training" } else { "test" };
     let mut rows = Vec::new();
     let mut timing = String::new();
     for m in &a.methods {
         let t0 = Instant::now();
-        let out = run_method(&suite, &enc, method_config(m, 0.4)?)?;
+        let out = run_method(&suite, &enc, method_config(m, 0.4, a.goal_threshold)?)?;
         let _ = writeln!(
             timing,
             "- {}: {:.0} s",
@@ -207,23 +229,28 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
     }
     let mut report = format!(
         "# Image-goal navigation (paper 000, Table I protocol)\n\n{} episodes per difficulty in \
-         test apartments 0..{}, {} steps at most, success within {} m (geodesic, no STOP), \
+         {split} apartments 0..{}, {} steps at most, success within {} m (geodesic, no STOP), \
          moderate actuation and odometry noise, RGB-D {}x{} at 90° HFOV, seed {}. SR with \
          Wilson 95 % intervals; SPL and DTS as mean ± 95 % half-width; DTS = closest distance \
-         minus 1 m (paper eq. 14).\n\n",
+         minus 1 m (paper eq. 14). A node counts as the goal at cosine similarity ≥ {}.\n\n",
         a.episodes,
         a.scenes,
         a.max_steps,
         suite.success_distance,
         suite.camera.height,
         suite.camera.width,
-        a.seed
+        a.seed,
+        a.goal_threshold
     );
     report.push_str(&markdown_table(&rows));
     if a.sweep {
         report.push_str("\n## s_th sweep (two-factor map + route planner)\n\n| s_th | SR | SPL | DTS |\n|---|---|---|---|\n");
         for s in [0.3, 0.4, 0.5, 0.6, 0.7] {
-            let out = run_method(&suite, &enc, method_config("topological", s)?)?;
+            let out = run_method(
+                &suite,
+                &enc,
+                method_config("topological", s, a.goal_threshold)?,
+            )?;
             let (_, t) = summarise(&out);
             let _ = writeln!(
                 report,
@@ -233,7 +260,7 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
         }
     }
     if a.drive_steps > 0 {
-        report.push_str(&map_quality(a, &enc)?);
+        report.push_str(&map_quality(a, &enc, suite.split)?);
     }
     let _ = write!(report, "\n## Wall time (2 threads)\n\n{timing}");
     if let Some(p) = &a.out {

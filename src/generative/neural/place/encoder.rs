@@ -2,7 +2,14 @@
 //!
 //! `7×7/2` stem convolution → group norm → ReLU → `2×2/2` max pool → four stages of
 //! [`BasicBlock`]s (`blocks[i]` each, widths `widths[i]`, stride 2 at the first block of
-//! stages 2–4) → global average pool → linear layer to the embedding `h ∈ ℝ^D`. ResNet-18 is
+//! stages 2–4) → global average pool → per-channel standardisation → linear layer (no
+//! bias) to the embedding `h ∈ ℝ^D`. The standardisation is batch normalisation's (batch
+//! statistics in training, population statistics from [`PlaceEncoder::calibrate`] at
+//! inference) at this one place, where ResNet-18's batch norms would have centred the
+//! features across images: without it (group norm only, a bias in the head) every view
+//! started at cosine ≈ 0.96 to every other, and the cosine loss drove our first training
+//! run into the constant embedding (held-out mean similarity 1.000 for same and different
+//! places alike); a per-sample layer norm there did not help. ResNet-18 is
 //! `widths = [64, 128, 256, 512]`, `blocks = [2, 2, 2, 2]`; the default here keeps the blocks
 //! and divides the widths by four (0.7 M parameters, 2.8 MB) so that training fits 2 CPU
 //! cores. Batch normalisation is replaced by group normalisation (see
@@ -112,6 +119,8 @@ pub struct PlaceEncoder {
     stem: Tensor,
     stem_norm: GroupNorm,
     stages: Vec<BasicBlock>,
+    pool_mean: Tensor,
+    pool_var: Tensor,
     head: Linear,
 }
 
@@ -164,13 +173,17 @@ impl PlaceEncoder {
                 c_in = w;
             }
         }
-        let head = candle_nn::linear(c_in, cfg.embedding_dim, vb.pp("head"))?;
+        let pool_mean = vb.get_with_hints(c_in, "pool_norm.mean", Init::Const(0.0))?;
+        let pool_var = vb.get_with_hints(c_in, "pool_norm.var", Init::Const(1.0))?;
+        let head = candle_nn::linear_no_bias(c_in, cfg.embedding_dim, vb.pp("head"))?;
         Ok(Self {
             cfg,
             store,
             stem,
             stem_norm,
             stages,
+            pool_mean,
+            pool_var,
             head,
         })
     }
@@ -185,11 +198,8 @@ impl PlaceEncoder {
         &self.store
     }
 
-    /// `h = F_sim(x)` for a batch `x` of shape `(N, C, H, W)` (f32): `(N, D)`.
-    ///
-    /// # Errors
-    /// Candle errors (e.g. a wrong input shape).
-    pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+    /// The pooled features of a batch `x` `(N, C, H, W)`: `(N, widths[3])`.
+    fn pooled(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         let p = Conv2dParams {
             stride: (2, 2),
             padding: (3, 3),
@@ -203,8 +213,70 @@ impl PlaceEncoder {
         for b in &self.stages {
             h = b.forward(&h)?;
         }
-        let pooled = h.mean(3)?.mean(2)?;
-        self.head.forward(&pooled)
+        h.mean(3)?.mean(2)
+    }
+
+    /// `h = F_sim(x)` for a batch `x` of shape `(N, C, H, W)` (f32): `(N, D)`, with the
+    /// pooled features standardised by the stored population statistics (inference).
+    ///
+    /// # Errors
+    /// Candle errors (e.g. a wrong input shape).
+    pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        let z = self
+            .pooled(x)?
+            .broadcast_sub(&self.pool_mean)?
+            .broadcast_div(&(&self.pool_var + 1e-5)?.sqrt()?)?;
+        self.head.forward(&z)
+    }
+
+    /// [`Self::forward`] in training: the pooled features are standardised by the batch's
+    /// own per-channel mean and (biased) variance, as batch normalisation trains.
+    ///
+    /// # Errors
+    /// Candle errors; a batch of one has no variance to standardise by.
+    pub fn forward_train(&self, x: &Tensor) -> candle_core::Result<Tensor> {
+        let f = self.pooled(x)?;
+        if f.dim(0)? < 2 {
+            candle_core::bail!("place encoder training needs batches of at least two views");
+        }
+        let mu = f.mean_keepdim(0)?;
+        let c = f.broadcast_sub(&mu)?;
+        let var = c.sqr()?.mean_keepdim(0)?;
+        self.head.forward(&c.broadcast_div(&(var + 1e-5)?.sqrt()?)?)
+    }
+
+    /// Sets the population statistics of the pooled features (the inference half of batch
+    /// normalisation) from `views`: per-channel mean and unbiased variance.
+    ///
+    /// # Errors
+    /// Fewer than two views, or a view of the wrong shape.
+    pub fn calibrate(&self, views: &[&SsmImage]) -> Result<()> {
+        if views.len() < 2 {
+            return Err(Error::Config("calibration needs at least two views".into()));
+        }
+        let _g = ops::no_grad();
+        let mut feats = Vec::new();
+        for chunk in views.chunks(64) {
+            feats.push(
+                self.pooled(&self.batch(chunk)?)
+                    .map_err(terr("calibration"))?,
+            );
+        }
+        let set = || -> candle_core::Result<()> {
+            let f = Tensor::cat(&feats, 0)?;
+            let n = f.dim(0)? as f64;
+            let mu = f.mean(0)?;
+            let var = (f.broadcast_sub(&mu)?.sqr()?.sum(0)? / (n - 1.0))?;
+            for (name, v) in self.store.named_vars() {
+                if name.ends_with("pool_norm.mean") {
+                    v.set(&mu)?;
+                } else if name.ends_with("pool_norm.var") {
+                    v.set(&var)?;
+                }
+            }
+            Ok(())
+        };
+        set().map_err(terr("calibration"))
     }
 
     /// Stacks `views` into an `(N, C, H, W)` tensor after checking their shape.

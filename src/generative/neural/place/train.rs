@@ -1,6 +1,8 @@
 //! Training `F_sim` on labelled view pairs (paper 000 §III-D): AdamW on the mean
 //! [cosine embedding loss](super::cosine_embedding_loss) of seeded mini-batches; both views
-//! of a batch pass the network as one batch of `2B`.
+//! of a batch pass the network as one batch of `2B` (standardised by the batch's own
+//! statistics), and the population statistics are calibrated on the training views at the
+//! end.
 
 use super::encoder::PlaceEncoder;
 use super::loss::cosine_embedding_loss;
@@ -60,7 +62,8 @@ impl Default for PlaceTrainConfig {
     }
 }
 
-/// Trains `encoder` in place on `pairs`; the same seed and pairs give the same weights.
+/// Trains `encoder` in place on `pairs`, then calibrates its feature statistics on the
+/// training views; the same seed and pairs give the same weights.
 ///
 /// # Errors
 /// [`Error::Config`] for no pairs, zero batch or steps; [`Error::Shape`] for a view of
@@ -102,7 +105,7 @@ pub fn train_place_encoder(
     };
     let mut trainer = Trainer::new(encoder.store(), tc);
     let b = cfg.batch_pairs.min(pairs.len());
-    trainer.run(|t| {
+    let report = trainer.run(|t| {
         let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed ^ (t as u64).wrapping_mul(0x9e37_79b9));
         let picks: Vec<&PlacePair> = (0..b)
             .map(|_| &pairs[rng.random_range(0..pairs.len())])
@@ -115,7 +118,7 @@ pub fn train_place_encoder(
         let x = encoder
             .batch(&views)
             .map_err(|e| candle_core::Error::Msg(e.to_string()))?;
-        let h = encoder.forward(&x)?;
+        let h = encoder.forward_train(&x)?;
         let labels: Vec<f32> = picks
             .iter()
             .map(|p| if p.same { 1.0 } else { -1.0 })
@@ -123,7 +126,16 @@ pub fn train_place_encoder(
         let y = Tensor::from_vec(labels, b, &Device::Cpu)?;
         let loss = cosine_embedding_loss(&h.narrow(0, 0, b)?, &h.narrow(0, b, b)?, &y, cfg.margin)?;
         Ok((loss, b))
-    })
+    })?;
+    // population statistics of the pooled features over (up to 4096 of) the training views
+    let step = (2 * pairs.len()).div_ceil(4096).max(1);
+    let views: Vec<&SsmImage> = pairs
+        .iter()
+        .flat_map(|p| [&p.a, &p.b])
+        .step_by(step)
+        .collect();
+    encoder.calibrate(&views)?;
+    Ok(report)
 }
 
 /// Similarities of the two views of each pair under `encoder`.
