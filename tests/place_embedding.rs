@@ -9,26 +9,14 @@ use actinf::generative::neural::place::{
     PlaceEncoder, PlaceEncoderConfig, PlaceTrainConfig, train_place_encoder,
 };
 use actinf::world::camera::Frame;
-use actinf::world::place_pairs::PairSampling;
 use actinf::world::scenes::Split;
-
-fn data(split: Split, scenes: usize, pairs: usize, seed: u64) -> PlaceDataConfig {
-    PlaceDataConfig {
-        split,
-        first_scene: 0,
-        scenes,
-        pairs_per_scene: pairs,
-        sampling: PairSampling::default(),
-        seed,
-    }
-}
 
 #[test]
 fn training_separates_places_in_unseen_apartments() {
     let cfg = PlaceEncoderConfig::tiny();
-    let (poses, train) = place_pairs(&data(Split::Train, 4, 100, 0), &cfg).unwrap();
+    let (poses, train) = place_pairs(&PlaceDataConfig::new(Split::Train, 4, 100, 0), &cfg).unwrap();
     assert_eq!(poses.len(), train.len());
-    let (_, test) = place_pairs(&data(Split::Test, 4, 100, 1), &cfg).unwrap();
+    let (_, test) = place_pairs(&PlaceDataConfig::new(Split::Test, 4, 100, 1), &cfg).unwrap();
     let untrained = PlaceEncoder::new(cfg.clone(), 0).unwrap();
     let views: Vec<_> = train.iter().flat_map(|p| [&p.a, &p.b]).collect();
     untrained.calibrate(&views).unwrap();
@@ -60,7 +48,7 @@ fn training_separates_places_in_unseen_apartments() {
 #[test]
 fn training_is_deterministic_and_refuses_bad_input() {
     let cfg = PlaceEncoderConfig::tiny();
-    let (_, pairs) = place_pairs(&data(Split::Train, 1, 20, 3), &cfg).unwrap();
+    let (_, pairs) = place_pairs(&PlaceDataConfig::new(Split::Train, 1, 20, 3), &cfg).unwrap();
     let tc = PlaceTrainConfig {
         steps: 5,
         batch_pairs: 8,

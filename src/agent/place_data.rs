@@ -69,6 +69,20 @@ pub struct PlaceDataConfig {
     pub seed: u64,
 }
 
+impl PlaceDataConfig {
+    /// `pairs` pairs in each of apartments `0..scenes` of `split`, default sampling.
+    pub fn new(split: Split, scenes: usize, pairs: usize, seed: u64) -> Self {
+        Self {
+            split,
+            first_scene: 0,
+            scenes,
+            pairs_per_scene: pairs,
+            sampling: PairSampling::default(),
+            seed,
+        }
+    }
+}
+
 /// The labelled pose pairs of one apartment and its views (scene-parallel, deterministic).
 fn scene_pairs(
     cfg: &PlaceDataConfig,

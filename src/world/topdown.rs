@@ -270,6 +270,17 @@ mod tests {
     use super::*;
     use crate::world::scenes;
 
+    /// The colour at world point `(x, y)` of a raster at 20 px/m.
+    fn pixel(s: &Scene, img: &[u8], w: usize, x: f64, y: f64) -> [u8; 3] {
+        let c = ((x - s.bounds[0]) * 20.0) as usize;
+        let r = ((s.bounds[3] - y) * 20.0) as usize;
+        [
+            img[3 * (r * w + c)],
+            img[3 * (r * w + c) + 1],
+            img[3 * (r * w + c) + 2],
+        ]
+    }
+
     #[test]
     fn map_draws_objects_and_overlay() {
         let s = scenes::room();
@@ -286,15 +297,7 @@ mod tests {
         let (w, h, img) = raster(&s, &ov, 20.0);
         assert_eq!(img.len(), 3 * w * h);
         // Pixel at the trajectory midpoint is red; pixel inside the table has its colour.
-        let px = |x: f64, y: f64| {
-            let c = ((x - s.bounds[0]) * 20.0) as usize;
-            let r = ((s.bounds[3] - y) * 20.0) as usize;
-            [
-                img[3 * (r * w + c)],
-                img[3 * (r * w + c) + 1],
-                img[3 * (r * w + c) + 2],
-            ]
-        };
+        let px = |x: f64, y: f64| pixel(&s, &img, w, x, y);
         assert_eq!(px(1.75, 0.5), [208, 16, 16]);
         assert_eq!(px(2.0, 2.0), s.materials["table"].color);
         // A graph: the right edge red, the left blue, nodes dark, the trajectory grey.

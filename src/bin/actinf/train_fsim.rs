@@ -9,7 +9,6 @@ use actinf::generative::neural::place::{
     PlaceEncoder, PlaceEncoderConfig, PlacePair, PlaceTrainConfig, SimilarityReport,
     train_place_encoder,
 };
-use actinf::world::place_pairs::PairSampling;
 use actinf::world::scenes::Split;
 use actinf::{Error, Result};
 use clap::Args;
@@ -85,17 +84,6 @@ fn row(name: &str, r: &SimilarityReport) -> String {
     )
 }
 
-fn data(split: Split, scenes: usize, pairs: usize, seed: u64) -> PlaceDataConfig {
-    PlaceDataConfig {
-        split,
-        first_scene: 0,
-        scenes,
-        pairs_per_scene: pairs,
-        sampling: PairSampling::default(),
-        seed,
-    }
-}
-
 /// Runs `actinf train fsim`; returns the report.
 pub fn run(a: &TrainFsimArgs) -> Result<String> {
     let mut cfg = if a.tiny {
@@ -113,7 +101,7 @@ pub fn run(a: &TrainFsimArgs) -> Result<String> {
     let untrained = PlaceEncoder::new(cfg.clone(), a.seed)?;
     let t0 = Instant::now();
     let (_, test) = place_pairs(
-        &data(Split::Test, a.test_scenes, a.test_pairs, a.seed ^ 1),
+        &PlaceDataConfig::new(Split::Test, a.test_scenes, a.test_pairs, a.seed ^ 1),
         &cfg,
     )?;
     let mut out = String::new();
@@ -130,7 +118,10 @@ pub fn run(a: &TrainFsimArgs) -> Result<String> {
         enc.store().num_params()
     );
     if a.steps > 0 {
-        let (_, train) = place_pairs(&data(Split::Train, a.scenes, a.pairs, a.seed), &cfg)?;
+        let (_, train) = place_pairs(
+            &PlaceDataConfig::new(Split::Train, a.scenes, a.pairs, a.seed),
+            &cfg,
+        )?;
         let t_data = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let tc = PlaceTrainConfig {

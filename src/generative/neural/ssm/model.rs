@@ -291,21 +291,7 @@ impl DeepSsm {
     /// # Errors
     /// [`Error::Numerical`].
     pub fn check_weights(&self) -> Result<()> {
-        for (name, v) in self.store.named_vars() {
-            let bad = v
-                .as_tensor()
-                .flatten_all()
-                .and_then(|t| t.to_vec1::<f32>())
-                .map_err(terr("reading weights"))?
-                .iter()
-                .position(|x| !x.is_finite());
-            if let Some(i) = bad {
-                return Err(Error::Numerical(format!(
-                    "SSM weight '{name}' is not finite at flat index {i}"
-                )));
-            }
-        }
-        Ok(())
+        crate::generative::neural::bundle::check_finite_weights(&self.store, "SSM")
     }
 
     /// Writes the parameters with an optimiser's state to `path` (safetensors, atomic) and
