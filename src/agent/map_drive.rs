@@ -11,8 +11,10 @@ use crate::generative::location::{
 };
 use crate::generative::neural::place::PlaceEncoder;
 use crate::geometry::{Pose2, Vec2};
-use crate::world::episode::sample_goal_from;
-use crate::world::robot::{Command, NoiseConfig};
+use crate::world::GeodesicField;
+use crate::world::episode::sample_free_pose;
+use crate::world::fmm::FmmOrder;
+use crate::world::robot::{Command, DiscreteAction, NoiseConfig};
 use crate::world::{Environment, NavConfig, NavEnv, Scene, ShortestPathExpert, TaskConfig};
 use crate::{Error, Result};
 use rand::SeedableRng;
@@ -134,6 +136,40 @@ impl EmbeddedDrive {
     }
 }
 
+/// The expert for a leg to a random goal whose geodesic distance from `pose` lies in
+/// `range` (the field is marched from the goal, so a pose in a cell the inflated grid calls
+/// occupied still gets its distance from the nearest free cell's neighbours).
+fn leg_expert(
+    scene: &Scene,
+    env: &NavEnv,
+    nav: &NavConfig,
+    pose: Pose2,
+    range: (f64, f64),
+    rng: &mut ChaCha8Rng,
+) -> Result<ShortestPathExpert> {
+    let grid = env.robot_grid();
+    for _ in 0..100 {
+        let goal = sample_free_pose(scene, grid, nav.robot.radius, rng)?;
+        let field = GeodesicField::new(grid, goal.position(), FmmOrder::Second)?;
+        let near_free = [
+            (0.0, 0.0),
+            (0.05, 0.0),
+            (-0.05, 0.0),
+            (0.0, 0.05),
+            (0.0, -0.05),
+        ]
+        .iter()
+        .find_map(|(dx, dy)| field.at(pose.position() + Vec2::new(*dx, *dy)));
+        if near_free.is_some_and(|d| d >= range.0 && d < range.1) {
+            return Ok(ShortestPathExpert::new(scene, field, nav.robot, 0.5));
+        }
+    }
+    Err(Error::Config(format!(
+        "no goal {}–{} m from ({:.2}, {:.2}) in scene '{}'",
+        range.0, range.1, pose.x, pose.y, scene.name
+    )))
+}
+
 /// Drives the expert through `scene` for `cfg.steps` steps and embeds every frame with
 /// `F_sim` (rendered at the encoder's input size, 90° HFOV).
 ///
@@ -144,9 +180,7 @@ pub fn embedded_drive(
     encoder: &PlaceEncoder,
     cfg: &MapDriveConfig,
 ) -> Result<EmbeddedDrive> {
-    let mut nav = NavConfig::new(TaskConfig::ImageGoal {
-        range: cfg.goal_range,
-        success_distance: 0.5,
+    let mut nav = NavConfig::new(TaskConfig::Exploration {
         max_steps: usize::MAX,
     });
     nav.camera = place_camera(encoder.config());
@@ -154,25 +188,17 @@ pub fn embedded_drive(
     let mut env = NavEnv::new(scene.clone(), nav.clone())?;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
     let mut drive = EmbeddedDrive::default();
-    env.reset(cfg.seed)?;
+    let mut obs = env.reset(cfg.seed)?;
     let mut pose = env.current_info().pose;
     drive.trajectory.push(pose.position());
     let mut odometry = Pose2::default();
+    let mut fresh = true;
     let mut step = 0;
     while step < cfg.steps {
-        let r = nav.robot.radius;
-        let ep = sample_goal_from(scene, env.robot_grid(), r, pose, cfg.goal_range, &mut rng)?;
-        env.set_episode(pose, ep.goal)?;
-        let mut obs = env.reset(cfg.seed.wrapping_add(step as u64))?;
-        // the leg's first frame repeats the previous leg's last one
-        let mut seen = step > 0;
-        let field = env
-            .goal_field()
-            .ok_or_else(|| Error::Config("image-goal episode without a goal field".into()))?
-            .clone();
-        let expert = ShortestPathExpert::new(scene, field, nav.robot, 0.5);
+        let expert = leg_expert(scene, &env, &nav, pose, cfg.goal_range, &mut rng)?;
+        let mut leg_steps = 0;
         loop {
-            if !seen {
+            if fresh {
                 let h = encoder.embed(&[place_view(&obs.frame, encoder.config())?])?;
                 let h = h.into_iter().next().expect("one view, one embedding");
                 drive.embeddings.push(h);
@@ -180,16 +206,29 @@ pub fn embedded_drive(
                 drive.poses.push(pose);
                 odometry = Pose2::default();
             }
-            seen = false;
-            let action = expert.action(&pose);
-            if step >= cfg.steps || action == crate::world::DiscreteAction::Stop {
+            // the next leg starts on the frame this one ended on
+            fresh = false;
+            let action = match expert.action(&pose) {
+                // a pose the inflated grid calls occupied has no distance: step off it
+                DiscreteAction::Stop if leg_steps == 0 && expert.distance(&pose).is_none() => {
+                    if step % 2 == 0 {
+                        DiscreteAction::MoveForward
+                    } else {
+                        DiscreteAction::TurnLeft
+                    }
+                }
+                a => a,
+            };
+            if step >= cfg.steps || action == DiscreteAction::Stop {
                 break;
             }
+            leg_steps += 1;
             let out = env.step(&Command::Discrete(action))?;
             obs = out.observation;
             pose = out.info.pose;
             drive.trajectory.push(pose.position());
             step += 1;
+            fresh = true;
         }
     }
     Ok(drive)

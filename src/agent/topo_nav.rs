@@ -5,11 +5,12 @@
 //! recognition); the route minimising `G_high − ln Q(g)` over the map's edges
 //! ([`plan_route_to_belief`], paper 003's eq. 11 with the goal as a belief) is followed node
 //! pose by node pose; until then the agent explores towards the free direction
-//! whose end point lies farthest from every node (novelty in the map), checked against the
-//! depth image ([`free_space`](super::free_space)).
+//! that is most open and whose end point lies farthest from the nodes (novelty in the map),
+//! checked against the depth image ([`free_space`](super::free_space)).
 //!
-//! With `use_map = false` the same agent keeps no memory (the ablation): it explores the
-//! most open direction and recognises the goal only in its current view.
+//! A goal in the current view (similarity at the threshold) is approached straight ahead
+//! first. With `use_map = false` the same agent keeps no memory (the ablation): it explores
+//! the most open direction and recognises the goal only in its current view.
 
 use super::free_space::{FreeRay, free_rays, range_towards};
 use super::image_goal::GoalPolicy;
@@ -34,9 +35,10 @@ pub struct TopoNavConfig {
     pub map: TopologicalConfig,
     /// Keep the topological memory (false: the memoryless ablation).
     pub use_map: bool,
-    /// Cosine similarity to the goal image above which a node (or the current view) is
-    /// taken for the goal.
+    /// Cosine similarity to the goal image at which the current view is taken for the goal.
     pub goal_threshold: f64,
+    /// Cosine similarity to the goal image at which a map node is a goal candidate.
+    pub node_goal_threshold: f64,
     /// A waypoint this close (m, odometry) is reached.
     pub waypoint_radius: f64,
     /// Exploration targets lie at most this far (m).
@@ -48,13 +50,15 @@ pub struct TopoNavConfig {
 }
 
 impl Default for TopoNavConfig {
-    /// The paper's map; goal at `s ≥ 0.7`; 0.35 m waypoints; 2 m exploration horizon;
+    /// The paper's map; the goal in view at `s ≥ 0.8`, a goal node at `s ≥ 0.9` (chosen on
+    /// training apartments); 0.35 m waypoints; 2 m exploration horizon;
     /// 20° turn tolerance; targets renewed every 30 steps.
     fn default() -> Self {
         Self {
             map: TopologicalConfig::default(),
             use_map: true,
-            goal_threshold: 0.7,
+            goal_threshold: 0.8,
+            node_goal_threshold: 0.9,
             waypoint_radius: 0.35,
             explore_horizon: 2.0,
             turn_tolerance: 20f64.to_radians(),
@@ -137,7 +141,7 @@ impl TopoNavigator {
         let p: Vec<f64> = (0..map.len())
             .map(|i| {
                 let s = cosine(&self.goal, &map.node(i).expect("a node").embedding);
-                let ok = s >= self.cfg.goal_threshold && !self.rejected.contains(&i);
+                let ok = s >= self.cfg.node_goal_threshold && !self.rejected.contains(&i);
                 if ok && best.is_none_or(|(_, b)| s > b) {
                     best = Some((i, s));
                 }
@@ -181,17 +185,19 @@ impl TopoNavigator {
         }
     }
 
-    /// Novelty of a point: its distance to the nearest node (the most open point wins
-    /// without a map).
+    /// Score of an exploration point at free `range`: the range plus its distance to the
+    /// nearest node (capped at the exploration horizon); the range alone without a map.
     fn novelty(&self, p: Vec2, range: f64) -> f64 {
         if !self.cfg.use_map {
             return range;
         }
         let map = self.online.map();
-        (0..map.len())
+        let nearest = (0..map.len())
             .filter_map(|i| map.node(i).ok())
             .map(|n| p.dist(Vec2::new(n.pose[0], n.pose[1])))
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, f64::min);
+        // open directions first (as without a map), unvisited ones preferred
+        range + nearest.min(self.cfg.explore_horizon)
     }
 
     /// A new exploration target among the free visible directions, or `None`.
@@ -207,8 +213,7 @@ impl TopoNavigator {
                 best = Some((score, p));
             }
         }
-        let min_novelty = if self.cfg.use_map { 0.75 } else { 0.0 };
-        best.filter(|(s, _)| *s >= min_novelty).map(|(_, p)| p)
+        best.map(|(_, p)| p)
     }
 
     /// Turn towards `target`, or move forward when facing it and the way is free.
@@ -271,10 +276,11 @@ impl GoalPolicy for TopoNavigator {
             return Ok(self.turn());
         }
         let pose = self.pose();
-        let goal = if self.cfg.use_map {
-            self.goal_waypoint()
-        } else if s_view >= self.cfg.goal_threshold {
+        // the goal in view is approached directly; otherwise the map's goal belief routes
+        let goal = if s_view >= self.cfg.goal_threshold {
             Some(pose.position() + pose.forward().scale(1.0))
+        } else if self.cfg.use_map {
+            self.goal_waypoint()
         } else {
             None
         };

@@ -8,7 +8,7 @@ use actinf::agent::map_drive::{MapDriveConfig, embedded_drive};
 use actinf::agent::place_data::place_camera;
 use actinf::agent::topo_nav::{TopoNavConfig, TopoNavigator};
 use actinf::generative::location::{LocationModel, TopologicalConfig};
-use actinf::generative::neural::place::PlaceEncoder;
+use actinf::generative::neural::place::{PlaceEncoder, shipped};
 use actinf::world::scenes::apartment;
 use actinf::{Error, Result};
 use clap::Args;
@@ -35,9 +35,12 @@ pub struct ImageGoalArgs {
     /// Run on training apartments instead (for tuning; report the test split).
     #[arg(long)]
     pub train_split: bool,
-    /// Cosine similarity to the goal image at which a node counts as the goal.
-    #[arg(long, default_value_t = 0.7)]
+    /// Cosine similarity to the goal image at which the current view counts as the goal.
+    #[arg(long, default_value_t = 0.8)]
     pub goal_threshold: f64,
+    /// Cosine similarity to the goal image at which a map node is a goal candidate.
+    #[arg(long, default_value_t = 0.9)]
+    pub node_goal_threshold: f64,
     /// F_sim bundle (default: the shipped one).
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -59,9 +62,10 @@ pub struct ImageGoalArgs {
     pub out: Option<PathBuf>,
 }
 
-fn method_config(name: &str, s_th: f64, goal_threshold: f64) -> Result<Option<TopoNavConfig>> {
+fn method_config(name: &str, s_th: f64, a: &ImageGoalArgs) -> Result<Option<TopoNavConfig>> {
     let base = TopoNavConfig {
-        goal_threshold,
+        goal_threshold: a.goal_threshold,
+        node_goal_threshold: a.node_goal_threshold,
         ..TopoNavConfig::default()
     };
     let map = TopologicalConfig {
@@ -197,7 +201,7 @@ fn map_quality(
 pub fn run(a: &ImageGoalArgs) -> Result<String> {
     let enc = Arc::new(match &a.model {
         Some(p) => PlaceEncoder::load_bundle(p, None)?,
-        None => return Err(Error::Config("give --model (an F_sim bundle)".into())),
+        None => shipped::apartments()?,
     });
     let suite = ImageGoalSuite {
         episodes_per_difficulty: a.episodes,
@@ -218,7 +222,7 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
     let mut timing = String::new();
     for m in &a.methods {
         let t0 = Instant::now();
-        let out = run_method(&suite, &enc, method_config(m, 0.4, a.goal_threshold)?)?;
+        let out = run_method(&suite, &enc, method_config(m, 0.4, a)?)?;
         let _ = writeln!(
             timing,
             "- {}: {:.0} s",
@@ -232,7 +236,7 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
          {split} apartments 0..{}, {} steps at most, success within {} m (geodesic, no STOP), \
          moderate actuation and odometry noise, RGB-D {}x{} at 90° HFOV, seed {}. SR with \
          Wilson 95 % intervals; SPL and DTS as mean ± 95 % half-width; DTS = closest distance \
-         minus 1 m (paper eq. 14). A node counts as the goal at cosine similarity ≥ {}.\n\n",
+         minus 1 m (paper eq. 14). The view counts as the goal at cosine similarity ≥ {}, a map node at ≥ {}.\n\n",
         a.episodes,
         a.scenes,
         a.max_steps,
@@ -240,17 +244,14 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
         suite.camera.height,
         suite.camera.width,
         a.seed,
-        a.goal_threshold
+        a.goal_threshold,
+        a.node_goal_threshold
     );
     report.push_str(&markdown_table(&rows));
     if a.sweep {
         report.push_str("\n## s_th sweep (two-factor map + route planner)\n\n| s_th | SR | SPL | DTS |\n|---|---|---|---|\n");
         for s in [0.3, 0.4, 0.5, 0.6, 0.7] {
-            let out = run_method(
-                &suite,
-                &enc,
-                method_config("topological", s, a.goal_threshold)?,
-            )?;
+            let out = run_method(&suite, &enc, method_config("topological", s, a)?)?;
             let (_, t) = summarise(&out);
             let _ = writeln!(
                 report,

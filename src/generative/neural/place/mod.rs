@@ -9,7 +9,8 @@
 //! * [`loss`]: the cosine embedding loss;
 //! * [`train`]: training on labelled pairs ([`PlacePair`]), seeded mini-batches;
 //! * [`metrics`]: same-place vs different-place similarity, ROC AUC, precision at `s_th`;
-//! * [`bundle`](self::PlaceEncoder::save_bundle): weights + configuration in one file.
+//! * [`bundle`](self::PlaceEncoder::save_bundle): weights + configuration in one file;
+//! * [`shipped`]: the `F_sim` trained on the procedural apartments.
 //!
 //! ```
 //! use actinf::generative::neural::place::{PlaceEncoder, PlaceEncoderConfig};
@@ -27,6 +28,7 @@ mod bundle;
 pub mod encoder;
 pub mod loss;
 pub mod metrics;
+pub mod shipped;
 pub mod train;
 
 pub use encoder::{PlaceEncoder, PlaceEncoderConfig};
