@@ -84,6 +84,52 @@ fn row(name: &str, r: &SimilarityReport) -> String {
     )
 }
 
+/// Trains `enc` on pairs of the training apartments (and calibrates `untrained` on the same
+/// views); returns the report line.
+fn train(
+    a: &TrainFsimArgs,
+    cfg: &PlaceEncoderConfig,
+    enc: &PlaceEncoder,
+    untrained: &PlaceEncoder,
+) -> Result<String> {
+    let t0 = Instant::now();
+    let mut out = String::new();
+    let (_, train) = place_pairs(
+        &PlaceDataConfig::new(Split::Train, a.scenes, a.pairs, a.seed),
+        cfg,
+    )?;
+    let t_data = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let tc = PlaceTrainConfig {
+        steps: a.steps,
+        batch_pairs: a.batch,
+        lr: a.lr,
+        seed: a.seed,
+        progress: true,
+        ..PlaceTrainConfig::default()
+    };
+    let rep = train_place_encoder(enc, &train, &tc)?;
+    // the untrained reference gets the same population statistics treatment
+    let views: Vec<_> = train.iter().flat_map(|p| [&p.a, &p.b]).take(4096).collect();
+    untrained.calibrate(&views)?;
+    let head = rep.losses.iter().take(50).sum::<f64>() / rep.losses.len().min(50) as f64;
+    let tail_n = rep.losses.len().min(50);
+    let tail = rep.losses[rep.losses.len() - tail_n..].iter().sum::<f64>() / tail_n as f64;
+    let _ = writeln!(
+        out,
+        "training: {} pairs from {} train apartments ({} same-place), {} steps of {} pairs, \
+         loss {head:.4} → {tail:.4} (mean of first/last 50 steps); data {t_data:.0} s, \
+         training {:.0} s",
+        train.len(),
+        a.scenes,
+        train.iter().filter(|p| p.same).count(),
+        a.steps,
+        a.batch,
+        t1.elapsed().as_secs_f64()
+    );
+    Ok(out)
+}
+
 /// Runs `actinf train fsim`; returns the report.
 pub fn run(a: &TrainFsimArgs) -> Result<String> {
     let mut cfg = if a.tiny {
@@ -99,7 +145,6 @@ pub fn run(a: &TrainFsimArgs) -> Result<String> {
         None => PlaceEncoder::new(cfg.clone(), a.seed)?,
     };
     let untrained = PlaceEncoder::new(cfg.clone(), a.seed)?;
-    let t0 = Instant::now();
     let (_, test) = place_pairs(
         &PlaceDataConfig::new(Split::Test, a.test_scenes, a.test_pairs, a.seed ^ 1),
         &cfg,
@@ -118,39 +163,7 @@ pub fn run(a: &TrainFsimArgs) -> Result<String> {
         enc.store().num_params()
     );
     if a.steps > 0 {
-        let (_, train) = place_pairs(
-            &PlaceDataConfig::new(Split::Train, a.scenes, a.pairs, a.seed),
-            &cfg,
-        )?;
-        let t_data = t0.elapsed().as_secs_f64();
-        let t1 = Instant::now();
-        let tc = PlaceTrainConfig {
-            steps: a.steps,
-            batch_pairs: a.batch,
-            lr: a.lr,
-            seed: a.seed,
-            progress: true,
-            ..PlaceTrainConfig::default()
-        };
-        let rep = train_place_encoder(&enc, &train, &tc)?;
-        // the untrained reference gets the same population statistics treatment
-        let views: Vec<_> = train.iter().flat_map(|p| [&p.a, &p.b]).take(4096).collect();
-        untrained.calibrate(&views)?;
-        let head = rep.losses.iter().take(50).sum::<f64>() / rep.losses.len().min(50) as f64;
-        let tail_n = rep.losses.len().min(50);
-        let tail = rep.losses[rep.losses.len() - tail_n..].iter().sum::<f64>() / tail_n as f64;
-        let _ = writeln!(
-            out,
-            "training: {} pairs from {} train apartments ({} same-place), {} steps of {} pairs, \
-             loss {head:.4} → {tail:.4} (mean of first/last 50 steps); data {t_data:.0} s, \
-             training {:.0} s",
-            train.len(),
-            a.scenes,
-            train.iter().filter(|p| p.same).count(),
-            a.steps,
-            a.batch,
-            t1.elapsed().as_secs_f64()
-        );
+        out.push_str(&train(a, &cfg, &enc, &untrained)?);
     } else if a.init.is_none() {
         return Err(Error::Config(
             "--steps 0 evaluates a model: give --init".into(),
