@@ -84,22 +84,31 @@ impl ImageGoalSuite {
         if self.scenes.is_empty() {
             return Err(Error::Config("image-goal suite without scenes".into()));
         }
-        let mut out = Vec::new();
-        for (di, &d) in DIFFICULTIES.iter().enumerate() {
-            for k in 0..self.episodes_per_difficulty {
-                let scene_index = self.scenes[k % self.scenes.len()];
-                let scene = apartment(self.split, scene_index)?;
-                let cfg = self.nav_config(d);
+        // one scene and grid per apartment (the grid is the same for every difficulty)
+        let cfg0 = self.nav_config(DIFFICULTIES[0]);
+        let worlds = self
+            .scenes
+            .iter()
+            .map(|&i| {
+                let scene = apartment(self.split, i)?;
                 let grid = crate::world::OccupancyGrid::from_scene(
                     &scene,
-                    cfg.grid_resolution,
-                    cfg.robot.radius,
+                    cfg0.grid_resolution,
+                    cfg0.robot.radius,
                 )?;
+                Ok((scene, grid))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut out = Vec::new();
+        for (di, &d) in DIFFICULTIES.iter().enumerate() {
+            let cfg = self.nav_config(d);
+            for k in 0..self.episodes_per_difficulty {
+                let (scene, grid) = &worlds[k % worlds.len()];
                 let s = self.seed ^ ((di as u64) << 40) ^ (k as u64).wrapping_mul(0x9e37_79b9);
                 let mut rng = ChaCha8Rng::seed_from_u64(s);
-                let episode = sample_episode(&scene, &grid, cfg.robot.radius, &cfg.task, &mut rng)?;
+                let episode = sample_episode(scene, grid, cfg.robot.radius, &cfg.task, &mut rng)?;
                 out.push(SuiteEpisode {
-                    scene: scene_index,
+                    scene: self.scenes[k % self.scenes.len()],
                     difficulty: d,
                     episode,
                     seed: s,
