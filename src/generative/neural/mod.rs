@@ -21,6 +21,7 @@
 //! ```
 
 pub mod bundle;
+pub mod goal_net;
 pub mod gradcheck;
 pub mod layers;
 pub mod ops;
