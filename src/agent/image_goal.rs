@@ -148,12 +148,43 @@ pub trait GoalPolicy {
     fn act(&mut self, obs: &NavObservation) -> Result<DiscreteAction>;
 }
 
+/// A learner shown the expert's action at every step (behaviour cloning, DART-style
+/// perturbation): it sees the observation, the expert's action and the true geodesic
+/// distance to the goal, and says which action is executed.
+pub trait Pupil {
+    /// A new episode towards the goal image `goal`.
+    ///
+    /// # Errors
+    /// The pupil's own.
+    fn begin(&mut self, goal: &Frame) -> Result<()>;
+
+    /// Records the step and returns the action to execute.
+    ///
+    /// # Errors
+    /// The pupil's own.
+    fn teach(
+        &mut self,
+        obs: &NavObservation,
+        expert: DiscreteAction,
+        geodesic_to_goal: Option<f64>,
+    ) -> Result<DiscreteAction>;
+}
+
 /// Who drives an episode.
 pub enum Driver<'a> {
     /// A policy that sees observations only.
     Policy(&'a mut dyn GoalPolicy),
     /// The shortest-path expert with the true pose (the upper bound of the table).
     Expert,
+    /// The expert teaching a pupil, which chooses the executed action.
+    Teach(&'a mut dyn Pupil),
+}
+
+fn no_stop(a: DiscreteAction) -> DiscreteAction {
+    match a {
+        DiscreteAction::Stop => DiscreteAction::TurnLeft,
+        a => a,
+    }
 }
 
 /// The outcome of one episode.
@@ -203,7 +234,14 @@ pub fn run_goal_episode(
         .clone()
         .ok_or_else(|| Error::Config("image-goal observation without a goal image".into()))?;
     let expert = match &mut *driver {
-        Driver::Expert => {
+        Driver::Policy(p) => {
+            p.begin(&goal_image)?;
+            None
+        }
+        Driver::Expert | Driver::Teach(_) => {
+            if let Driver::Teach(p) = &mut *driver {
+                p.begin(&goal_image)?;
+            }
             let field = env.goal_field().expect("image-goal episode").clone();
             Some(ShortestPathExpert::new(
                 env.scene(),
@@ -211,10 +249,6 @@ pub fn run_goal_episode(
                 env.config().robot,
                 0.0,
             ))
-        }
-        Driver::Policy(p) => {
-            p.begin(&goal_image)?;
-            None
         }
     };
     let mut success = false;
@@ -229,15 +263,13 @@ pub fn run_goal_episode(
             break;
         }
         let action = match (&mut *driver, &expert) {
-            (Driver::Expert, Some(x)) => match x.action(&info.pose) {
-                DiscreteAction::Stop => DiscreteAction::TurnLeft,
-                a => a,
-            },
-            (Driver::Policy(p), _) => match p.act(&obs)? {
-                DiscreteAction::Stop => DiscreteAction::TurnLeft,
-                a => a,
-            },
-            (Driver::Expert, None) => unreachable!("the expert is built above"),
+            (Driver::Expert, Some(x)) => no_stop(x.action(&info.pose)),
+            (Driver::Teach(p), Some(x)) => {
+                let a = no_stop(x.action(&info.pose));
+                no_stop(p.teach(&obs, a, info.geodesic_to_goal)?)
+            }
+            (Driver::Policy(p), _) => no_stop(p.act(&obs)?),
+            (_, None) => unreachable!("the expert is built above"),
         };
         obs = env.step(&Command::Discrete(action))?.observation;
     }
@@ -268,14 +300,47 @@ pub fn run_suite<F>(suite: &ImageGoalSuite, make: F) -> Result<Vec<EpisodeOutcom
 where
     F: Fn() -> Result<Option<Box<dyn GoalPolicy>>> + Sync,
 {
+    let (outcomes, _) = run_suite_with(
+        suite,
+        make,
+        |policy, env, e| {
+            let mut driver = match policy.as_deref_mut() {
+                Some(p) => Driver::Policy(p),
+                None => Driver::Expert,
+            };
+            run_goal_episode(env, e, &mut driver)
+        },
+        |_| (),
+    )?;
+    Ok(outcomes)
+}
+
+/// Runs every episode of `suite` with one worker per scene from `make`, scene by scene in
+/// parallel, episode by episode with `run`; returns the outcomes in episode order and what
+/// `finish` makes of each scene's worker, in scene order (e.g. what it recorded).
+///
+/// # Errors
+/// The first episode's error.
+pub fn run_suite_with<W, T, M, R, F>(
+    suite: &ImageGoalSuite,
+    make: M,
+    run: R,
+    finish: F,
+) -> Result<(Vec<EpisodeOutcome>, Vec<T>)>
+where
+    T: Send,
+    M: Fn() -> Result<W> + Sync,
+    R: Fn(&mut W, &mut NavEnv, &SuiteEpisode) -> Result<EpisodeOutcome> + Sync,
+    F: Fn(W) -> T + Sync,
+{
     let episodes = suite.episodes()?;
-    let per: Vec<Result<Vec<(usize, EpisodeOutcome)>>> = suite
+    let per: Vec<Result<(Vec<(usize, EpisodeOutcome)>, T)>> = suite
         .scenes
         .par_iter()
         .map(|&scene_index| {
             let scene = apartment(suite.split, scene_index)?;
             let mut out = Vec::new();
-            let mut policy = make()?;
+            let mut worker = make()?;
             for &d in &DIFFICULTIES {
                 let mine: Vec<(usize, &SuiteEpisode)> = episodes
                     .iter()
@@ -287,20 +352,19 @@ where
                 }
                 let mut env = NavEnv::new(scene.clone(), suite.nav_config(d))?;
                 for (i, e) in mine {
-                    let mut driver = match policy.as_deref_mut() {
-                        Some(p) => Driver::Policy(p),
-                        None => Driver::Expert,
-                    };
-                    out.push((i, run_goal_episode(&mut env, e, &mut driver)?));
+                    out.push((i, run(&mut worker, &mut env, e)?));
                 }
             }
-            Ok(out)
+            Ok((out, finish(worker)))
         })
         .collect();
     let mut all = Vec::with_capacity(episodes.len());
+    let mut workers = Vec::with_capacity(per.len());
     for r in per {
-        all.extend(r?);
+        let (o, w) = r?;
+        all.extend(o);
+        workers.push(w);
     }
     all.sort_by_key(|(i, _)| *i);
-    Ok(all.into_iter().map(|(_, o)| o).collect())
+    Ok((all.into_iter().map(|(_, o)| o).collect(), workers))
 }

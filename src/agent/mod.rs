@@ -50,12 +50,15 @@
 
 mod episode;
 pub mod free_space;
+pub mod goal_demos;
+pub mod goal_input;
 pub mod image_goal;
 pub mod image_goal_table;
 pub mod map_audit;
 #[cfg(feature = "neural")]
 pub mod map_drive;
 mod navigation;
+pub mod net_nav;
 mod observer;
 #[cfg(feature = "neural")]
 pub mod place_data;

@@ -13,6 +13,8 @@
 //! the most open direction and recognises the goal only in its current view.
 
 use super::free_space::{FreeRay, free_rays, range_towards};
+use super::goal_input::{action_index, action_of_index};
+use super::net_nav::NetNavigator;
 use super::image_goal::GoalPolicy;
 use super::map_drive::OnlineTopologicalMap;
 use super::place_data::place_view;
@@ -67,9 +69,23 @@ impl Default for TopoNavConfig {
     }
 }
 
+/// A learned policy prior for the navigator: the action posterior is
+/// `q(a) ∝ exp(ln E(a) − G(a))` with `ln E` from the policy (TMFT's action distribution) and
+/// the planner's `G(a) = 0` for the action its route (or exploration target) asks for and
+/// `deviation_cost` for the others; the most probable action is taken. With a uniform
+/// `E` the navigator acts exactly as without a prior.
+#[derive(Debug)]
+pub struct PolicyPrior {
+    /// The learned policy giving `ln E`.
+    pub policy: NetNavigator,
+    /// `G` of an action other than the planner's (nats).
+    pub deviation_cost: f64,
+}
+
 /// The navigator (module docs).
 #[derive(Debug)]
 pub struct TopoNavigator {
+    prior: Option<PolicyPrior>,
     cfg: TopoNavConfig,
     encoder: Arc<PlaceEncoder>,
     camera: CameraConfig,
@@ -100,6 +116,7 @@ impl TopoNavigator {
             )));
         }
         Ok(Self {
+            prior: None,
             online: OnlineTopologicalMap::new(cfg.map)?,
             cfg,
             encoder,
@@ -114,6 +131,21 @@ impl TopoNavigator {
                 ..RouteConfig::default()
             },
         })
+    }
+
+    /// The same navigator with a learned policy prior ([`PolicyPrior`]).
+    ///
+    /// # Errors
+    /// A negative or NaN deviation cost.
+    pub fn with_prior(mut self, prior: PolicyPrior) -> Result<Self> {
+        if prior.deviation_cost.is_nan() || prior.deviation_cost < 0.0 {
+            return Err(Error::Config(format!(
+                "deviation cost {} must be ≥ 0",
+                prior.deviation_cost
+            )));
+        }
+        self.prior = Some(prior);
+        Ok(self)
     }
 
     /// The map built so far.
@@ -261,11 +293,32 @@ impl GoalPolicy for TopoNavigator {
         self.rejected.clear();
         self.explore = None;
         self.pending_turns = 0;
+        if let Some(p) = &mut self.prior {
+            p.policy.begin(goal)?;
+        }
         Ok(())
     }
 
     fn act(&mut self, obs: &NavObservation) -> Result<DiscreteAction> {
         let h = self.embed(&obs.frame)?;
+        let planned = self.plan(obs, h.clone())?;
+        let Some(prior) = &mut self.prior else {
+            return Ok(planned);
+        };
+        let ln_e = prior.policy.prior(obs, &h)?;
+        let planned_i = action_index(planned).unwrap_or(0);
+        let score = |i: usize| ln_e[i] - if i == planned_i { 0.0 } else { prior.deviation_cost };
+        let best = (0..ln_e.len()).fold(planned_i, |b, i| if score(i) > score(b) { i } else { b });
+        let a = action_of_index(best);
+        prior.policy.acted(a);
+        Ok(a)
+    }
+}
+
+impl TopoNavigator {
+    /// The planner's action for this observation (embedding `h`): the map takes the view,
+    /// then the goal in view, the route to the goal belief or exploration decides.
+    fn plan(&mut self, obs: &NavObservation, h: Vec<f64>) -> Result<DiscreteAction> {
         let s_view = cosine(&h, &self.goal);
         self.online.observe(h, &obs.odometry, None)?;
         let rays = free_rays(&obs.frame, &self.camera);

@@ -10,6 +10,8 @@ mod replay;
 #[cfg(feature = "neural")]
 mod train_fsim;
 #[cfg(feature = "neural")]
+mod train_policy;
+#[cfg(feature = "neural")]
 mod train_ssm;
 mod world;
 
@@ -65,6 +67,9 @@ enum TrainCommand {
     /// Paper 000's place embedding F_sim on view pairs of the training apartments, with a
     /// held-out report (same/different similarity, ROC AUC, precision at s_th).
     Fsim(train_fsim::TrainFsimArgs),
+    /// Paper 000's learned image-goal policies (TMFT, LSTM, reactive) by behaviour cloning
+    /// from the shortest-path expert, with a held-out imitation report.
+    Policy(train_policy::TrainPolicyArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -104,6 +109,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Fsim(a),
         } => train_fsim::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Policy(a),
+        } => train_policy::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

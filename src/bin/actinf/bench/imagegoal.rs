@@ -6,7 +6,9 @@ use actinf::agent::image_goal_table::{markdown_table, summarise};
 use actinf::agent::map_audit::{WrongEdge, audit_edges};
 use actinf::agent::map_drive::{MapDriveConfig, embedded_drive};
 use actinf::agent::place_data::place_camera;
-use actinf::agent::topo_nav::{TopoNavConfig, TopoNavigator};
+use actinf::agent::net_nav::NetNavigator;
+use actinf::agent::topo_nav::{PolicyPrior, TopoNavConfig, TopoNavigator};
+use actinf::generative::neural::goal_net::{GoalNet, MemoryKind, shipped as goal_shipped};
 use actinf::generative::location::{LocationModel, TopologicalConfig};
 use actinf::generative::neural::place::{PlaceEncoder, shipped};
 use actinf::world::scenes::apartment;
@@ -44,13 +46,21 @@ pub struct ImageGoalArgs {
     /// F_sim bundle (default: the shipped one).
     #[arg(long)]
     pub model: Option<PathBuf>,
-    /// Methods, comma-separated, of: expert, memoryless, similarity, topological.
+    /// Methods, comma-separated, of: expert, reactive, lstm, memoryless, similarity,
+    /// topological, tmft, topological+tmft.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "expert,memoryless,similarity,topological"
+        default_value = "expert,reactive,lstm,memoryless,similarity,topological,tmft,topological+tmft"
     )]
     pub methods: Vec<String>,
+    /// Directory of the behaviour-cloned policies `goal_<kind>_apartments.safetensors`
+    /// (default: the shipped `models/`).
+    #[arg(long)]
+    pub policies: Option<PathBuf>,
+    /// `G` of deviating from the route planner's action under the TMFT prior (nats).
+    #[arg(long, default_value_t = 1.0)]
+    pub deviation_cost: f64,
     /// Also run the topological navigator at s_th = 0.3, 0.5, 0.6, 0.7.
     #[arg(long)]
     pub sweep: bool,
@@ -60,6 +70,35 @@ pub struct ImageGoalArgs {
     /// Write the report (markdown) here too.
     #[arg(long)]
     pub out: Option<PathBuf>,
+}
+
+/// How a method acts.
+#[derive(Clone, Debug)]
+enum Method {
+    /// The shortest-path expert.
+    Expert,
+    /// The route-planning navigator.
+    Planner(TopoNavConfig),
+    /// A behaviour-cloned policy alone.
+    Learned(MemoryKind),
+    /// The route-planning navigator with the TMFT policy prior.
+    PlannerWithPrior(TopoNavConfig),
+}
+
+fn method(name: &str, s_th: f64, a: &ImageGoalArgs) -> Result<Method> {
+    Ok(match name {
+        "reactive" => Method::Learned(MemoryKind::Reactive),
+        "lstm" => Method::Learned(MemoryKind::Recurrent),
+        "tmft" => Method::Learned(MemoryKind::Tmft),
+        "topological+tmft" => match method_config("topological", s_th, a)? {
+            Some(c) => Method::PlannerWithPrior(c),
+            None => Method::Expert,
+        },
+        other => match method_config(other, s_th, a)? {
+            Some(c) => Method::Planner(c),
+            None => Method::Expert,
+        },
+    })
 }
 
 fn method_config(name: &str, s_th: f64, a: &ImageGoalArgs) -> Result<Option<TopoNavConfig>> {
@@ -88,7 +127,8 @@ fn method_config(name: &str, s_th: f64, a: &ImageGoalArgs) -> Result<Option<Topo
         "topological" => Some(TopoNavConfig { map, ..base }),
         other => {
             return Err(Error::Config(format!(
-                "unknown method {other} (expert, memoryless, similarity, topological)"
+                "unknown method {other} (expert, reactive, lstm, memoryless, similarity, \
+                 topological, tmft, topological+tmft)"
             )));
         }
     })
@@ -99,21 +139,73 @@ fn label(name: &str) -> &'static str {
         "expert" => "shortest-path expert (true pose; upper bound)",
         "memoryless" => "explorer without memory (ablation)",
         "similarity" => "similarity-only topological map + route planner",
+        "reactive" => "reactive (MLP, behaviour cloning)",
+        "lstm" => "LSTM (behaviour cloning)",
+        "tmft" => "TMFT on the two-factor map (behaviour cloning)",
+        "topological+tmft" => "two-factor map + route planner, TMFT policy prior ln E",
         _ => "two-factor topological map + route planner (w/o TMFT)",
+    }
+}
+
+/// The learned policies, loaded once.
+struct Policies {
+    dir: Option<PathBuf>,
+    loaded: std::sync::Mutex<Vec<(MemoryKind, Arc<GoalNet>)>>,
+}
+
+impl Policies {
+    fn get(&self, kind: MemoryKind) -> Result<Arc<GoalNet>> {
+        let mut l = self.loaded.lock().expect("not poisoned");
+        if let Some((_, n)) = l.iter().find(|(k, _)| *k == kind) {
+            return Ok(n.clone());
+        }
+        let net = Arc::new(match &self.dir {
+            Some(d) => GoalNet::load_bundle(
+                &d.join(format!("goal_{}_apartments.safetensors", kind.name())),
+                None,
+            )?,
+            None => goal_shipped::apartments(kind)?,
+        });
+        if net.config().kind != kind {
+            return Err(Error::Config(format!(
+                "the {} policy file holds a {} policy",
+                kind.name(),
+                net.config().kind.name()
+            )));
+        }
+        l.push((kind, net.clone()));
+        Ok(net)
     }
 }
 
 fn run_method(
     suite: &ImageGoalSuite,
     enc: &Arc<PlaceEncoder>,
-    nav: Option<TopoNavConfig>,
+    policies: &Policies,
+    m: &Method,
+    deviation_cost: f64,
 ) -> Result<Vec<EpisodeOutcome>> {
+    let map = TopologicalConfig::default();
     run_suite(suite, || {
-        Ok(match nav {
-            None => None,
-            Some(c) => {
-                Some(Box::new(TopoNavigator::new(c, enc.clone(), suite.camera)?)
-                    as Box<dyn GoalPolicy>)
+        Ok(match m {
+            Method::Expert => None,
+            Method::Planner(c) => Some(Box::new(TopoNavigator::new(*c, enc.clone(), suite.camera)?)
+                as Box<dyn GoalPolicy>),
+            Method::Learned(k) => Some(Box::new(NetNavigator::new(
+                policies.get(*k)?,
+                enc.clone(),
+                suite.camera,
+                map,
+            )?)),
+            Method::PlannerWithPrior(c) => {
+                let policy =
+                    NetNavigator::new(policies.get(MemoryKind::Tmft)?, enc.clone(), suite.camera, c.map)?;
+                Some(Box::new(
+                    TopoNavigator::new(*c, enc.clone(), suite.camera)?.with_prior(PolicyPrior {
+                        policy,
+                        deviation_cost,
+                    })?,
+                ))
             }
         })
     })
@@ -220,9 +312,13 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
     let split = if a.train_split { "training" } else { "test" };
     let mut rows = Vec::new();
     let mut timing = String::new();
+    let policies = Policies {
+        dir: a.policies.clone(),
+        loaded: std::sync::Mutex::new(Vec::new()),
+    };
     for m in &a.methods {
         let t0 = Instant::now();
-        let out = run_method(&suite, &enc, method_config(m, 0.4, a)?)?;
+        let out = run_method(&suite, &enc, &policies, &method(m, 0.4, a)?, a.deviation_cost)?;
         let _ = writeln!(
             timing,
             "- {}: {:.0} s",
@@ -251,7 +347,13 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
     if a.sweep {
         report.push_str("\n## s_th sweep (two-factor map + route planner)\n\n| s_th | SR | SPL | DTS |\n|---|---|---|---|\n");
         for s in [0.3, 0.4, 0.5, 0.6, 0.7] {
-            let out = run_method(&suite, &enc, method_config("topological", s, a)?)?;
+            let out = run_method(
+                &suite,
+                &enc,
+                &policies,
+                &method("topological", s, a)?,
+                a.deviation_cost,
+            )?;
             let (_, t) = summarise(&out);
             let _ = writeln!(
                 report,

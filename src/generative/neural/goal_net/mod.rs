@@ -34,6 +34,7 @@
 mod bundle;
 pub mod config;
 pub mod net;
+pub mod shipped;
 pub mod step;
 #[cfg(test)]
 mod tests;

@@ -1,0 +1,171 @@
+//! `actinf train policy`: behaviour cloning of paper 000's learned image-goal policies
+//! (TMFT, and the LSTM and reactive baselines) from the shortest-path expert in training
+//! apartments, on the shipped (frozen) `F_sim`; the map is built online along each
+//! demonstration as at test time. One recording serves every kind; each trained policy is
+//! saved as `goal_<kind>_apartments.safetensors` and evaluated on demonstrations in
+//! held-out training apartments (imitation accuracy).
+
+use actinf::agent::goal_demos::record_demos;
+use actinf::agent::image_goal::ImageGoalSuite;
+use actinf::agent::place_data::place_camera;
+use actinf::generative::location::TopologicalConfig;
+use actinf::generative::neural::goal_net::{
+    GoalNet, GoalNetConfig, GoalTrainConfig, MemoryKind, evaluate_goal_net, train_goal_net,
+};
+use actinf::generative::neural::place::{PlaceEncoder, shipped};
+use actinf::world::scenes::Split;
+use actinf::Result;
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::time::Instant;
+
+/// Arguments of `actinf train policy`.
+#[derive(Args, Debug, Clone)]
+pub struct TrainPolicyArgs {
+    /// Kinds to train, comma-separated, of: reactive, lstm, tmft.
+    #[arg(long, value_delimiter = ',', default_value = "reactive,lstm,tmft")]
+    pub kinds: Vec<String>,
+    /// Directory for the bundles (`goal_<kind>_apartments.safetensors`).
+    #[arg(long)]
+    pub out_dir: Option<PathBuf>,
+    /// F_sim bundle (default: the shipped one).
+    #[arg(long)]
+    pub fsim: Option<PathBuf>,
+    /// First training apartment (F_sim was trained on 0..50).
+    #[arg(long, default_value_t = 100)]
+    pub first_scene: usize,
+    /// Training apartments.
+    #[arg(long, default_value_t = 40)]
+    pub scenes: usize,
+    /// Expert episodes per difficulty and apartment.
+    #[arg(long, default_value_t = 6)]
+    pub episodes: usize,
+    /// Held-out apartments (after the training ones) for the imitation report.
+    #[arg(long, default_value_t = 6)]
+    pub val_scenes: usize,
+    /// Probability of a random executed action in the demonstrations (DART).
+    #[arg(long, default_value_t = 0.2)]
+    pub perturb: f64,
+    /// Optimiser steps.
+    #[arg(long, default_value_t = 1500)]
+    pub steps: usize,
+    /// Episodes per mini-batch.
+    #[arg(long, default_value_t = 16)]
+    pub batch: usize,
+    /// Peak learning rate.
+    #[arg(long, default_value_t = 1e-3)]
+    pub lr: f64,
+    /// Weight of the auxiliary distance-score loss (TMFT).
+    #[arg(long, default_value_t = 1.0)]
+    pub aux: f64,
+    /// Seed of the networks, episodes and mini-batches.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The tiny test networks.
+    #[arg(long)]
+    pub tiny: bool,
+}
+
+fn suite(first: usize, scenes: usize, per_scene: usize, camera_of: &PlaceEncoder, seed: u64) -> ImageGoalSuite {
+    ImageGoalSuite {
+        split: Split::Train,
+        scenes: (first..first + scenes).collect(),
+        episodes_per_difficulty: scenes * per_scene,
+        camera: place_camera(camera_of.config()),
+        ..ImageGoalSuite::paper(1, seed)
+    }
+}
+
+/// Runs `actinf train policy`; returns the report.
+pub fn run(a: &TrainPolicyArgs) -> Result<String> {
+    let enc = Arc::new(match &a.fsim {
+        Some(p) => PlaceEncoder::load_bundle(p, None)?,
+        None => shipped::apartments()?,
+    });
+    let d = enc.config().embedding_dim;
+    let kinds = a
+        .kinds
+        .iter()
+        .map(|k| MemoryKind::parse(k))
+        .collect::<Result<Vec<_>>>()?;
+    let make_cfg = |k| {
+        if a.tiny {
+            GoalNetConfig::tiny(k, d)
+        } else {
+            GoalNetConfig::cpu(k, d)
+        }
+    };
+    // one recording with maps serves every kind (the others ignore the map)
+    let record_cfg = make_cfg(MemoryKind::Tmft);
+    let map = TopologicalConfig::default();
+    let t0 = Instant::now();
+    let train = record_demos(
+        &suite(a.first_scene, a.scenes, a.episodes, &enc, a.seed),
+        &enc,
+        &record_cfg,
+        map,
+        a.perturb,
+    )?;
+    let val = record_demos(
+        &suite(a.first_scene + a.scenes, a.val_scenes, a.episodes, &enc, a.seed ^ 1),
+        &enc,
+        &record_cfg,
+        map,
+        a.perturb,
+    )?;
+    if let Some(dir) = &a.out_dir {
+        std::fs::create_dir_all(dir).map_err(|e| actinf::Error::io(dir, e))?;
+    }
+    let steps: usize = train.iter().map(|d| d.steps.len()).sum();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Behaviour cloning of the image-goal policies (paper 000 §III-D)\n\n\
+         demonstrations: {} episodes ({steps} steps) in train apartments {}..{}, {} held out \
+         in {}..{}; DART perturbation {}; recorded in {:.0} s\n",
+        train.len(),
+        a.first_scene,
+        a.first_scene + a.scenes,
+        val.len(),
+        a.first_scene + a.scenes,
+        a.first_scene + a.scenes + a.val_scenes,
+        a.perturb,
+        t0.elapsed().as_secs_f64()
+    );
+    out.push_str("| policy | parameters | training (s) | loss first→last 50 | held-out accuracy | held-out CE | score MSE |\n|---|---|---|---|---|---|---|\n");
+    for k in kinds {
+        let net = GoalNet::new(make_cfg(k), a.seed)?;
+        let t1 = Instant::now();
+        let tc = GoalTrainConfig {
+            steps: a.steps,
+            batch: a.batch,
+            lr: a.lr,
+            aux_weight: a.aux,
+            seed: a.seed,
+            progress: true,
+            ..GoalTrainConfig::default()
+        };
+        let rep = train_goal_net(&net, &train, &tc)?;
+        let secs = t1.elapsed().as_secs_f64();
+        let n = rep.losses.len().min(50);
+        let head = rep.losses[..n].iter().sum::<f64>() / n as f64;
+        let tail = rep.losses[rep.losses.len() - n..].iter().sum::<f64>() / n as f64;
+        let ev = evaluate_goal_net(&net, &val)?;
+        let _ = writeln!(
+            out,
+            "| {} | {} | {secs:.0} | {head:.3} → {tail:.3} | {:.3} | {:.3} | {} |",
+            k.name(),
+            net.store().num_params(),
+            ev.accuracy,
+            ev.cross_entropy,
+            ev.score_mse.map_or("—".into(), |m| format!("{m:.4}"))
+        );
+        if let Some(dir) = &a.out_dir {
+            let p = dir.join(format!("goal_{}_apartments.safetensors", k.name()));
+            net.save_bundle(&p)?;
+        }
+    }
+    Ok(out)
+}
