@@ -69,8 +69,15 @@ fn demonstrations_follow_the_expert_and_are_deterministic() {
         // the last step lies within 1.25 m of the goal: s* ≥ 1 − 1.25/3
         assert!(*d.scores.last().unwrap() > 0.58, "{:?}", d.scores);
         // the map grows along the episode and is never empty
-        let nodes: Vec<usize> = d.steps.iter().map(|x| x.node_count(cfg.embedding_dim)).collect();
-        assert!(nodes[0] == 1 && nodes.windows(2).all(|w| w[1] + 1 >= w[0]), "{nodes:?}");
+        let nodes: Vec<usize> = d
+            .steps
+            .iter()
+            .map(|x| x.node_count(cfg.embedding_dim))
+            .collect();
+        assert!(
+            nodes[0] == 1 && nodes.windows(2).all(|w| w[1] + 1 >= w[0]),
+            "{nodes:?}"
+        );
     }
     // perturbed demonstrations execute other actions sometimes, labels stay the expert's
     let perturbed = record_demos(&s, &enc, &cfg, map, 0.5).unwrap();
@@ -87,7 +94,10 @@ fn demonstrations_follow_the_expert_and_are_deterministic() {
         .sum();
     assert!(deviations > 0);
     assert!(record_demos(&s, &enc, &cfg, map, 1.5).is_err());
-    assert_eq!(action_index(actinf::world::robot::DiscreteAction::Stop), None);
+    assert_eq!(
+        action_index(actinf::world::robot::DiscreteAction::Stop),
+        None
+    );
 }
 
 #[test]
@@ -113,10 +123,16 @@ fn cloned_policies_drive_episodes_and_tmft_is_the_planners_prior() {
     let net = Arc::new(net);
     let test = suite(Split::Test, 6);
     let policy = || NetNavigator::new(net.clone(), enc.clone(), test.camera, map).unwrap();
-    let alone = run_suite(&test, || Ok(Some(Box::new(policy()) as Box<dyn GoalPolicy>))).unwrap();
+    let alone = run_suite(&test, || {
+        Ok(Some(Box::new(policy()) as Box<dyn GoalPolicy>))
+    })
+    .unwrap();
     assert_eq!(
         alone,
-        run_suite(&test, || Ok(Some(Box::new(policy()) as Box<dyn GoalPolicy>))).unwrap()
+        run_suite(&test, || Ok(
+            Some(Box::new(policy()) as Box<dyn GoalPolicy>)
+        ))
+        .unwrap()
     );
     let nav = |cost: Option<f64>| {
         run_suite(&test, || {
@@ -136,10 +152,11 @@ fn cloned_policies_drive_episodes_and_tmft_is_the_planners_prior() {
     assert_eq!(nav(None), nav(Some(1e9)));
     assert_eq!(nav(Some(0.0)), alone);
     let n = TopoNavigator::new(TopoNavConfig::default(), enc.clone(), test.camera).unwrap();
-    assert!(n
-        .with_prior(PolicyPrior {
+    assert!(
+        n.with_prior(PolicyPrior {
             policy: policy(),
             deviation_cost: -1.0
         })
-        .is_err());
+        .is_err()
+    );
 }

@@ -57,7 +57,8 @@ impl DemoRecorder {
 
     /// Every finished demonstration (the current episode included).
     pub fn into_demos(mut self) -> Vec<GoalDemo> {
-        self.done.extend(self.current.take().filter(|d| !d.steps.is_empty()));
+        self.done
+            .extend(self.current.take().filter(|d| !d.steps.is_empty()));
         self.done
     }
 }
@@ -90,8 +91,7 @@ impl Pupil for DemoRecorder {
         let dis = geodesic_to_goal.unwrap_or(f64::INFINITY);
         demo.steps.push(step);
         demo.actions.push(label);
-        demo.scores
-            .push((1.0 - dis / SCORE_RANGE).max(0.0) as f32);
+        demo.scores.push((1.0 - dis / SCORE_RANGE).max(0.0) as f32);
         let executed = if self.rng.random_bool(self.perturb) {
             action_of_index(self.rng.random_range(0..3))
         } else {

@@ -130,7 +130,13 @@ impl GoalInput {
             self.map.observe(h, &obs.odometry, None)?;
             let m = self.map.map();
             let nodes = (0..m.len())
-                .flat_map(|i| m.node(i).expect("a node").embedding.iter().map(|&x| x as f32))
+                .flat_map(|i| {
+                    m.node(i)
+                        .expect("a node")
+                        .embedding
+                        .iter()
+                        .map(|&x| x as f32)
+                })
                 .collect();
             let edges = m.edges().map(|(i, j)| (i as u32, j as u32)).collect();
             (nodes, edges)

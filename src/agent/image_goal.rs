@@ -265,7 +265,7 @@ pub fn run_goal_episode(
         let action = match (&mut *driver, &expert) {
             (Driver::Expert, Some(x)) => no_stop(x.action(&info.pose)),
             (Driver::Teach(p), Some(x)) => {
-                let a = no_stop(x.action(&info.pose));
+                let a = no_stop(x.action_anywhere(&info.pose));
                 no_stop(p.teach(&obs, a, info.geodesic_to_goal)?)
             }
             (Driver::Policy(p), _) => no_stop(p.act(&obs)?),
@@ -334,7 +334,8 @@ where
     F: Fn(W) -> T + Sync,
 {
     let episodes = suite.episodes()?;
-    let per: Vec<Result<(Vec<(usize, EpisodeOutcome)>, T)>> = suite
+    type SceneResult<T> = Result<(Vec<(usize, EpisodeOutcome)>, T)>;
+    let per: Vec<SceneResult<T>> = suite
         .scenes
         .par_iter()
         .map(|&scene_index| {

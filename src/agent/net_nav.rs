@@ -100,8 +100,14 @@ impl NetNavigator {
         step.check(self.net.config())?;
         let terr = |e: candle_core::Error| Error::Numerical(format!("goal policy step: {e}"));
         let _guard = crate::generative::neural::ops::no_grad();
-        let batch = GoalBatch::new(self.net.config(), &[(&self.goal, std::slice::from_ref(&step))])?;
-        let out = self.net.forward(&batch, self.state.as_ref()).map_err(terr)?;
+        let batch = GoalBatch::new(
+            self.net.config(),
+            &[(&self.goal, std::slice::from_ref(step))],
+        )?;
+        let out = self
+            .net
+            .forward(&batch, self.state.as_ref())
+            .map_err(terr)?;
         self.state = out.state;
         self.last_logits = out
             .logits

@@ -14,9 +14,9 @@
 
 use super::free_space::{FreeRay, free_rays, range_towards};
 use super::goal_input::{action_index, action_of_index};
-use super::net_nav::NetNavigator;
 use super::image_goal::GoalPolicy;
 use super::map_drive::OnlineTopologicalMap;
+use super::net_nav::NetNavigator;
 use super::place_data::place_view;
 use crate::belief::Categorical;
 use crate::generative::location::{LocationModel, TopologicalConfig};
@@ -307,7 +307,14 @@ impl GoalPolicy for TopoNavigator {
         };
         let ln_e = prior.policy.prior(obs, &h)?;
         let planned_i = action_index(planned).unwrap_or(0);
-        let score = |i: usize| ln_e[i] - if i == planned_i { 0.0 } else { prior.deviation_cost };
+        let score = |i: usize| {
+            ln_e[i]
+                - if i == planned_i {
+                    0.0
+                } else {
+                    prior.deviation_cost
+                }
+        };
         let best = (0..ln_e.len()).fold(planned_i, |b, i| if score(i) > score(b) { i } else { b });
         let a = action_of_index(best);
         prior.policy.acted(a);

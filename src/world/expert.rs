@@ -92,11 +92,21 @@ impl ShortestPathExpert {
     /// `θ + k·Δ` (`|k| ≤ 180°/Δ`), whose forward step is drivable, pick the one whose end
     /// point is geodesically closest to the goal (ties to smaller `|k|`); turn towards
     /// it, or move forward when it is the current heading.
+    /// A pose without a distance (unreachable, or in a cell the inflated grid calls
+    /// occupied) gets STOP.
     pub fn action(&self, pose: &Pose2) -> DiscreteAction {
         match self.distance(pose) {
-            Some(d) if d < self.stop_distance => return DiscreteAction::Stop,
-            None => return DiscreteAction::Stop,
-            _ => {}
+            None => DiscreteAction::Stop,
+            Some(_) => self.action_anywhere(pose),
+        }
+    }
+
+    /// [`Self::action`], except that a pose without a distance of its own (after a bump into
+    /// the inflated margin, say) still gets the best drivable heading: STOP only near the
+    /// goal. For teaching from perturbed states.
+    pub fn action_anywhere(&self, pose: &Pose2) -> DiscreteAction {
+        if self.distance(pose).is_some_and(|d| d < self.stop_distance) {
+            return DiscreteAction::Stop;
         }
         let turn = self.robot.turn_deg.to_radians();
         let kmax = (std::f64::consts::PI / turn).round() as i32;

@@ -5,6 +5,7 @@
 //! saved as `goal_<kind>_apartments.safetensors` and evaluated on demonstrations in
 //! held-out training apartments (imitation accuracy).
 
+use actinf::Result;
 use actinf::agent::goal_demos::record_demos;
 use actinf::agent::image_goal::ImageGoalSuite;
 use actinf::agent::place_data::place_camera;
@@ -14,7 +15,6 @@ use actinf::generative::neural::goal_net::{
 };
 use actinf::generative::neural::place::{PlaceEncoder, shipped};
 use actinf::world::scenes::Split;
-use actinf::Result;
 use clap::Args;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -68,7 +68,13 @@ pub struct TrainPolicyArgs {
     pub tiny: bool,
 }
 
-fn suite(first: usize, scenes: usize, per_scene: usize, camera_of: &PlaceEncoder, seed: u64) -> ImageGoalSuite {
+fn suite(
+    first: usize,
+    scenes: usize,
+    per_scene: usize,
+    camera_of: &PlaceEncoder,
+    seed: u64,
+) -> ImageGoalSuite {
     ImageGoalSuite {
         split: Split::Train,
         scenes: (first..first + scenes).collect(),
@@ -109,7 +115,13 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         a.perturb,
     )?;
     let val = record_demos(
-        &suite(a.first_scene + a.scenes, a.val_scenes, a.episodes, &enc, a.seed ^ 1),
+        &suite(
+            a.first_scene + a.scenes,
+            a.val_scenes,
+            a.episodes,
+            &enc,
+            a.seed ^ 1,
+        ),
         &enc,
         &record_cfg,
         map,
@@ -119,12 +131,13 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         std::fs::create_dir_all(dir).map_err(|e| actinf::Error::io(dir, e))?;
     }
     let steps: usize = train.iter().map(|d| d.steps.len()).sum();
+    let longest = train.iter().map(|d| d.steps.len()).max().unwrap_or(0);
     let mut out = String::new();
     let _ = writeln!(
         out,
         "# Behaviour cloning of the image-goal policies (paper 000 §III-D)\n\n\
-         demonstrations: {} episodes ({steps} steps) in train apartments {}..{}, {} held out \
-         in {}..{}; DART perturbation {}; recorded in {:.0} s\n",
+         demonstrations: {} episodes ({steps} steps, the longest {longest}) in train apartments \
+         {}..{}, {} held out in {}..{}; DART perturbation {}; recorded in {:.0} s\n",
         train.len(),
         a.first_scene,
         a.first_scene + a.scenes,

@@ -5,11 +5,11 @@ use actinf::agent::image_goal::{EpisodeOutcome, GoalPolicy, ImageGoalSuite, run_
 use actinf::agent::image_goal_table::{markdown_table, summarise};
 use actinf::agent::map_audit::{WrongEdge, audit_edges};
 use actinf::agent::map_drive::{MapDriveConfig, embedded_drive};
-use actinf::agent::place_data::place_camera;
 use actinf::agent::net_nav::NetNavigator;
+use actinf::agent::place_data::place_camera;
 use actinf::agent::topo_nav::{PolicyPrior, TopoNavConfig, TopoNavigator};
-use actinf::generative::neural::goal_net::{GoalNet, MemoryKind, shipped as goal_shipped};
 use actinf::generative::location::{LocationModel, TopologicalConfig};
+use actinf::generative::neural::goal_net::{GoalNet, MemoryKind, shipped as goal_shipped};
 use actinf::generative::neural::place::{PlaceEncoder, shipped};
 use actinf::world::scenes::apartment;
 use actinf::{Error, Result};
@@ -189,8 +189,10 @@ fn run_method(
     run_suite(suite, || {
         Ok(match m {
             Method::Expert => None,
-            Method::Planner(c) => Some(Box::new(TopoNavigator::new(*c, enc.clone(), suite.camera)?)
-                as Box<dyn GoalPolicy>),
+            Method::Planner(c) => {
+                Some(Box::new(TopoNavigator::new(*c, enc.clone(), suite.camera)?)
+                    as Box<dyn GoalPolicy>)
+            }
             Method::Learned(k) => Some(Box::new(NetNavigator::new(
                 policies.get(*k)?,
                 enc.clone(),
@@ -198,8 +200,12 @@ fn run_method(
                 map,
             )?)),
             Method::PlannerWithPrior(c) => {
-                let policy =
-                    NetNavigator::new(policies.get(MemoryKind::Tmft)?, enc.clone(), suite.camera, c.map)?;
+                let policy = NetNavigator::new(
+                    policies.get(MemoryKind::Tmft)?,
+                    enc.clone(),
+                    suite.camera,
+                    c.map,
+                )?;
                 Some(Box::new(
                     TopoNavigator::new(*c, enc.clone(), suite.camera)?.with_prior(PolicyPrior {
                         policy,
@@ -318,7 +324,13 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
     };
     for m in &a.methods {
         let t0 = Instant::now();
-        let out = run_method(&suite, &enc, &policies, &method(m, 0.4, a)?, a.deviation_cost)?;
+        let out = run_method(
+            &suite,
+            &enc,
+            &policies,
+            &method(m, 0.4, a)?,
+            a.deviation_cost,
+        )?;
         let _ = writeln!(
             timing,
             "- {}: {:.0} s",

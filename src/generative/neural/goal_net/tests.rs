@@ -244,3 +244,15 @@ fn bad_steps_and_bundles_are_refused() {
         Err(crate::Error::Io { .. })
     ));
 }
+
+#[test]
+fn the_shipped_policies_load() {
+    for kind in [
+        MemoryKind::Reactive,
+        MemoryKind::Recurrent,
+        MemoryKind::Tmft,
+    ] {
+        let net = shipped::apartments(kind).unwrap();
+        assert_eq!(net.config(), &GoalNetConfig::cpu(kind, 128));
+    }
+}
