@@ -12,6 +12,7 @@ use crate::generative::location::{
 use crate::generative::neural::place::PlaceEncoder;
 use crate::geometry::{Pose2, Vec2};
 use crate::world::GeodesicField;
+use crate::world::camera::{CameraConfig, Frame};
 use crate::world::episode::sample_free_pose;
 use crate::world::fmm::FmmOrder;
 use crate::world::robot::{Command, DiscreteAction, NoiseConfig};
@@ -170,27 +171,38 @@ fn leg_expert(
     )))
 }
 
-/// Drives the expert through `scene` for `cfg.steps` steps and embeds every frame with
-/// `F_sim` (rendered at the encoder's input size, 90° HFOV).
+/// One frame of an expert drive.
+#[derive(Clone, Copy, Debug)]
+pub struct DriveFrame<'a> {
+    /// The rendered frame.
+    pub frame: &'a Frame,
+    /// Noisy odometry increment since the previous frame (zero for the first).
+    pub odometry: Pose2,
+    /// True pose (evaluation and training targets only).
+    pub pose: Pose2,
+}
+
+/// Drives the expert through `scene` for `cfg.steps` steps between random goals, rendering
+/// with `camera`, and shows every frame to `visit`; returns the true trajectory.
 ///
 /// # Errors
-/// A scene without room for goals in `cfg.goal_range`, or the map's and encoder's errors.
-pub fn embedded_drive(
+/// A scene without room for goals in `cfg.goal_range`, or `visit`'s errors.
+pub fn expert_drive(
     scene: &Scene,
-    encoder: &PlaceEncoder,
+    camera: CameraConfig,
     cfg: &MapDriveConfig,
-) -> Result<EmbeddedDrive> {
+    mut visit: impl FnMut(DriveFrame<'_>) -> Result<()>,
+) -> Result<Vec<Vec2>> {
     let mut nav = NavConfig::new(TaskConfig::Exploration {
         max_steps: usize::MAX,
     });
-    nav.camera = place_camera(encoder.config());
+    nav.camera = camera;
     nav.robot.noise = cfg.noise;
     let mut env = NavEnv::new(scene.clone(), nav.clone())?;
     let mut rng = ChaCha8Rng::seed_from_u64(cfg.seed);
-    let mut drive = EmbeddedDrive::default();
     let mut obs = env.reset(cfg.seed)?;
     let mut pose = env.current_info().pose;
-    drive.trajectory.push(pose.position());
+    let mut trajectory = vec![pose.position()];
     let mut odometry = Pose2::default();
     let mut fresh = true;
     let mut step = 0;
@@ -199,11 +211,11 @@ pub fn embedded_drive(
         let mut leg_steps = 0;
         loop {
             if fresh {
-                let h = encoder.embed(&[place_view(&obs.frame, encoder.config())?])?;
-                let h = h.into_iter().next().expect("one view, one embedding");
-                drive.embeddings.push(h);
-                drive.odometry.push(odometry.compose(&obs.odometry));
-                drive.poses.push(pose);
+                visit(DriveFrame {
+                    frame: &obs.frame,
+                    odometry: odometry.compose(&obs.odometry),
+                    pose,
+                })?;
                 odometry = Pose2::default();
             }
             // the next leg starts on the frame this one ended on
@@ -226,10 +238,33 @@ pub fn embedded_drive(
             let out = env.step(&Command::Discrete(action))?;
             obs = out.observation;
             pose = out.info.pose;
-            drive.trajectory.push(pose.position());
+            trajectory.push(pose.position());
             step += 1;
             fresh = true;
         }
     }
+    Ok(trajectory)
+}
+
+/// Drives the expert through `scene` for `cfg.steps` steps and embeds every frame with
+/// `F_sim` (rendered at the encoder's input size, 90° HFOV).
+///
+/// # Errors
+/// A scene without room for goals in `cfg.goal_range`, or the map's and encoder's errors.
+pub fn embedded_drive(
+    scene: &Scene,
+    encoder: &PlaceEncoder,
+    cfg: &MapDriveConfig,
+) -> Result<EmbeddedDrive> {
+    let mut drive = EmbeddedDrive::default();
+    drive.trajectory = expert_drive(scene, place_camera(encoder.config()), cfg, |f| {
+        let h = encoder.embed(&[place_view(f.frame, encoder.config())?])?;
+        drive
+            .embeddings
+            .push(h.into_iter().next().expect("one view, one embedding"));
+        drive.odometry.push(f.odometry);
+        drive.poses.push(f.pose);
+        Ok(())
+    })?;
     Ok(drive)
 }

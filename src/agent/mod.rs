@@ -64,6 +64,7 @@ mod observer;
 pub mod place_data;
 #[cfg(feature = "neural")]
 pub mod topo_nav;
+pub mod vo_data;
 
 pub use episode::Episode;
 pub use navigation::{NavEpisode, NavPerception};

@@ -10,6 +10,8 @@ mod replay;
 #[cfg(feature = "neural")]
 mod train_fsim;
 #[cfg(feature = "neural")]
+mod train_fvo;
+#[cfg(feature = "neural")]
 mod train_policy;
 #[cfg(feature = "neural")]
 mod train_ssm;
@@ -67,6 +69,9 @@ enum TrainCommand {
     /// Paper 000's place embedding F_sim on view pairs of the training apartments, with a
     /// held-out report (same/different similarity, ROC AUC, precision at s_th).
     Fsim(train_fsim::TrainFsimArgs),
+    /// Paper 000's visual odometry F_vo on consecutive frames of expert drives, with its
+    /// drift on held-out drives beside the wheel odometry and the scan matcher.
+    Fvo(train_fvo::TrainFvoArgs),
     /// Paper 000's learned image-goal policies (TMFT, LSTM, reactive) by behaviour cloning
     /// from the shortest-path expert, with a held-out imitation report.
     Policy(train_policy::TrainPolicyArgs),
@@ -109,6 +114,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Fsim(a),
         } => train_fsim::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Fvo(a),
+        } => train_fvo::run(&a),
         #[cfg(feature = "neural")]
         Command::Train {
             which: TrainCommand::Policy(a),

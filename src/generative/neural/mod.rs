@@ -24,6 +24,7 @@ pub mod bundle;
 pub mod goal_net;
 pub mod gradcheck;
 pub mod layers;
+pub mod odometry;
 pub mod ops;
 pub mod params;
 pub mod place;

@@ -59,6 +59,29 @@ impl Scan {
         Ok(Self { points })
     }
 
+    /// The row just above the centre of a `width`-wide, `height`-high depth image (the
+    /// horizon of a level camera) as a scan ([`Self::from_depth_row`]).
+    ///
+    /// # Errors
+    /// A depth image of another size than `width × height`, or as `from_depth_row`.
+    pub fn horizon(
+        depth: &[f32],
+        width: usize,
+        height: usize,
+        focal_px: f64,
+        max_range: f64,
+    ) -> Result<Self> {
+        if depth.len() != width * height || height < 2 {
+            return Err(Error::Shape {
+                what: "depth image for a horizon scan".into(),
+                expected: format!("{width} x {height} (height ≥ 2)"),
+                found: format!("{} values", depth.len()),
+            });
+        }
+        let row = height / 2 - 1;
+        Self::from_depth_row(&depth[row * width..(row + 1) * width], focal_px, max_range)
+    }
+
     /// The points.
     pub fn points(&self) -> &[[f64; 2]] {
         &self.points

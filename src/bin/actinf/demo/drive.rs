@@ -70,9 +70,10 @@ pub const SCAN_RANGE: f64 = 6.0;
 /// The depth row just above the image centre (the horizon of the level
 /// camera) as a planar range scan, returns beyond [`SCAN_RANGE`] dropped.
 pub fn horizon_scan(frame: &Frame, focal_px: f64) -> Result<Scan> {
-    let row = frame.height / 2 - 1;
-    Scan::from_depth_row(
-        &frame.depth[row * frame.width..(row + 1) * frame.width],
+    Scan::horizon(
+        &frame.depth,
+        frame.width,
+        frame.height,
         focal_px,
         SCAN_RANGE,
     )

@@ -28,7 +28,8 @@ use serde::{Deserialize, Serialize};
 /// Shape and width of a [`PlaceEncoder`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PlaceEncoderConfig {
-    /// Input channels: 3 (RGB) or 4 (RGB + depth / `max_depth`).
+    /// Input channels: 3 (RGB) or 4 (RGB + depth / `max_depth`); 6 or 8 for two such views
+    /// stacked (the body of `F_vo`).
     pub channels: usize,
     /// Input height (pixels).
     pub height: usize,
@@ -87,8 +88,11 @@ impl PlaceEncoderConfig {
     /// [`Error::Config`] naming the field.
     pub fn check(&self) -> Result<()> {
         let bad = |m: String| Err(Error::Config(format!("place encoder: {m}")));
-        if !(self.channels == 3 || self.channels == 4) {
-            return bad(format!("channels must be 3 or 4, got {}", self.channels));
+        if ![3, 4, 6, 8].contains(&self.channels) {
+            return bad(format!(
+                "channels must be 3, 4, 6 or 8, got {}",
+                self.channels
+            ));
         }
         if self.height < 16 || self.width < 16 || self.height > 1024 || self.width > 1024 {
             return bad(format!(
