@@ -71,3 +71,27 @@ fn expert_reaches_every_goal_and_the_navigator_is_reproducible() {
     let wrong = actinf::world::camera::CameraConfig::default();
     assert!(TopoNavigator::new(TopoNavConfig::default(), enc, wrong).is_err());
 }
+
+#[test]
+fn a_goal_reached_on_the_last_allowed_move_is_a_success() {
+    let s = ImageGoalSuite {
+        max_steps: 300,
+        ..suite()
+    };
+    let first = run_suite(&s, || Ok(None)).unwrap()[0];
+    let moves = first.steps - 1; // the closing STOP is not a move
+    let exact = ImageGoalSuite {
+        max_steps: moves,
+        ..s.clone()
+    };
+    let o = run_suite(&exact, || Ok(None)).unwrap()[0];
+    assert!(o.success, "{o:?}");
+    assert_eq!(o.steps, first.steps);
+    let short = ImageGoalSuite {
+        max_steps: moves - 1,
+        ..s
+    };
+    let o = run_suite(&short, || Ok(None)).unwrap()[0];
+    assert!(!o.success);
+    assert_eq!(o.steps, moves - 1);
+}

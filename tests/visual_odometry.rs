@@ -118,3 +118,9 @@ fn bad_configurations_pairs_and_bundles_are_refused() {
     let bytes = std::fs::read(&p).unwrap();
     assert!(VisualOdometry::from_bytes_named(&bytes[..bytes.len() / 3], None, "cut").is_err());
 }
+
+#[test]
+fn the_shipped_visual_odometry_loads() {
+    let vo = actinf::generative::neural::odometry::shipped::apartments().unwrap();
+    assert_eq!(vo.config(), &VoConfig::cpu());
+}

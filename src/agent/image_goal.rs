@@ -59,12 +59,15 @@ impl ImageGoalSuite {
         }
     }
 
-    /// The task of one difficulty.
+    /// The task of one difficulty; its step budget is `max_steps` moves plus the closing
+    /// STOP of a success.
     pub fn task(&self, d: Difficulty) -> TaskConfig {
         TaskConfig::ImageGoal {
             range: d.range(),
             success_distance: self.success_distance,
-            max_steps: self.max_steps,
+            // the closing STOP that ends a successful episode is bookkeeping, not a move: it
+            // fits after the last of `max_steps` moves
+            max_steps: self.max_steps + 1,
         }
     }
 
@@ -259,7 +262,8 @@ pub fn run_goal_episode(
             success = true;
             break;
         }
-        if info.step >= env.config().task.max_steps() {
+        // every step but the closing STOP is a move
+        if info.step + 1 >= env.config().task.max_steps() {
             break;
         }
         let action = match (&mut *driver, &expert) {

@@ -60,6 +60,7 @@ pub mod map_drive;
 mod navigation;
 pub mod net_nav;
 mod observer;
+pub mod odometry_source;
 #[cfg(feature = "neural")]
 pub mod place_data;
 #[cfg(feature = "neural")]

@@ -17,6 +17,7 @@ use super::goal_input::{action_index, action_of_index};
 use super::image_goal::GoalPolicy;
 use super::map_drive::OnlineTopologicalMap;
 use super::net_nav::NetNavigator;
+use super::odometry_source::{OdometryEstimator, OdometrySource};
 use super::place_data::place_view;
 use crate::belief::Categorical;
 use crate::generative::location::{LocationModel, TopologicalConfig};
@@ -71,9 +72,12 @@ impl Default for TopoNavConfig {
 
 /// A learned policy prior for the navigator: the action posterior is
 /// `q(a) ∝ exp(ln E(a) − G(a))` with `ln E` from the policy (TMFT's action distribution) and
-/// the planner's `G(a) = 0` for the action its route (or exploration target) asks for and
-/// `deviation_cost` for the others; the most probable action is taken. With a uniform
-/// `E` the navigator acts exactly as without a prior.
+/// the planner's `G`. While the planner explores (no goal in view, no route to a goal
+/// belief), its preference over directions is a heuristic score, weakly held:
+/// `G(a) = 0` for the action towards its exploration target and `deviation_cost` for the
+/// others. While it follows a route, approaches the goal in view or turns away from an
+/// obstacle, `G(a) = ∞` for any other action. The most probable action is taken. With a
+/// uniform `E` the navigator acts exactly as without a prior.
 #[derive(Debug)]
 pub struct PolicyPrior {
     /// The learned policy giving `ln E`.
@@ -86,6 +90,8 @@ pub struct PolicyPrior {
 #[derive(Debug)]
 pub struct TopoNavigator {
     prior: Option<PolicyPrior>,
+    overrides: usize,
+    odometry: OdometryEstimator,
     cfg: TopoNavConfig,
     encoder: Arc<PlaceEncoder>,
     camera: CameraConfig,
@@ -117,6 +123,8 @@ impl TopoNavigator {
         }
         Ok(Self {
             prior: None,
+            overrides: 0,
+            odometry: OdometryEstimator::new(OdometrySource::Wheel, camera)?,
             online: OnlineTopologicalMap::new(cfg.map)?,
             cfg,
             encoder,
@@ -146,6 +154,21 @@ impl TopoNavigator {
         }
         self.prior = Some(prior);
         Ok(self)
+    }
+
+    /// The same navigator with its map's odometry from `source` (default: the wheel).
+    ///
+    /// # Errors
+    /// As [`OdometryEstimator::new`].
+    pub fn with_odometry(mut self, source: OdometrySource) -> Result<Self> {
+        self.odometry = OdometryEstimator::new(source, self.camera)?;
+        Ok(self)
+    }
+
+    /// Steps at which the policy prior chose another action than the planner (all
+    /// episodes).
+    pub fn overrides(&self) -> usize {
+        self.overrides
     }
 
     /// The map built so far.
@@ -293,6 +316,7 @@ impl GoalPolicy for TopoNavigator {
         self.rejected.clear();
         self.explore = None;
         self.pending_turns = 0;
+        self.odometry.reset();
         if let Some(p) = &mut self.prior {
             p.policy.begin(goal)?;
         }
@@ -301,22 +325,22 @@ impl GoalPolicy for TopoNavigator {
 
     fn act(&mut self, obs: &NavObservation) -> Result<DiscreteAction> {
         let h = self.embed(&obs.frame)?;
-        let planned = self.plan(obs, h.clone())?;
+        let (planned, exploring) = self.plan(obs, h.clone())?;
         let Some(prior) = &mut self.prior else {
             return Ok(planned);
         };
+        // the policy sees every step (its map and recurrent state), decides only while exploring
         let ln_e = prior.policy.prior(obs, &h)?;
         let planned_i = action_index(planned).unwrap_or(0);
-        let score = |i: usize| {
-            ln_e[i]
-                - if i == planned_i {
-                    0.0
-                } else {
-                    prior.deviation_cost
-                }
+        let cost = if exploring {
+            prior.deviation_cost
+        } else {
+            f64::INFINITY
         };
+        let score = |i: usize| ln_e[i] - if i == planned_i { 0.0 } else { cost };
         let best = (0..ln_e.len()).fold(planned_i, |b, i| if score(i) > score(b) { i } else { b });
         let a = action_of_index(best);
+        self.overrides += usize::from(best != planned_i);
         prior.policy.acted(a);
         Ok(a)
     }
@@ -324,16 +348,18 @@ impl GoalPolicy for TopoNavigator {
 
 impl TopoNavigator {
     /// The planner's action for this observation (embedding `h`): the map takes the view,
-    /// then the goal in view, the route to the goal belief or exploration decides.
-    fn plan(&mut self, obs: &NavObservation, h: Vec<f64>) -> Result<DiscreteAction> {
+    /// then the goal in view, the route to the goal belief or exploration decides; true
+    /// when exploration did.
+    fn plan(&mut self, obs: &NavObservation, h: Vec<f64>) -> Result<(DiscreteAction, bool)> {
         let s_view = cosine(&h, &self.goal);
-        self.online.observe(h, &obs.odometry, None)?;
+        let dl = self.odometry.increment(obs)?;
+        self.online.observe(h, &dl, None)?;
         let rays = free_rays(&obs.frame, &self.camera);
         if obs.collided {
-            return Ok(self.blocked(&rays));
+            return Ok((self.blocked(&rays), false));
         }
         if self.pending_turns > 0 {
-            return Ok(self.turn());
+            return Ok((self.turn(), false));
         }
         let pose = self.pose();
         // the goal in view is approached directly; otherwise the map's goal belief routes
@@ -345,7 +371,7 @@ impl TopoNavigator {
             None
         };
         if let Some(t) = goal {
-            return Ok(self.steer(t, &rays));
+            return Ok((self.steer(t, &rays), false));
         }
         let stale = self.explore.is_none_or(|(t, age)| {
             age >= self.cfg.target_age || t.dist(pose.position()) < self.cfg.waypoint_radius
@@ -357,11 +383,11 @@ impl TopoNavigator {
             Some((t, age)) => {
                 *age += 1;
                 let t = *t;
-                Ok(self.steer(t, &rays))
+                Ok((self.steer(t, &rays), true))
             }
             None => {
                 self.pending_turns = 3;
-                Ok(self.turn())
+                Ok((self.turn(), false))
             }
         }
     }

@@ -147,6 +147,21 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         a.perturb,
         t0.elapsed().as_secs_f64()
     );
+    // the reference a policy must beat: always the expert's most frequent action
+    let mut counts = [0usize; 3];
+    for d in &val {
+        for &act in &d.actions {
+            counts[act.min(2)] += 1;
+        }
+    }
+    let total: usize = counts.iter().sum();
+    let majority = *counts.iter().max().unwrap_or(&0) as f64 / total.max(1) as f64;
+    let _ = writeln!(
+        out,
+        "held-out expert actions: forward {}, left {}, right {}; always the most frequent: \
+         accuracy {majority:.3}\n",
+        counts[0], counts[1], counts[2]
+    );
     out.push_str("| policy | parameters | training (s) | loss first→last 50 | held-out accuracy | held-out CE | score MSE |\n|---|---|---|---|---|---|---|\n");
     for k in kinds {
         let net = GoalNet::new(make_cfg(k), a.seed)?;

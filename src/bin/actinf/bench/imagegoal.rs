@@ -6,11 +6,14 @@ use actinf::agent::image_goal_table::{markdown_table, summarise};
 use actinf::agent::map_audit::{WrongEdge, audit_edges};
 use actinf::agent::map_drive::{MapDriveConfig, embedded_drive};
 use actinf::agent::net_nav::NetNavigator;
+use actinf::agent::odometry_source::OdometrySource;
 use actinf::agent::place_data::place_camera;
 use actinf::agent::topo_nav::{PolicyPrior, TopoNavConfig, TopoNavigator};
 use actinf::generative::location::{LocationModel, TopologicalConfig};
 use actinf::generative::neural::goal_net::{GoalNet, MemoryKind, shipped as goal_shipped};
+use actinf::generative::neural::odometry::{VisualOdometry, shipped as vo_shipped};
 use actinf::generative::neural::place::{PlaceEncoder, shipped};
+use actinf::generative::pose::ScanMatchConfig;
 use actinf::world::scenes::apartment;
 use actinf::{Error, Result};
 use clap::Args;
@@ -47,17 +50,20 @@ pub struct ImageGoalArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Methods, comma-separated, of: expert, reactive, lstm, memoryless, similarity,
-    /// topological, tmft, topological+tmft.
+    /// topological, topological-scan, topological-vo, tmft, topological+tmft.
     #[arg(
         long,
         value_delimiter = ',',
-        default_value = "expert,reactive,lstm,memoryless,similarity,topological,tmft,topological+tmft"
+        default_value = "expert,reactive,lstm,memoryless,similarity,topological,topological-scan,topological-vo,tmft,topological+tmft"
     )]
     pub methods: Vec<String>,
     /// Directory of the behaviour-cloned policies `goal_<kind>_apartments.safetensors`
     /// (default: the shipped `models/`).
     #[arg(long)]
     pub policies: Option<PathBuf>,
+    /// F_vo bundle for `topological-vo` (default: the shipped one).
+    #[arg(long)]
+    pub fvo: Option<PathBuf>,
     /// `G` of deviating from the route planner's action under the TMFT prior (nats).
     #[arg(long, default_value_t = 1.0)]
     pub deviation_cost: f64,
@@ -72,13 +78,21 @@ pub struct ImageGoalArgs {
     pub out: Option<PathBuf>,
 }
 
+/// Which odometry a planner's map integrates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Odometry {
+    Wheel,
+    Scan,
+    Visual,
+}
+
 /// How a method acts.
 #[derive(Clone, Debug)]
 enum Method {
     /// The shortest-path expert.
     Expert,
-    /// The route-planning navigator.
-    Planner(TopoNavConfig),
+    /// The route-planning navigator (its map's odometry from the source).
+    Planner(TopoNavConfig, Odometry),
     /// A behaviour-cloned policy alone.
     Learned(MemoryKind),
     /// The route-planning navigator with the TMFT policy prior.
@@ -94,8 +108,17 @@ fn method(name: &str, s_th: f64, a: &ImageGoalArgs) -> Result<Method> {
             Some(c) => Method::PlannerWithPrior(c),
             None => Method::Expert,
         },
+        "topological-scan" | "topological-vo" => {
+            let c = method_config("topological", s_th, a)?.expect("a planner");
+            let o = if name == "topological-scan" {
+                Odometry::Scan
+            } else {
+                Odometry::Visual
+            };
+            Method::Planner(c, o)
+        }
         other => match method_config(other, s_th, a)? {
-            Some(c) => Method::Planner(c),
+            Some(c) => Method::Planner(c, Odometry::Wheel),
             None => Method::Expert,
         },
     })
@@ -128,7 +151,7 @@ fn method_config(name: &str, s_th: f64, a: &ImageGoalArgs) -> Result<Option<Topo
         other => {
             return Err(Error::Config(format!(
                 "unknown method {other} (expert, reactive, lstm, memoryless, similarity, \
-                 topological, tmft, topological+tmft)"
+                 topological, topological-scan, topological-vo, tmft, topological+tmft)"
             )));
         }
     })
@@ -143,17 +166,40 @@ fn label(name: &str) -> &'static str {
         "lstm" => "LSTM (behaviour cloning)",
         "tmft" => "TMFT on the two-factor map (behaviour cloning)",
         "topological+tmft" => "two-factor map + route planner, TMFT policy prior ln E",
+        "topological-scan" => "two-factor map (scan-matched odometry) + route planner",
+        "topological-vo" => "two-factor map (F_vo odometry) + route planner",
         _ => "two-factor topological map + route planner (w/o TMFT)",
     }
 }
 
-/// The learned policies, loaded once.
+/// The learned policies and F_vo, loaded once.
 struct Policies {
     dir: Option<PathBuf>,
+    fvo: Option<PathBuf>,
+    visual: std::sync::OnceLock<Arc<VisualOdometry>>,
     loaded: std::sync::Mutex<Vec<(MemoryKind, Arc<GoalNet>)>>,
 }
 
 impl Policies {
+    fn visual_odometry(&self) -> Result<Arc<VisualOdometry>> {
+        if let Some(v) = self.visual.get() {
+            return Ok(v.clone());
+        }
+        let vo = Arc::new(match &self.fvo {
+            Some(p) => VisualOdometry::load_bundle(p, None)?,
+            None => vo_shipped::apartments()?,
+        });
+        Ok(self.visual.get_or_init(|| vo).clone())
+    }
+
+    fn source(&self, o: Odometry) -> Result<OdometrySource> {
+        Ok(match o {
+            Odometry::Wheel => OdometrySource::Wheel,
+            Odometry::Scan => OdometrySource::Scan(ScanMatchConfig::default()),
+            Odometry::Visual => OdometrySource::Visual(self.visual_odometry()?),
+        })
+    }
+
     fn get(&self, kind: MemoryKind) -> Result<Arc<GoalNet>> {
         let mut l = self.loaded.lock().expect("not poisoned");
         if let Some((_, n)) = l.iter().find(|(k, _)| *k == kind) {
@@ -189,10 +235,10 @@ fn run_method(
     run_suite(suite, || {
         Ok(match m {
             Method::Expert => None,
-            Method::Planner(c) => {
-                Some(Box::new(TopoNavigator::new(*c, enc.clone(), suite.camera)?)
-                    as Box<dyn GoalPolicy>)
-            }
+            Method::Planner(c, o) => Some(Box::new(
+                TopoNavigator::new(*c, enc.clone(), suite.camera)?
+                    .with_odometry(policies.source(*o)?)?,
+            ) as Box<dyn GoalPolicy>),
             Method::Learned(k) => Some(Box::new(NetNavigator::new(
                 policies.get(*k)?,
                 enc.clone(),
@@ -320,6 +366,8 @@ pub fn run(a: &ImageGoalArgs) -> Result<String> {
     let mut timing = String::new();
     let policies = Policies {
         dir: a.policies.clone(),
+        fvo: a.fvo.clone(),
+        visual: std::sync::OnceLock::new(),
         loaded: std::sync::Mutex::new(Vec::new()),
     };
     for m in &a.methods {

@@ -20,6 +20,7 @@
 
 mod bundle;
 mod net;
+pub mod shipped;
 mod train;
 
 pub use net::{VisualOdometry, VoConfig};
