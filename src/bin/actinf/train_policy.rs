@@ -11,7 +11,8 @@ use actinf::agent::image_goal::ImageGoalSuite;
 use actinf::agent::place_data::place_camera;
 use actinf::generative::location::TopologicalConfig;
 use actinf::generative::neural::goal_net::{
-    GoalNet, GoalNetConfig, GoalTrainConfig, MemoryKind, evaluate_goal_net, train_goal_net,
+    GoalDemo, GoalNet, GoalNetConfig, GoalTrainConfig, MemoryKind, evaluate_goal_net,
+    train_goal_net,
 };
 use actinf::generative::neural::place::{PlaceEncoder, shipped};
 use actinf::world::scenes::Split;
@@ -147,53 +148,68 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         a.perturb,
         t0.elapsed().as_secs_f64()
     );
+    out.push_str(&majority_line(&val));
+    out.push_str("| policy | parameters | training (s) | loss first→last 50 | held-out accuracy | held-out CE | score MSE |\n|---|---|---|---|---|---|---|\n");
+    for k in kinds {
+        out.push_str(&train_kind(a, make_cfg(k), &train, &val)?);
+    }
+    Ok(out)
+}
+
+/// Trains one policy on `train`, saves it, and returns its report row (imitation of `val`).
+fn train_kind(
+    a: &TrainPolicyArgs,
+    cfg: GoalNetConfig,
+    train: &[GoalDemo],
+    val: &[GoalDemo],
+) -> Result<String> {
+    let k = cfg.kind;
+    let net = GoalNet::new(cfg, a.seed)?;
+    let t1 = Instant::now();
+    let tc = GoalTrainConfig {
+        steps: a.steps,
+        batch: a.batch,
+        lr: a.lr,
+        aux_weight: a.aux,
+        seed: a.seed,
+        progress: true,
+        ..GoalTrainConfig::default()
+    };
+    let rep = train_goal_net(&net, train, &tc)?;
+    let secs = t1.elapsed().as_secs_f64();
+    let n = rep.losses.len().min(50);
+    let head = rep.losses[..n].iter().sum::<f64>() / n as f64;
+    let tail = rep.losses[rep.losses.len() - n..].iter().sum::<f64>() / n as f64;
+    let ev = evaluate_goal_net(&net, val)?;
+    let line = format!(
+        "| {} | {} | {secs:.0} | {head:.3} → {tail:.3} | {:.3} | {:.3} | {} |\n",
+        k.name(),
+        net.store().num_params(),
+        ev.accuracy,
+        ev.cross_entropy,
+        ev.score_mse.map_or("—".into(), |m| format!("{m:.4}"))
+    );
+    if let Some(dir) = &a.out_dir {
+        let p = dir.join(format!("goal_{}_apartments.safetensors", k.name()));
+        net.save_bundle(&p)?;
+    }
+    Ok(line)
+}
+
+/// The accuracy of always taking the expert's most frequent action on `val`.
+fn majority_line(val: &[GoalDemo]) -> String {
     // the reference a policy must beat: always the expert's most frequent action
     let mut counts = [0usize; 3];
-    for d in &val {
+    for d in val {
         for &act in &d.actions {
             counts[act.min(2)] += 1;
         }
     }
     let total: usize = counts.iter().sum();
     let majority = *counts.iter().max().unwrap_or(&0) as f64 / total.max(1) as f64;
-    let _ = writeln!(
-        out,
+    format!(
         "held-out expert actions: forward {}, left {}, right {}; always the most frequent: \
          accuracy {majority:.3}\n",
         counts[0], counts[1], counts[2]
-    );
-    out.push_str("| policy | parameters | training (s) | loss first→last 50 | held-out accuracy | held-out CE | score MSE |\n|---|---|---|---|---|---|---|\n");
-    for k in kinds {
-        let net = GoalNet::new(make_cfg(k), a.seed)?;
-        let t1 = Instant::now();
-        let tc = GoalTrainConfig {
-            steps: a.steps,
-            batch: a.batch,
-            lr: a.lr,
-            aux_weight: a.aux,
-            seed: a.seed,
-            progress: true,
-            ..GoalTrainConfig::default()
-        };
-        let rep = train_goal_net(&net, &train, &tc)?;
-        let secs = t1.elapsed().as_secs_f64();
-        let n = rep.losses.len().min(50);
-        let head = rep.losses[..n].iter().sum::<f64>() / n as f64;
-        let tail = rep.losses[rep.losses.len() - n..].iter().sum::<f64>() / n as f64;
-        let ev = evaluate_goal_net(&net, &val)?;
-        let _ = writeln!(
-            out,
-            "| {} | {} | {secs:.0} | {head:.3} → {tail:.3} | {:.3} | {:.3} | {} |",
-            k.name(),
-            net.store().num_params(),
-            ev.accuracy,
-            ev.cross_entropy,
-            ev.score_mse.map_or("—".into(), |m| format!("{m:.4}"))
-        );
-        if let Some(dir) = &a.out_dir {
-            let p = dir.join(format!("goal_{}_apartments.safetensors", k.name()));
-            net.save_bundle(&p)?;
-        }
-    }
-    Ok(out)
+    )
 }
