@@ -3,7 +3,7 @@
 //! TMFT as the route planner's policy prior `ln E` (the same agent with and without it).
 #![cfg(feature = "neural")]
 
-use actinf::agent::goal_demos::record_demos;
+use actinf::agent::goal_demos::{Executor, record_demos};
 use actinf::agent::goal_input::action_index;
 use actinf::agent::image_goal::{DIFFICULTIES, GoalPolicy, ImageGoalSuite, run_suite};
 use actinf::agent::net_nav::NetNavigator;
@@ -41,9 +41,12 @@ fn demonstrations_follow_the_expert_and_are_deterministic() {
     let cfg = tmft_cfg(&enc);
     let s = suite(Split::Train, 3);
     let map = TopologicalConfig::default();
-    let demos = record_demos(&s, &enc, &cfg, map, 0.0).unwrap();
+    let demos = record_demos(&s, &enc, &cfg, map, &Executor::Expert { perturb: 0.0 }).unwrap();
     assert_eq!(demos.len(), 6);
-    assert_eq!(demos, record_demos(&s, &enc, &cfg, map, 0.0).unwrap());
+    assert_eq!(
+        demos,
+        record_demos(&s, &enc, &cfg, map, &Executor::Expert { perturb: 0.0 }).unwrap()
+    );
     // without perturbation the executed actions are the labels: the expert's episodes
     let expert = run_suite(&s, || Ok(None)).unwrap();
     // demos come scene by scene, difficulty by difficulty; outcomes in episode order
@@ -80,7 +83,7 @@ fn demonstrations_follow_the_expert_and_are_deterministic() {
         );
     }
     // perturbed demonstrations execute other actions sometimes, labels stay the expert's
-    let perturbed = record_demos(&s, &enc, &cfg, map, 0.5).unwrap();
+    let perturbed = record_demos(&s, &enc, &cfg, map, &Executor::Expert { perturb: 0.5 }).unwrap();
     let deviations: usize = perturbed
         .iter()
         .map(|d| {
@@ -93,7 +96,7 @@ fn demonstrations_follow_the_expert_and_are_deterministic() {
         })
         .sum();
     assert!(deviations > 0);
-    assert!(record_demos(&s, &enc, &cfg, map, 1.5).is_err());
+    assert!(record_demos(&s, &enc, &cfg, map, &Executor::Expert { perturb: 1.5 }).is_err());
     assert_eq!(
         action_index(actinf::world::robot::DiscreteAction::Stop),
         None
@@ -105,7 +108,14 @@ fn cloned_policies_drive_episodes_and_tmft_is_the_planners_prior() {
     let enc = encoder();
     let cfg = tmft_cfg(&enc);
     let map = TopologicalConfig::default();
-    let demos = record_demos(&suite(Split::Train, 4), &enc, &cfg, map, 0.2).unwrap();
+    let demos = record_demos(
+        &suite(Split::Train, 4),
+        &enc,
+        &cfg,
+        map,
+        &Executor::Expert { perturb: 0.2 },
+    )
+    .unwrap();
     let net = GoalNet::new(cfg.clone(), 5).unwrap();
     let before = evaluate_goal_net(&net, &demos).unwrap();
     let tc = GoalTrainConfig {
@@ -121,6 +131,31 @@ fn cloned_policies_drive_episodes_and_tmft_is_the_planners_prior() {
         "{before:?} → {after:?}"
     );
     let net = Arc::new(net);
+    // DAgger: with the learner executing every action the recording follows the learner's
+    // own episodes, labelled by the expert
+    let train_suite = suite(Split::Train, 4);
+    let dagger = record_demos(
+        &train_suite,
+        &enc,
+        &cfg,
+        map,
+        &Executor::Learner {
+            net: net.clone(),
+            share: 1.0,
+        },
+    )
+    .unwrap();
+    let own = run_suite(&train_suite, || {
+        Ok(Some(Box::new(NetNavigator::new(
+            net.clone(),
+            enc.clone(),
+            train_suite.camera,
+            map,
+        )?) as Box<dyn GoalPolicy>))
+    })
+    .unwrap();
+    let moves: usize = own.iter().map(|o| o.steps - usize::from(o.success)).sum();
+    assert_eq!(dagger.iter().map(|d| d.steps.len()).sum::<usize>(), moves);
     let test = suite(Split::Test, 6);
     let policy = || NetNavigator::new(net.clone(), enc.clone(), test.camera, map).unwrap();
     let alone = run_suite(&test, || {

@@ -10,7 +10,9 @@
 
 use super::goal_input::{GoalInput, action_index, action_of_index};
 use super::image_goal::{Driver, ImageGoalSuite, Pupil, run_goal_episode, run_suite_with};
+use super::net_nav::NetNavigator;
 use crate::generative::location::TopologicalConfig;
+use crate::generative::neural::goal_net::GoalNet;
 use crate::generative::neural::goal_net::{GoalDemo, GoalNetConfig};
 use crate::generative::neural::place::PlaceEncoder;
 use crate::world::NavObservation;
@@ -28,6 +30,7 @@ pub const SCORE_RANGE: f64 = 3.0;
 #[derive(Debug)]
 pub struct DemoRecorder {
     input: GoalInput,
+    learner: Option<(NetNavigator, f64)>,
     perturb: f64,
     rng: ChaCha8Rng,
     current: Option<GoalDemo>,
@@ -48,11 +51,28 @@ impl DemoRecorder {
         }
         Ok(Self {
             input,
+            learner: None,
             perturb,
             rng: ChaCha8Rng::seed_from_u64(seed),
             current: None,
             done: Vec::new(),
         })
+    }
+
+    /// The same recorder executing `learner`'s own action with probability `share` (the
+    /// expert's, perturbed, otherwise): DAgger's data, the expert labelling the states the
+    /// learner visits (Ross et al. 2011).
+    ///
+    /// # Errors
+    /// `share` outside `[0, 1]`.
+    pub fn with_learner(mut self, learner: NetNavigator, share: f64) -> Result<Self> {
+        if !(0.0..=1.0).contains(&share) {
+            return Err(Error::Config(format!(
+                "learner share {share} outside [0, 1]"
+            )));
+        }
+        self.learner = Some((learner, share));
+        Ok(self)
     }
 
     /// Every finished demonstration (the current episode included).
@@ -67,8 +87,12 @@ impl Pupil for DemoRecorder {
     fn begin(&mut self, goal: &Frame) -> Result<()> {
         self.done
             .extend(self.current.take().filter(|d| !d.steps.is_empty()));
+        let g = self.input.begin(goal)?;
+        if let Some((l, _)) = &mut self.learner {
+            l.begin_embedded(g.clone());
+        }
         self.current = Some(GoalDemo {
-            goal: self.input.begin(goal)?,
+            goal: g,
             steps: Vec::new(),
             actions: Vec::new(),
             scores: Vec::new(),
@@ -89,17 +113,43 @@ impl Pupil for DemoRecorder {
             .ok_or_else(|| Error::Config("a demonstration step before begin".into()))?;
         let label = action_index(expert).unwrap_or(1);
         let dis = geodesic_to_goal.unwrap_or(f64::INFINITY);
+        let learned = match &mut self.learner {
+            Some((l, share)) => {
+                let a = l.decide(&step)?;
+                self.rng.random_bool(*share).then_some(a)
+            }
+            None => None,
+        };
         demo.steps.push(step);
         demo.actions.push(label);
         demo.scores.push((1.0 - dis / SCORE_RANGE).max(0.0) as f32);
-        let executed = if self.rng.random_bool(self.perturb) {
-            action_of_index(self.rng.random_range(0..3))
-        } else {
-            expert
+        let executed = match learned {
+            Some(a) => a,
+            None if self.rng.random_bool(self.perturb) => {
+                action_of_index(self.rng.random_range(0..3))
+            }
+            None => expert,
         };
         self.input.acted(executed);
         Ok(executed)
     }
+}
+
+/// Who executes the actions of a recording: the expert (perturbed), or a learner.
+#[derive(Clone, Debug)]
+pub enum Executor {
+    /// The expert, a random movement with this probability (DART).
+    Expert {
+        /// Probability of a random movement.
+        perturb: f64,
+    },
+    /// The learner's own action with probability `share`, the expert's otherwise (DAgger).
+    Learner {
+        /// The learner.
+        net: Arc<GoalNet>,
+        /// Probability of the learner's action.
+        share: f64,
+    },
 }
 
 /// Drives every episode of `suite` with the expert and records demonstrations for a policy
@@ -113,13 +163,21 @@ pub fn record_demos(
     encoder: &Arc<PlaceEncoder>,
     net: &GoalNetConfig,
     map: TopologicalConfig,
-    perturb: f64,
+    executor: &Executor,
 ) -> Result<Vec<GoalDemo>> {
     let (_, recorders) = run_suite_with(
         suite,
         || {
             let input = GoalInput::new(net.clone(), encoder.clone(), suite.camera, map)?;
-            DemoRecorder::new(input, perturb, suite.seed ^ 0xde30)
+            match executor {
+                Executor::Expert { perturb } => {
+                    DemoRecorder::new(input, *perturb, suite.seed ^ 0xde30)
+                }
+                Executor::Learner { net, share } => {
+                    let l = NetNavigator::new(net.clone(), encoder.clone(), suite.camera, map)?;
+                    DemoRecorder::new(input, 0.0, suite.seed ^ 0xda66)?.with_learner(l, *share)
+                }
+            }
         },
         |rec, env, ep| run_goal_episode(env, ep, &mut Driver::Teach(rec)),
         DemoRecorder::into_demos,

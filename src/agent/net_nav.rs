@@ -65,11 +65,7 @@ impl GoalPolicy for NetNavigator {
 
     fn act(&mut self, obs: &NavObservation) -> Result<DiscreteAction> {
         let step = self.input.step(obs)?;
-        self.run_step(&step)?;
-        let best = (0..self.last_logits.len())
-            .max_by(|&i, &j| self.last_logits[i].total_cmp(&self.last_logits[j]))
-            .unwrap_or(0);
-        let a = action_of_index(best);
+        let a = self.decide(&step)?;
         self.input.acted(a);
         Ok(a)
     }
@@ -94,6 +90,30 @@ impl NetNavigator {
     /// Records the action taken (for the next step's input).
     pub fn acted(&mut self, a: DiscreteAction) {
         self.input.acted(a);
+    }
+
+    /// Starts an episode towards a goal whose embedding is given, for [`Self::decide`] on
+    /// steps built elsewhere (e.g. by a [`DemoRecorder`](super::goal_demos::DemoRecorder)).
+    pub fn begin_embedded(&mut self, goal: Vec<f32>) {
+        self.goal = goal;
+        self.state = None;
+    }
+
+    /// The policy's most likely action for a step built elsewhere (the recurrent state
+    /// advances).
+    ///
+    /// # Errors
+    /// As [`GoalStep::check`](crate::generative::neural::goal_net::GoalStep::check) and
+    /// backend errors.
+    pub fn decide(
+        &mut self,
+        step: &crate::generative::neural::goal_net::GoalStep,
+    ) -> Result<DiscreteAction> {
+        self.run_step(step)?;
+        let best = (0..self.last_logits.len())
+            .max_by(|&i, &j| self.last_logits[i].total_cmp(&self.last_logits[j]))
+            .unwrap_or(0);
+        Ok(action_of_index(best))
     }
 
     fn run_step(&mut self, step: &crate::generative::neural::goal_net::GoalStep) -> Result<()> {

@@ -6,7 +6,7 @@
 //! held-out training apartments (imitation accuracy).
 
 use actinf::Result;
-use actinf::agent::goal_demos::record_demos;
+use actinf::agent::goal_demos::{Executor, record_demos};
 use actinf::agent::image_goal::ImageGoalSuite;
 use actinf::agent::place_data::place_camera;
 use actinf::generative::location::TopologicalConfig;
@@ -67,6 +67,26 @@ pub struct TrainPolicyArgs {
     /// The tiny test networks.
     #[arg(long)]
     pub tiny: bool,
+    /// Start from the bundles in this directory (`goal_<kind>_apartments.safetensors`); with
+    /// `--steps 0` only the DAgger rounds train.
+    #[arg(long)]
+    pub init_dir: Option<PathBuf>,
+    /// DAgger rounds after behaviour cloning: each records the learner's own episodes,
+    /// labelled by the expert, in new training apartments, and trains on everything so far.
+    #[arg(long, default_value_t = 0)]
+    pub dagger_rounds: usize,
+    /// Apartments per DAgger round (after the held-out ones).
+    #[arg(long, default_value_t = 20)]
+    pub dagger_scenes: usize,
+    /// Episodes per difficulty and apartment in a DAgger round.
+    #[arg(long, default_value_t = 4)]
+    pub dagger_episodes: usize,
+    /// Probability that the learner's action is executed in a DAgger round (else the expert's).
+    #[arg(long, default_value_t = 0.5)]
+    pub dagger_share: f64,
+    /// Optimiser steps after each DAgger round.
+    #[arg(long, default_value_t = 1500)]
+    pub dagger_steps: usize,
 }
 
 fn suite(
@@ -113,7 +133,7 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         &enc,
         &record_cfg,
         map,
-        a.perturb,
+        &Executor::Expert { perturb: a.perturb },
     )?;
     let val = record_demos(
         &suite(
@@ -126,7 +146,7 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         &enc,
         &record_cfg,
         map,
-        a.perturb,
+        &Executor::Expert { perturb: a.perturb },
     )?;
     if let Some(dir) = &a.out_dir {
         std::fs::create_dir_all(dir).map_err(|e| actinf::Error::io(dir, e))?;
@@ -149,22 +169,85 @@ pub fn run(a: &TrainPolicyArgs) -> Result<String> {
         t0.elapsed().as_secs_f64()
     );
     out.push_str(&majority_line(&val));
-    out.push_str("| policy | parameters | training (s) | loss first→last 50 | held-out accuracy | held-out CE | score MSE |\n|---|---|---|---|---|---|---|\n");
+    out.push_str("| policy | parameters | training (s) | loss first→last 50 | held-out accuracy | held-out CE | score MSE | DAgger steps |\n|---|---|---|---|---|---|---|---|\n");
+    let rec = Recording {
+        encoder: enc.clone(),
+        record_cfg,
+        map,
+    };
     for k in kinds {
-        out.push_str(&train_kind(a, make_cfg(k), &train, &val)?);
+        out.push_str(&train_kind(a, make_cfg(k), &train, &val, &rec)?);
     }
     Ok(out)
 }
 
-/// Trains one policy on `train`, saves it, and returns its report row (imitation of `val`).
+/// How demonstrations are recorded.
+struct Recording {
+    encoder: Arc<PlaceEncoder>,
+    record_cfg: GoalNetConfig,
+    map: TopologicalConfig,
+}
+
+/// DAgger: `a.dagger_rounds` rounds of the learner's own episodes (labelled by the expert) in
+/// new apartments, each followed by training on all data so far; returns the steps added.
+fn dagger(
+    a: &TrainPolicyArgs,
+    net: &GoalNet,
+    data: &mut Vec<GoalDemo>,
+    rec: &Recording,
+) -> Result<usize> {
+    let mut added = 0;
+    for r in 0..a.dagger_rounds {
+        let first = a.first_scene + a.scenes + a.val_scenes + r * a.dagger_scenes;
+        let more = record_demos(
+            &suite(
+                first,
+                a.dagger_scenes,
+                a.dagger_episodes,
+                &rec.encoder,
+                a.seed ^ (2 + r as u64),
+            ),
+            &rec.encoder,
+            &rec.record_cfg,
+            rec.map,
+            &Executor::Learner {
+                net: Arc::new(net.clone()),
+                share: a.dagger_share,
+            },
+        )?;
+        added += more.iter().map(|d| d.steps.len()).sum::<usize>();
+        data.extend(more);
+        let tc = GoalTrainConfig {
+            steps: a.dagger_steps,
+            batch: a.batch,
+            lr: a.lr * 0.5,
+            aux_weight: a.aux,
+            seed: a.seed ^ (100 + r as u64),
+            progress: true,
+            ..GoalTrainConfig::default()
+        };
+        train_goal_net(net, data, &tc)?;
+    }
+    Ok(added)
+}
+
+/// Trains one policy on `train` (then DAgger rounds), saves it, and returns its report row
+/// (imitation of `val`).
 fn train_kind(
     a: &TrainPolicyArgs,
     cfg: GoalNetConfig,
     train: &[GoalDemo],
     val: &[GoalDemo],
+    rec: &Recording,
 ) -> Result<String> {
     let k = cfg.kind;
-    let net = GoalNet::new(cfg, a.seed)?;
+    let net = match &a.init_dir {
+        Some(d) => GoalNet::load_bundle(
+            &d.join(format!("goal_{}_apartments.safetensors", k.name())),
+            Some(&cfg),
+        )?,
+        None => GoalNet::new(cfg, a.seed)?,
+    };
     let t1 = Instant::now();
     let tc = GoalTrainConfig {
         steps: a.steps,
@@ -175,14 +258,20 @@ fn train_kind(
         progress: true,
         ..GoalTrainConfig::default()
     };
-    let rep = train_goal_net(&net, train, &tc)?;
+    let losses = if a.steps == 0 && a.init_dir.is_some() {
+        vec![f64::NAN]
+    } else {
+        train_goal_net(&net, train, &tc)?.losses
+    };
+    let mut data = train.to_vec();
+    let added = dagger(a, &net, &mut data, rec)?;
     let secs = t1.elapsed().as_secs_f64();
-    let n = rep.losses.len().min(50);
-    let head = rep.losses[..n].iter().sum::<f64>() / n as f64;
-    let tail = rep.losses[rep.losses.len() - n..].iter().sum::<f64>() / n as f64;
+    let n = losses.len().min(50);
+    let head = losses[..n].iter().sum::<f64>() / n as f64;
+    let tail = losses[losses.len() - n..].iter().sum::<f64>() / n as f64;
     let ev = evaluate_goal_net(&net, val)?;
     let line = format!(
-        "| {} | {} | {secs:.0} | {head:.3} → {tail:.3} | {:.3} | {:.3} | {} |\n",
+        "| {} | {} | {secs:.0} | {head:.3} → {tail:.3} | {:.3} | {:.3} | {} | {added} |\n",
         k.name(),
         net.store().num_params(),
         ev.accuracy,
