@@ -64,8 +64,9 @@ pub struct ImageGoalArgs {
     /// F_vo bundle for `topological-vo` (default: the shipped one).
     #[arg(long)]
     pub fvo: Option<PathBuf>,
-    /// `G` of deviating from the route planner's action under the TMFT prior (nats).
-    #[arg(long, default_value_t = 1.0)]
+    /// `G` of deviating from the route planner's action under the TMFT prior (nats; 4 was
+    /// chosen on training apartments 0–3 among 0.5, 1 and 4).
+    #[arg(long, default_value_t = 4.0)]
     pub deviation_cost: f64,
     /// Also run the topological navigator at s_th = 0.3, 0.5, 0.6, 0.7.
     #[arg(long)]
