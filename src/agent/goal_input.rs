@@ -7,7 +7,7 @@
 
 use super::free_space::{OPEN_RANGE, free_rays};
 use super::map_drive::OnlineTopologicalMap;
-use super::place_data::place_view;
+use super::place_data::{check_camera, embed_frame};
 use crate::generative::location::{LocationModel, TopologicalConfig};
 use crate::generative::neural::goal_net::{GoalNetConfig, GoalStep, MemoryKind};
 use crate::generative::neural::place::PlaceEncoder;
@@ -58,12 +58,7 @@ impl GoalInput {
                 net.embedding_dim, e.embedding_dim
             )));
         }
-        if (camera.height, camera.width) != (e.height, e.width) {
-            return Err(Error::Config(format!(
-                "camera {}x{} does not match the place encoder's {}x{} input",
-                camera.height, camera.width, e.height, e.width
-            )));
-        }
+        check_camera(&camera, e)?;
         Ok(Self {
             map: OnlineTopologicalMap::new(map_cfg)?,
             net,
@@ -80,8 +75,7 @@ impl GoalInput {
     }
 
     fn embed(&self, frame: &Frame) -> Result<Vec<f32>> {
-        let v = place_view(frame, self.encoder.config())?;
-        let h = self.encoder.embed(&[v])?.remove(0);
+        let h = embed_frame(&self.encoder, frame)?;
         Ok(h.into_iter().map(|x| x as f32).collect())
     }
 

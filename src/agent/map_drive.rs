@@ -5,7 +5,7 @@
 //! poses go only to a [`MapTruth`] for the audit of wrong edges.
 
 use super::map_audit::MapTruth;
-use super::place_data::{place_camera, place_view};
+use super::place_data::{embed_frame, place_camera};
 use crate::generative::location::{
     LocationModel, MapUpdate, StatePose, TopologicalConfig, TopologicalMap,
 };
@@ -258,10 +258,7 @@ pub fn embedded_drive(
 ) -> Result<EmbeddedDrive> {
     let mut drive = EmbeddedDrive::default();
     drive.trajectory = expert_drive(scene, place_camera(encoder.config()), cfg, |f| {
-        let h = encoder.embed(&[place_view(f.frame, encoder.config())?])?;
-        drive
-            .embeddings
-            .push(h.into_iter().next().expect("one view, one embedding"));
+        drive.embeddings.push(embed_frame(encoder, f.frame)?);
         drive.odometry.push(f.odometry);
         drive.poses.push(f.pose);
         Ok(())

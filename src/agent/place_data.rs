@@ -3,7 +3,7 @@
 //! ([`world::place_pairs`](crate::world::place_pairs)), and the conversion of a rendered
 //! frame into the network's RGB-D input.
 
-use crate::generative::neural::place::{PlaceEncoderConfig, PlacePair};
+use crate::generative::neural::place::{PlaceEncoder, PlaceEncoderConfig, PlacePair};
 use crate::generative::neural::ssm::SsmImage;
 use crate::world::OccupancyGrid;
 use crate::world::camera::{CameraConfig, Frame};
@@ -41,6 +41,29 @@ pub fn place_view(frame: &Frame, cfg: &PlaceEncoderConfig) -> Result<SsmImage> {
             .map(|d| (f64::from(*d) / cfg.max_depth).clamp(0.0, 1.0) as f32),
     );
     SsmImage::new(4, frame.height, frame.width, data)
+}
+
+/// Checks that `camera` renders frames of `cfg`'s input size.
+///
+/// # Errors
+/// [`Error::Config`] naming both sizes.
+pub fn check_camera(camera: &CameraConfig, cfg: &PlaceEncoderConfig) -> Result<()> {
+    if (camera.height, camera.width) != (cfg.height, cfg.width) {
+        return Err(Error::Config(format!(
+            "camera {}x{} does not match the place encoder's {}x{} input",
+            camera.height, camera.width, cfg.height, cfg.width
+        )));
+    }
+    Ok(())
+}
+
+/// The `F_sim` embedding `h` of one rendered frame.
+///
+/// # Errors
+/// As [`place_view`] and [`PlaceEncoder::embed`].
+pub fn embed_frame(encoder: &PlaceEncoder, frame: &Frame) -> Result<Vec<f64>> {
+    let v = place_view(frame, encoder.config())?;
+    Ok(encoder.embed(&[v])?.remove(0))
 }
 
 /// The camera that renders views for `cfg` (90° HFOV, the worlds' camera height).

@@ -18,7 +18,7 @@ use super::image_goal::GoalPolicy;
 use super::map_drive::OnlineTopologicalMap;
 use super::net_nav::NetNavigator;
 use super::odometry_source::{OdometryEstimator, OdometrySource};
-use super::place_data::place_view;
+use super::place_data::{check_camera, embed_frame};
 use crate::belief::Categorical;
 use crate::generative::location::{LocationModel, TopologicalConfig};
 use crate::generative::neural::place::{PlaceEncoder, cosine};
@@ -115,12 +115,7 @@ impl TopoNavigator {
         camera: CameraConfig,
     ) -> Result<Self> {
         let e = encoder.config();
-        if (camera.height, camera.width) != (e.height, e.width) {
-            return Err(Error::Config(format!(
-                "camera {}x{} does not match the place encoder's {}x{} input",
-                camera.height, camera.width, e.height, e.width
-            )));
-        }
+        check_camera(&camera, e)?;
         Ok(Self {
             prior: None,
             overrides: 0,
@@ -177,8 +172,7 @@ impl TopoNavigator {
     }
 
     fn embed(&self, frame: &Frame) -> Result<Vec<f64>> {
-        let v = place_view(frame, self.encoder.config())?;
-        Ok(self.encoder.embed(&[v])?.remove(0))
+        embed_frame(&self.encoder, frame)
     }
 
     fn pose(&self) -> Pose2 {

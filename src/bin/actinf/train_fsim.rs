@@ -112,9 +112,7 @@ fn train(
     // the untrained reference gets the same population statistics treatment
     let views: Vec<_> = train.iter().flat_map(|p| [&p.a, &p.b]).take(4096).collect();
     untrained.calibrate(&views)?;
-    let head = rep.losses.iter().take(50).sum::<f64>() / rep.losses.len().min(50) as f64;
-    let tail_n = rep.losses.len().min(50);
-    let tail = rep.losses[rep.losses.len() - tail_n..].iter().sum::<f64>() / tail_n as f64;
+    let (head, tail) = rep.head_tail_loss(50);
     let _ = writeln!(
         out,
         "training: {} pairs from {} train apartments ({} same-place), {} steps of {} pairs, \

@@ -108,9 +108,7 @@ pub fn run(a: &TrainFvoArgs) -> Result<String> {
         .collect::<Result<Vec<Vec<Pose2>>>>()?;
     let mut out = String::new();
     let _ = writeln!(out, "# F_vo (paper 000 §III-B-2)\n");
-    let n = rep.losses.len().min(50);
-    let head = rep.losses[..n].iter().sum::<f64>() / n.max(1) as f64;
-    let tail = rep.losses[rep.losses.len() - n..].iter().sum::<f64>() / n.max(1) as f64;
+    let (head, tail) = rep.head_tail_loss(50);
     let _ = writeln!(
         out,
         "network: ResNet blocks {:?}, widths {:?} on two stacked {}x{} RGB-D frames, {} \

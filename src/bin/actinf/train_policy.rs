@@ -258,17 +258,15 @@ fn train_kind(
         progress: true,
         ..GoalTrainConfig::default()
     };
-    let losses = if a.steps == 0 && a.init_dir.is_some() {
-        vec![f64::NAN]
+    // no first training from given weights with --steps 0: no losses to report (NaN)
+    let (head, tail) = if a.steps == 0 && a.init_dir.is_some() {
+        (f64::NAN, f64::NAN)
     } else {
-        train_goal_net(&net, train, &tc)?.losses
+        train_goal_net(&net, train, &tc)?.head_tail_loss(50)
     };
     let mut data = train.to_vec();
     let added = dagger(a, &net, &mut data, rec)?;
     let secs = t1.elapsed().as_secs_f64();
-    let n = losses.len().min(50);
-    let head = losses[..n].iter().sum::<f64>() / n as f64;
-    let tail = losses[losses.len() - n..].iter().sum::<f64>() / n as f64;
     let ev = evaluate_goal_net(&net, val)?;
     let line = format!(
         "| {} | {} | {secs:.0} | {head:.3} → {tail:.3} | {:.3} | {:.3} | {} | {added} |\n",

@@ -89,6 +89,30 @@ impl BundleTensors {
             .map_err(|e| perr(src, format!("{config_tensor} is not {what}: {e}")))
     }
 
+    /// The configuration in `config_tensor` ([`Self::config`]), which must equal `expected`
+    /// when given.
+    ///
+    /// # Errors
+    /// As [`Self::config`]; [`Error::Config`] naming both configurations when they differ.
+    pub fn expected_config<C>(
+        &self,
+        config_tensor: &str,
+        what: &str,
+        expected: Option<&C>,
+    ) -> Result<C>
+    where
+        C: DeserializeOwned + PartialEq + std::fmt::Debug,
+    {
+        let cfg: C = self.config(config_tensor, what)?;
+        match expected {
+            Some(exp) if exp != &cfg => Err(Error::Config(format!(
+                "{} holds {what} {cfg:?}, expected {exp:?}",
+                self.source
+            ))),
+            _ => Ok(cfg),
+        }
+    }
+
     /// Sets every variable of `store` from its `param/<name>` tensor; the bundle must hold
     /// exactly those parameters, with their shapes.
     ///

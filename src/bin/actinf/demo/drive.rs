@@ -64,8 +64,7 @@ pub struct Recording {
     pub drive_s: f64,
 }
 
-/// Range beyond which depth returns are dropped from the scans (m).
-pub const SCAN_RANGE: f64 = 6.0;
+pub use actinf::agent::vo_data::SCAN_RANGE;
 
 /// The depth row just above the image centre (the horizon of the level
 /// camera) as a planar range scan, returns beyond [`SCAN_RANGE`] dropped.

@@ -32,14 +32,8 @@ impl GoalNet {
         source: &str,
     ) -> Result<Self> {
         let tensors = BundleTensors::parse(bytes, source, "goal-policy bundle")?;
-        let cfg: GoalNetConfig = tensors.config(GOAL_NET_CONFIG_TENSOR, "a goal-policy config")?;
-        if let Some(exp) = expected {
-            if exp != &cfg {
-                return Err(Error::Config(format!(
-                    "{source} holds a goal policy for {cfg:?}, expected {exp:?}"
-                )));
-            }
-        }
+        let cfg =
+            tensors.expected_config(GOAL_NET_CONFIG_TENSOR, "a goal-policy config", expected)?;
         let net = Self::new(cfg, 0)?;
         tensors.load_into(net.store())?;
         check_finite_weights(net.store(), "goal policy")?;

@@ -7,9 +7,7 @@ use super::config::MemoryKind;
 use super::net::GoalNet;
 use super::step::{GoalBatch, GoalDemo};
 use crate::generative::neural::ops::log_softmax;
-use crate::generative::neural::train::{
-    AdamWConfig, LrSchedule, TrainConfig, TrainReport, Trainer,
-};
+use crate::generative::neural::train::{TrainConfig, TrainReport, Trainer};
 use crate::{Error, Result};
 use candle_core::{D, DType, Tensor};
 use rand::{Rng, SeedableRng};
@@ -121,22 +119,7 @@ pub fn train_goal_net(
         d.check(net.config())
             .map_err(|e| Error::Config(format!("demo {i}: {e}")))?;
     }
-    let tc = TrainConfig {
-        steps: cfg.steps,
-        lr: LrSchedule::WarmupCosine {
-            peak: cfg.lr,
-            warmup: (cfg.steps / 20).max(1),
-            total: cfg.steps,
-            min: cfg.lr * 0.05,
-        },
-        adamw: AdamWConfig {
-            weight_decay: cfg.weight_decay,
-            ..AdamWConfig::default()
-        },
-        clip_norm: Some(5.0),
-        progress: cfg.progress,
-        ..TrainConfig::default()
-    };
+    let tc = TrainConfig::warmup_cosine(cfg.steps, cfg.lr, cfg.weight_decay, cfg.progress);
     let mut trainer = Trainer::new(net.store(), tc);
     let b = cfg.batch.min(demos.len());
     let aux = net.config().kind == MemoryKind::Tmft && cfg.aux_weight > 0.0;

@@ -30,14 +30,7 @@ impl VisualOdometry {
         source: &str,
     ) -> Result<Self> {
         let tensors = BundleTensors::parse(bytes, source, "F_vo bundle")?;
-        let cfg: VoConfig = tensors.config(VO_CONFIG_TENSOR, "an F_vo config")?;
-        if let Some(exp) = expected {
-            if exp != &cfg {
-                return Err(Error::Config(format!(
-                    "{source} holds an F_vo for {cfg:?}, expected {exp:?}"
-                )));
-            }
-        }
+        let cfg = tensors.expected_config(VO_CONFIG_TENSOR, "an F_vo config", expected)?;
         let vo = Self::new(cfg, 0)?;
         tensors.load_into(vo.body().store())?;
         check_finite_weights(vo.body().store(), "F_vo")?;

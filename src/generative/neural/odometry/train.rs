@@ -4,9 +4,7 @@
 
 use super::net::VisualOdometry;
 use crate::generative::neural::ssm::SsmImage;
-use crate::generative::neural::train::{
-    AdamWConfig, LrSchedule, TrainConfig, TrainReport, Trainer,
-};
+use crate::generative::neural::train::{TrainConfig, TrainReport, Trainer};
 use crate::geometry::Pose2;
 use crate::{Error, Result};
 use candle_core::{Device, Tensor};
@@ -84,22 +82,7 @@ pub fn train_visual_odometry(
             )));
         }
     }
-    let tc = TrainConfig {
-        steps: cfg.steps,
-        lr: LrSchedule::WarmupCosine {
-            peak: cfg.lr,
-            warmup: (cfg.steps / 20).max(1),
-            total: cfg.steps,
-            min: cfg.lr * 0.05,
-        },
-        adamw: AdamWConfig {
-            weight_decay: cfg.weight_decay,
-            ..AdamWConfig::default()
-        },
-        clip_norm: Some(5.0),
-        progress: cfg.progress,
-        ..TrainConfig::default()
-    };
+    let tc = TrainConfig::warmup_cosine(cfg.steps, cfg.lr, cfg.weight_decay, cfg.progress);
     let mut trainer = Trainer::new(vo.body().store(), tc);
     let b = cfg.batch.min(samples.len());
     let s = vo.config().scale;

@@ -31,15 +31,8 @@ impl PlaceEncoder {
         source: &str,
     ) -> Result<Self> {
         let tensors = BundleTensors::parse(bytes, source, "place-encoder bundle")?;
-        let cfg: PlaceEncoderConfig =
-            tensors.config(PLACE_CONFIG_TENSOR, "a place-encoder config")?;
-        if let Some(exp) = expected {
-            if exp != &cfg {
-                return Err(Error::Config(format!(
-                    "{source} holds a place encoder for {cfg:?}, expected {exp:?}"
-                )));
-            }
-        }
+        let cfg =
+            tensors.expected_config(PLACE_CONFIG_TENSOR, "a place-encoder config", expected)?;
         let enc = Self::new(cfg, 0)?;
         tensors.load_into(enc.store())?;
         check_finite_weights(enc.store(), "place encoder")?;

@@ -8,9 +8,7 @@ use super::encoder::PlaceEncoder;
 use super::loss::cosine_embedding_loss;
 use super::metrics::{SimilarityReport, cosine};
 use crate::generative::neural::ssm::SsmImage;
-use crate::generative::neural::train::{
-    AdamWConfig, LrSchedule, TrainConfig, TrainReport, Trainer,
-};
+use crate::generative::neural::train::{TrainConfig, TrainReport, Trainer};
 use crate::{Error, Result};
 use candle_core::{Device, Tensor};
 use rand::{Rng, SeedableRng};
@@ -86,23 +84,7 @@ pub fn train_place_encoder(
             .batch(&[&p.a, &p.b])
             .map_err(|e| Error::Config(format!("training pair {i}: {e}")))?;
     }
-    let warmup = (cfg.steps / 20).max(1);
-    let tc = TrainConfig {
-        steps: cfg.steps,
-        lr: LrSchedule::WarmupCosine {
-            peak: cfg.lr,
-            warmup,
-            total: cfg.steps,
-            min: cfg.lr * 0.05,
-        },
-        adamw: AdamWConfig {
-            weight_decay: cfg.weight_decay,
-            ..AdamWConfig::default()
-        },
-        clip_norm: Some(5.0),
-        progress: cfg.progress,
-        ..TrainConfig::default()
-    };
+    let tc = TrainConfig::warmup_cosine(cfg.steps, cfg.lr, cfg.weight_decay, cfg.progress);
     let mut trainer = Trainer::new(encoder.store(), tc);
     let b = cfg.batch_pairs.min(pairs.len());
     let report = trainer.run(|t| {

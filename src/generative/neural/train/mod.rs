@@ -66,6 +66,30 @@ impl Default for TrainConfig {
     }
 }
 
+impl TrainConfig {
+    /// The recipe the supervised networks share: `steps` AdamW steps with weight decay
+    /// `weight_decay`, the learning rate warming up over the first 5 % to `lr` and decaying
+    /// by a cosine to `lr / 20`, the gradient norm clipped to 5.
+    pub fn warmup_cosine(steps: usize, lr: f64, weight_decay: f64, progress: bool) -> Self {
+        Self {
+            steps,
+            lr: LrSchedule::WarmupCosine {
+                peak: lr,
+                warmup: (steps / 20).max(1),
+                total: steps,
+                min: lr * 0.05,
+            },
+            adamw: AdamWConfig {
+                weight_decay,
+                ..AdamWConfig::default()
+            },
+            clip_norm: Some(5.0),
+            progress,
+            ..Self::default()
+        }
+    }
+}
+
 /// Summary of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TrainReport {
@@ -77,6 +101,19 @@ pub struct TrainReport {
     pub losses: Vec<f64>,
     /// Samples per second over this run.
     pub samples_per_sec: f64,
+}
+
+impl TrainReport {
+    /// Mean loss of the first and of the last `n` steps of this run (fewer when the run
+    /// was shorter; NaN for an empty run).
+    pub fn head_tail_loss(&self, n: usize) -> (f64, f64) {
+        let k = self.losses.len().min(n);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        (
+            mean(&self.losses[..k]),
+            mean(&self.losses[self.losses.len() - k..]),
+        )
+    }
 }
 
 /// Runs AdamW over all variables of a [`ParamStore`].
