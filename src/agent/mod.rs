@@ -57,6 +57,7 @@ pub mod image_goal_table;
 pub mod map_audit;
 #[cfg(feature = "neural")]
 pub mod map_drive;
+pub mod metric_map;
 mod navigation;
 pub mod net_nav;
 mod observer;

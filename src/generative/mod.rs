@@ -54,6 +54,7 @@ pub mod gaussian;
 pub(crate) use capabilities::check_rngs;
 pub use capabilities::{BatchedStateSampling, LogLikelihood, ObservationVector, StateVector};
 pub mod location;
+pub mod map;
 #[cfg(feature = "neural")]
 pub mod neural;
 pub mod pose;

@@ -1,0 +1,131 @@
+//! The voxels a ray crosses: 3-D DDA (Amanatides & Woo 1987) with OctoMap's rounding, so that
+//! our free-space updates name exactly the voxels OctoMap's `computeRayKeys` names.
+
+use super::key::{KeyCoder, OcTreeKey};
+
+/// `|v|` as OctoMap's `Vector3::norm` computes it: the squared sum in single precision,
+/// the square root in double.
+#[inline]
+pub(crate) fn norm(v: [f32; 3]) -> f64 {
+    ((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) as f64).sqrt()
+}
+
+#[inline]
+pub(crate) fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+
+/// Appends to `ray` the keys of the voxels from `origin`'s voxel (included) to `end`'s voxel
+/// (excluded) along the segment, and returns `false` (appending nothing) when either point
+/// lies outside the map. When both points share a voxel nothing is appended.
+pub fn ray_keys(
+    coder: &KeyCoder,
+    origin: [f32; 3],
+    end: [f32; 3],
+    ray: &mut Vec<OcTreeKey>,
+) -> bool {
+    let (Some(key_origin), Some(key_end)) = (coder.point_to_key(origin), coder.point_to_key(end))
+    else {
+        return false;
+    };
+    if key_origin == key_end {
+        return true;
+    }
+    ray.push(key_origin);
+    let mut direction = sub(end, origin);
+    let length = norm(direction) as f32;
+    for d in &mut direction {
+        *d /= length;
+    }
+    let resolution = coder.resolution();
+    let mut step = [0i32; 3];
+    let mut t_max = [f64::MAX; 3];
+    let mut t_delta = [f64::MAX; 3];
+    let mut current = key_origin;
+    for i in 0..3 {
+        step[i] = if direction[i] > 0.0 {
+            1
+        } else if direction[i] < 0.0 {
+            -1
+        } else {
+            0
+        };
+        if step[i] != 0 {
+            // The voxel border the ray leaves through, as OctoMap rounds it.
+            let border = coder.key_to_coord(current.0[i])
+                + ((step[i] as f64 * resolution * 0.5) as f32) as f64;
+            t_max[i] = (border - origin[i] as f64) / direction[i] as f64;
+            t_delta[i] = resolution / direction[i].abs() as f64;
+        }
+    }
+    loop {
+        let dim = if t_max[0] < t_max[1] {
+            if t_max[0] < t_max[2] { 0 } else { 2 }
+        } else if t_max[1] < t_max[2] {
+            1
+        } else {
+            2
+        };
+        current.0[dim] = current.0[dim].wrapping_add_signed(step[dim] as i16);
+        t_max[dim] += t_delta[dim];
+        if current == key_end {
+            return true;
+        }
+        // Rounding can step past the end voxel; stop once beyond the segment.
+        let travelled = t_max[0].min(t_max[1]).min(t_max[2]);
+        if travelled > length as f64 {
+            return true;
+        }
+        ray.push(current);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force: sample the segment densely and collect the voxels it visits.
+    fn sampled(coder: &KeyCoder, a: [f32; 3], b: [f32; 3]) -> Vec<OcTreeKey> {
+        let mut out: Vec<OcTreeKey> = Vec::new();
+        for s in 0..=20000 {
+            let t = s as f64 / 20000.0;
+            let p = [0, 1, 2].map(|i| (a[i] as f64 + t * (b[i] as f64 - a[i] as f64)) as f32);
+            let k = coder.point_to_key(p).unwrap();
+            if out.last() != Some(&k) {
+                out.push(k);
+            }
+        }
+        out.pop(); // the end voxel is not a free cell
+        out
+    }
+
+    #[test]
+    fn dda_visits_the_voxels_a_dense_sampling_visits() {
+        let coder = KeyCoder::new(0.1).unwrap();
+        let cases = [
+            ([0.05f32, 0.05, 0.05], [1.23f32, 0.47, -0.31]),
+            ([-0.33, 0.71, 0.88], [0.12, -1.9, 0.2]),
+            ([0.55, 0.55, 0.55], [0.55, 2.53, 0.55]),
+        ];
+        for (a, b) in cases {
+            let mut ray = Vec::new();
+            assert!(ray_keys(&coder, a, b, &mut ray));
+            assert_eq!(ray, sampled(&coder, a, b), "{a:?} -> {b:?}");
+        }
+    }
+
+    #[test]
+    fn same_voxel_and_out_of_map_rays() {
+        let coder = KeyCoder::new(0.1).unwrap();
+        let mut ray = Vec::new();
+        assert!(ray_keys(
+            &coder,
+            [0.01, 0.01, 0.01],
+            [0.02, 0.03, 0.04],
+            &mut ray
+        ));
+        assert!(ray.is_empty());
+        assert!(!ray_keys(&coder, [0.0; 3], [1e6, 0.0, 0.0], &mut ray));
+        assert!(ray.is_empty());
+    }
+}
