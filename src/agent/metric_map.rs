@@ -34,3 +34,27 @@ pub fn frame_cloud(
         stride,
     )
 }
+
+/// Labelled clouds of `count` frames rendered from seeded collision-free poses of a scene
+/// (a stand-in for a recorded drive when only the clouds matter, as in benchmarks).
+///
+/// # Errors
+/// An invalid camera for the scene, a scene without free space.
+pub fn sampled_clouds(
+    scene: &crate::world::Scene,
+    camera: CameraConfig,
+    count: usize,
+    seed: u64,
+    max_depth: f64,
+) -> Result<Vec<PointCloud>> {
+    use rand::SeedableRng;
+    let renderer = crate::world::Renderer::new(scene, camera)?;
+    let grid = crate::world::OccupancyGrid::from_scene(scene, 0.05, 0.0)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    (0..count)
+        .map(|_| {
+            let pose = crate::world::episode::sample_free_pose(scene, &grid, 0.2, &mut rng)?;
+            frame_cloud(&renderer.render(&pose), &camera, &pose, max_depth, 1)
+        })
+        .collect()
+}

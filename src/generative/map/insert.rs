@@ -2,7 +2,8 @@
 //! scan (OctoMap's `insertPointCloud` with `computeUpdate`, Hornung et al. 2013, §5.1).
 
 use super::key::{KeyCoder, OcTreeKey};
-use super::ray::{norm, ray_keys, sub};
+use super::key_marks::KeyMarks;
+use super::ray::{for_each_ray_key, norm, sub};
 use super::tree::Octree;
 use super::voxel::VoxelData;
 use crate::{Error, Result};
@@ -70,10 +71,30 @@ pub(crate) fn in_range(p: [f32; 3], origin: [f32; 3], max_range: f64) -> bool {
     max_range < 0.0 || norm(sub(p, origin)) <= max_range
 }
 
+/// Where the ray to one point ends, and whether that end is a measured (occupied) voxel.
+#[inline]
+fn ray_end(p: [f32; 3], origin: [f32; 3], max_range: f64) -> ([f32; 3], bool) {
+    if in_range(p, origin, max_range) {
+        return (p, true);
+    }
+    // Beyond range: free space up to `max_range` along the ray, as OctoMap rounds it.
+    let mut dir = sub(p, origin);
+    let len = norm(dir);
+    if len > 0.0 {
+        for v in &mut dir {
+            *v /= len as f32;
+        }
+    }
+    let r = max_range as f32;
+    ([0, 1, 2].map(|i| origin[i] + dir[i] * r), false)
+}
+
 /// The update of one scan taken from `origin` (world frame): rays to points within
 /// `max_range` (negative: unlimited) free the voxels they cross and occupy their endpoint;
 /// rays to farther points free the voxels up to `max_range` only. Points outside the map are
-/// skipped, as OctoMap skips them.
+/// skipped, as OctoMap skips them. The rays are traced on all of rayon's threads into
+/// per-thread bitmaps over the scan's key box; the result does not depend on the thread
+/// count. Keys come out in Morton order.
 ///
 /// # Errors
 /// A non-finite origin or point.
@@ -83,44 +104,55 @@ pub fn compute_update(
     origin: [f32; 3],
     max_range: f64,
 ) -> Result<ScanUpdate> {
+    use rayon::prelude::*;
     check_cloud(points, origin)?;
-    let mut free = KeySet::default();
-    let mut occupied = KeySet::default();
-    let mut ray = Vec::with_capacity(256);
-    for &p in points {
-        ray.clear();
-        if in_range(p, origin, max_range) {
-            if ray_keys(coder, origin, p, &mut ray) {
-                free.extend(ray.iter().map(|k| k.packed()));
-            }
-            if let Some(k) = coder.point_to_key(p) {
-                occupied.insert(k.packed());
-            }
-        } else {
-            let d = sub(p, origin);
-            let len = norm(d);
-            let mut dir = d;
-            if len > 0.0 {
-                for v in &mut dir {
-                    *v /= len as f32;
-                }
-            }
-            let r = max_range as f32;
-            let end = [0, 1, 2].map(|i| origin[i] + dir[i] * r);
-            if ray_keys(coder, origin, end, &mut ray) {
-                free.extend(ray.iter().map(|k| k.packed()));
-            }
+    let ends: Vec<([f32; 3], bool)> = points
+        .iter()
+        .map(|&p| ray_end(p, origin, max_range))
+        .collect();
+    let (mut lo, mut hi) = ([u16::MAX; 3], [0u16; 3]);
+    for k in std::iter::once(origin)
+        .chain(ends.iter().map(|e| e.0))
+        .filter_map(|p| coder.point_to_key(p))
+    {
+        for a in 0..3 {
+            lo[a] = lo[a].min(k.0[a]);
+            hi[a] = hi[a].max(k.0[a]);
         }
     }
-    free.retain(|k| !occupied.contains(k));
-    let sorted = |s: KeySet| {
-        let mut v: Vec<u64> = s.into_iter().collect();
-        v.sort_unstable();
-        v.into_iter().map(OcTreeKey::from_packed).collect()
-    };
+    // One voxel of margin: rounding can carry a ray one voxel past its end's box.
+    let (lo, hi) = (
+        lo.map(|v| v.saturating_sub(1)),
+        hi.map(|v| v.saturating_add(1)),
+    );
+    let chunk = ends
+        .len()
+        .div_ceil(rayon::current_num_threads().max(1))
+        .max(4096);
+    let (free, occupied) = ends
+        .par_chunks(chunk)
+        .map(|part| {
+            let (mut free, mut occupied) = (KeyMarks::new(lo, hi), KeyMarks::new(lo, hi));
+            for &(end, measured) in part {
+                for_each_ray_key(coder, origin, end, |k| free.mark(k));
+                if measured && let Some(k) = coder.point_to_key(end) {
+                    occupied.mark(k);
+                }
+            }
+            (free, occupied)
+        })
+        .reduce(
+            || (KeyMarks::new(lo, hi), KeyMarks::new(lo, hi)),
+            |mut a, b| {
+                a.0.merge(b.0);
+                a.1.merge(b.1);
+                a
+            },
+        );
+    let none = KeyMarks::new([1; 3], [0; 3]);
     Ok(ScanUpdate {
-        free: sorted(free),
-        occupied: sorted(occupied),
+        free: free.keys_except(&occupied),
+        occupied: occupied.keys_except(&none),
     })
 }
 
@@ -143,11 +175,25 @@ impl<D: VoxelData> Octree<D> {
 
     /// Applies a computed scan update.
     pub fn apply_update(&mut self, update: &ScanUpdate) {
-        for &k in &update.free {
-            self.update_occupied(k, false);
+        let (hit, miss) = (self.params().hit, self.params().miss);
+        let mut merged = Vec::with_capacity(update.free.len() + update.occupied.len());
+        let (mut f, mut o) = (
+            update.free.iter().peekable(),
+            update.occupied.iter().peekable(),
+        );
+        loop {
+            let take_free = match (f.peek(), o.peek()) {
+                (Some(a), Some(b)) => a.morton() < b.morton(),
+                (Some(_), None) => true,
+                (None, Some(_)) => false,
+                (None, None) => break,
+            };
+            if take_free {
+                merged.push((*f.next().expect("peeked"), miss));
+            } else {
+                merged.push((*o.next().expect("peeked"), hit));
+            }
         }
-        for &k in &update.occupied {
-            self.update_occupied(k, true);
-        }
+        self.update_sorted(&merged);
     }
 }

@@ -25,6 +25,19 @@ impl OcTreeKey {
         self.0[0] as u64 | (self.0[1] as u64) << 16 | (self.0[2] as u64) << 32
     }
 
+    /// The Morton code (bits of x, y, z interleaved, x lowest): sorting by it lists the
+    /// voxels of every subtree contiguously, children in index order.
+    #[inline]
+    pub fn morton(self) -> u64 {
+        spread(self.0[0]) | spread(self.0[1]) << 1 | spread(self.0[2]) << 2
+    }
+
+    /// Inverse of [`OcTreeKey::morton`].
+    #[inline]
+    pub fn from_morton(m: u64) -> Self {
+        OcTreeKey([compact(m), compact(m >> 1), compact(m >> 2)])
+    }
+
     /// Inverse of [`OcTreeKey::packed`].
     #[inline]
     pub fn from_packed(p: u64) -> Self {
@@ -49,6 +62,30 @@ impl OcTreeKey {
         let mask = !((1u32 << (TREE_DEPTH - depth)) - 1) as u16;
         OcTreeKey([self.0[0] & mask, self.0[1] & mask, self.0[2] & mask])
     }
+}
+
+/// Spreads 16 bits to every third bit.
+#[inline]
+fn spread(v: u16) -> u64 {
+    let mut x = v as u64;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// Inverse of [`spread`].
+#[inline]
+fn compact(m: u64) -> u16 {
+    let mut x = m & 0x1249_2492_4924_9249;
+    x = (x | x >> 2) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x >> 4) & 0x100f_00f0_0f00_f00f;
+    x = (x | x >> 8) & 0x001f_0000_ff00_00ff;
+    x = (x | x >> 16) & 0x001f_0000_0000_ffff;
+    x = (x | x >> 32) & 0xffff;
+    x as u16
 }
 
 /// Converts between metric coordinates and keys at a fixed resolution, with OctoMap's
@@ -169,6 +206,15 @@ mod tests {
         assert_eq!(k.child_index(1), 0b110);
         assert_eq!(k.at_depth(15), OcTreeKey([0, 2, 2]));
         assert_eq!(OcTreeKey::from_packed(k.packed()), k);
+        for k in [
+            OcTreeKey([0xffff, 0, 0x8001]),
+            OcTreeKey([12345, 54321, 777]),
+            k,
+        ] {
+            assert_eq!(OcTreeKey::from_morton(k.morton()), k);
+            // The top three bits of the code are the root's child index.
+            assert_eq!((k.morton() >> 45) as usize, k.child_index(15));
+        }
         let c = KeyCoder::new(1.0).unwrap();
         // The root (depth 0) is centred on the origin; depth 1 nodes on ±2^14.
         assert_eq!(c.key_to_coord_at_depth(12345, 0), 0.0);

@@ -8,10 +8,12 @@
 //! (`tests/octomap_conformance.rs`, fixtures from `scripts/octomap/`).
 
 pub mod backproject;
+pub mod batch;
 pub mod bt;
 pub mod header;
 pub mod insert;
 pub mod key;
+mod key_marks;
 pub mod leaves;
 pub mod ot;
 pub mod params;

@@ -24,6 +24,17 @@ pub fn ray_keys(
     end: [f32; 3],
     ray: &mut Vec<OcTreeKey>,
 ) -> bool {
+    for_each_ray_key(coder, origin, end, |k| ray.push(k))
+}
+
+/// [`ray_keys`] handing each key to `visit` instead of collecting them.
+#[inline(always)]
+pub fn for_each_ray_key(
+    coder: &KeyCoder,
+    origin: [f32; 3],
+    end: [f32; 3],
+    mut visit: impl FnMut(OcTreeKey),
+) -> bool {
     let (Some(key_origin), Some(key_end)) = (coder.point_to_key(origin), coder.point_to_key(end))
     else {
         return false;
@@ -31,7 +42,7 @@ pub fn ray_keys(
     if key_origin == key_end {
         return true;
     }
-    ray.push(key_origin);
+    visit(key_origin);
     let mut direction = sub(end, origin);
     let length = norm(direction) as f32;
     for d in &mut direction {
@@ -58,25 +69,30 @@ pub fn ray_keys(
             t_delta[i] = resolution / direction[i].abs() as f64;
         }
     }
-    loop {
-        let dim = if t_max[0] < t_max[1] {
-            if t_max[0] < t_max[2] { 0 } else { 2 }
-        } else if t_max[1] < t_max[2] {
+    // The axis whose border comes first; equal to the minimum of `t_max` (ties give the
+    // same value), which is the distance travelled at that border.
+    let select = |t: &[f64; 3]| {
+        if t[0] < t[1] {
+            if t[0] < t[2] { 0 } else { 2 }
+        } else if t[1] < t[2] {
             1
         } else {
             2
-        };
+        }
+    };
+    let mut dim = select(&t_max);
+    loop {
         current.0[dim] = current.0[dim].wrapping_add_signed(step[dim] as i16);
         t_max[dim] += t_delta[dim];
         if current == key_end {
             return true;
         }
+        dim = select(&t_max);
         // Rounding can step past the end voxel; stop once beyond the segment.
-        let travelled = t_max[0].min(t_max[1]).min(t_max[2]);
-        if travelled > length as f64 {
+        if t_max[dim] > length as f64 {
             return true;
         }
-        ray.push(current);
+        visit(current);
     }
 }
 

@@ -273,6 +273,14 @@ impl<D: VoxelData> Octree<D> {
         }
     }
 
+    /// Records a finest voxel's change when change detection is on.
+    #[inline]
+    pub(crate) fn note_change(&mut self, key: OcTreeKey, created: bool, flipped: bool) {
+        if let Some(changes) = &mut self.changes {
+            record_change(changes, key, created, flipped);
+        }
+    }
+
     /// Adds `update` to the log-odds of a finest voxel with clamping, skipping updates that
     /// cannot change it (OctoMap's `updateNode(key, log_odds_update)`).
     pub fn update_log_odds(&mut self, key: OcTreeKey, update: f32) {

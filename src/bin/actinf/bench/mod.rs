@@ -9,6 +9,7 @@ mod neural;
 mod ssm;
 use std::path::PathBuf;
 
+mod octree;
 mod pomdp;
 
 /// What to benchmark.
@@ -18,6 +19,9 @@ pub enum BenchCommand {
     /// the map quality (wrong edges) of each map variant.
     #[cfg(feature = "neural")]
     Imagegoal(imagegoal::ImageGoalArgs),
+    /// Octree scan insertion (paper 001's semantic map) against OctoMap's C++
+    /// insertPointCloud on the same clouds (scripts/octomap/build.sh builds the reference).
+    Octree(octree::OctreeArgs),
     /// infer_states / infer_policies on the T-maze, a 5x5 grid (64 policies) and a
     /// 2x20-state model (729 policies), against jitted pymdp 1.0.4 where importable.
     Pomdp {
@@ -115,6 +119,7 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
         } => ssm(steps, rounds, threads, no_torch, python),
         #[cfg(feature = "neural")]
         BenchCommand::Imagegoal(a) => imagegoal::run(&a),
+        BenchCommand::Octree(a) => octree::run(&a),
     }
 }
 
