@@ -39,4 +39,5 @@ pub use planner::{
 };
 pub mod discrete;
 pub mod hierarchical;
+pub mod metric;
 pub mod route;

@@ -57,6 +57,23 @@ impl SemanticClass {
     pub fn label(self) -> u8 {
         self as u8
     }
+
+    /// A distinct display colour per class (maps, segmentation overlays).
+    pub fn display_color(self) -> [u8; 3] {
+        match self {
+            SemanticClass::Void => [0, 0, 0],
+            SemanticClass::Floor => [152, 223, 138],
+            SemanticClass::Ceiling => [196, 156, 148],
+            SemanticClass::Wall => [174, 199, 232],
+            SemanticClass::Rack => [255, 127, 14],
+            SemanticClass::Shelf => [148, 103, 189],
+            SemanticClass::Table => [214, 39, 40],
+            SemanticClass::Seat => [31, 119, 180],
+            SemanticClass::Bed => [227, 119, 194],
+            SemanticClass::Door => [140, 86, 75],
+            SemanticClass::Obstacle => [188, 189, 34],
+        }
+    }
 }
 
 /// A procedural pattern modulating a material's base colour.

@@ -295,7 +295,11 @@ pub fn record(scene: &Scene, cfg: &RecordConfig, out: &Path) -> Result<RecordSum
         expert: None,
         mixed: MixedDriver::default(),
     };
-    let mut writer = TumWriter::create(out, cfg.camera.height_m)?;
+    let c = &cfg.camera;
+    let f = c.focal_px();
+    let (cx, cy) = (c.width as f64 / 2.0 - 0.5, c.height as f64 / 2.0 - 0.5);
+    let mut writer =
+        TumWriter::create(out, c.height_m)?.with_intrinsics(f, f, cx, cy, c.width, c.height);
     let mut traj = Vec::with_capacity(cfg.frames);
     let mut collided = false;
     let mut frame = renderer.render(&pose);

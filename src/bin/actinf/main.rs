@@ -6,6 +6,7 @@ use std::process::ExitCode;
 mod bench;
 #[cfg(feature = "neural")]
 mod demo;
+mod map;
 mod replay;
 #[cfg(feature = "neural")]
 mod train_fsim;
@@ -48,6 +49,11 @@ enum Command {
     },
     /// Simulated indoor worlds: record datasets, render views, export scenes.
     World(world::WorldArgs),
+    /// Metric maps (paper 001): OctoMap-compatible semantic octrees from RGB-D sequences.
+    Map {
+        #[command(subcommand)]
+        which: map::MapCommand,
+    },
     /// Train learned models.
     #[cfg(feature = "neural")]
     Train {
@@ -106,6 +112,7 @@ fn run(cli: Cli) -> actinf::Result<String> {
             command: PomdpCommand::Replay { file },
         } => replay::run_replay(&file).map(|v| v.to_string()),
         Command::World(args) => world::run(&args).map(|r| r.to_string()),
+        Command::Map { which } => map::run(&which),
         #[cfg(feature = "neural")]
         Command::Train {
             which: TrainCommand::Ssm(a),

@@ -7,29 +7,6 @@ use super::ray::{for_each_ray_key, norm, sub};
 use super::tree::Octree;
 use super::voxel::VoxelData;
 use crate::{Error, Result};
-use std::collections::HashSet;
-use std::hash::{BuildHasherDefault, Hasher};
-
-/// A multiplicative hash for packed keys (keys are already well spread integers).
-#[derive(Default)]
-pub(crate) struct KeyHasher(u64);
-
-impl Hasher for KeyHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-    fn write(&mut self, bytes: &[u8]) {
-        for b in bytes {
-            self.0 = (self.0.rotate_left(5) ^ *b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        }
-    }
-    fn write_u64(&mut self, v: u64) {
-        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
-    }
-}
-
-/// A set of packed keys with [`KeyHasher`].
-pub(crate) type KeySet = HashSet<u64, BuildHasherDefault<KeyHasher>>;
 
 /// The voxels one scan updates: every voxel a ray crosses (free) and every endpoint voxel
 /// (occupied), the two disjoint, occupied preferred, each sorted.

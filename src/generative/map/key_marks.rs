@@ -2,8 +2,30 @@
 //! so marking a voxel is a shift and an OR), with a hash set for keys outside the box or
 //! boxes too large for a bitmap.
 
-use super::insert::KeySet;
 use super::key::OcTreeKey;
+use std::collections::HashSet;
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A multiplicative hash for packed keys (keys are already well spread integers).
+#[derive(Default)]
+pub(crate) struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = (self.0.rotate_left(5) ^ *b as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        }
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (v ^ (v >> 29)).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    }
+}
+
+/// A set of packed keys with [`KeyHasher`].
+pub(crate) type KeySet = HashSet<u64, BuildHasherDefault<KeyHasher>>;
 
 /// Largest bitmap (bits) a scan may use; larger boxes fall back to the hash set.
 const MAX_BITS: usize = 1 << 28;

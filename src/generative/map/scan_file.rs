@@ -76,7 +76,8 @@ impl ScanFile {
     /// Parses the text.
     ///
     /// # Errors
-    /// A malformed or missing line, a point count that disagrees with the header, NaN.
+    /// A malformed or missing line, a point count that disagrees with the header, a NaN or
+    /// infinite origin or point.
     pub fn parse(text: &str, source: &str) -> Result<Self> {
         let mut lines = text
             .lines()
@@ -104,7 +105,10 @@ impl ScanFile {
         if count < 0.0 || count.fract() != 0.0 {
             return Err(err(n, format!("scan count {count} is not a whole number")));
         }
-        let mut scans = Vec::with_capacity(count as usize);
+        // Counts come from the file: reserve at most a little, so that a corrupt count is a
+        // parse error (too few lines), not a failed allocation.
+        const RESERVE: usize = 1 << 12;
+        let mut scans = Vec::with_capacity((count as usize).min(RESERVE));
         for _ in 0..count as usize {
             let (n, l) = lines
                 .next()
@@ -124,10 +128,13 @@ impl ScanFile {
                     format!("expected `scan origin X Y Z points N`, found {l:?}"),
                 ));
             };
+            if origin.iter().any(|v| !v.is_finite()) {
+                return Err(err(n, format!("non-finite scan origin {l:?}")));
+            }
             let mut cloud = PointCloud {
                 origin: [origin[0], origin[1], origin[2]],
-                points: Vec::with_capacity(np),
-                labels: Some(Vec::with_capacity(np)),
+                points: Vec::with_capacity(np.min(RESERVE)),
+                labels: Some(Vec::with_capacity(np.min(RESERVE))),
             };
             for _ in 0..np {
                 let (n, l) = lines

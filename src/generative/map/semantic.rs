@@ -87,9 +87,24 @@ impl SemanticOctree {
     /// # Errors
     /// A cloud without labels or with labels `≥ LABEL_SLOTS`, NaN points; nothing changes.
     pub fn insert_labelled_cloud(&mut self, cloud: &PointCloud, max_range: f64) -> Result<()> {
-        let labels = cloud.labels.as_deref().ok_or_else(|| {
-            Error::Config("a semantic octree needs a cloud with one label per point".into())
-        })?;
+        if cloud.labels.is_none() {
+            return Err(Error::Config(
+                "a labelled insertion needs a cloud with one label per point".into(),
+            ));
+        }
+        self.insert_cloud(cloud, max_range)
+    }
+
+    /// Integrates a scan with or without labels (without, only occupancy changes).
+    ///
+    /// # Errors
+    /// Labels of the wrong count or `≥ LABEL_SLOTS`, NaN points; nothing changes.
+    pub fn insert_cloud(&mut self, cloud: &PointCloud, max_range: f64) -> Result<()> {
+        let Some(labels) = cloud.labels.as_deref() else {
+            return self
+                .insert_point_cloud(&cloud.points, cloud.origin, max_range)
+                .map(|_| ());
+        };
         if labels.len() != cloud.points.len() {
             return Err(Error::Shape {
                 what: "point labels".into(),
@@ -114,6 +129,13 @@ impl SemanticOctree {
             }
         }
         Ok(())
+    }
+
+    /// The occupancy-only tree (labels dropped, then pruned as OctoMap's `OcTree` would be).
+    pub fn to_occupancy(&self) -> super::OccupancyOctree {
+        let mut t = self.map_data(|d| super::Occupancy(d.log_odds));
+        t.prune_all();
+        t
     }
 
     /// The MAP label of the voxel at `key`, if known and labelled.

@@ -353,6 +353,27 @@ impl<D: VoxelData> Octree<D> {
         self.prune_all();
     }
 
+    /// The same tree with every node's data mapped by `f` (not pruned again).
+    pub fn map_data<E: VoxelData>(&self, f: impl Fn(&D) -> E) -> Octree<E> {
+        Octree {
+            coder: self.coder,
+            params: self.params,
+            nodes: self
+                .nodes
+                .iter()
+                .map(|n| Node {
+                    data: f(&n.data),
+                    block: n.block,
+                    mask: n.mask,
+                })
+                .collect(),
+            free_blocks: self.free_blocks.clone(),
+            root: self.root,
+            live: self.live,
+            changes: None,
+        }
+    }
+
     /// Prunes every collapsible node, bottom-up (OctoMap's `prune`).
     pub fn prune_all(&mut self) {
         if let Some(r) = self.root {

@@ -24,6 +24,9 @@ pub struct TumSequence {
     pub semantic: Option<FileList>,
     /// `actions.txt` if present (timestamp, fields).
     pub actions: Option<FileList>,
+    /// `camera.txt` if present: pinhole `[fx, fy, cx, cy, width, height]` (written by
+    /// actinf; TUM's own sequences document their calibration separately).
+    pub camera: Option<[f64; 6]>,
     /// Associated `(rgb index, depth index)` pairs.
     pub pairs: Vec<(usize, usize)>,
 }
@@ -48,6 +51,30 @@ fn optional(path: &Path) -> Result<Option<String>> {
         read_string(path).map(Some)
     } else {
         Ok(None)
+    }
+}
+
+/// Parses `camera.txt`: one line `fx fy cx cy width height` after `#` comments.
+fn parse_camera(text: &str, source: &str) -> Result<[f64; 6]> {
+    let line = text
+        .lines()
+        .map(str::trim)
+        .find(|l| !l.is_empty() && !l.starts_with('#'));
+    let v: Vec<f64> = line
+        .unwrap_or_default()
+        .split_whitespace()
+        .filter_map(|w| w.parse().ok())
+        .collect();
+    match v.as_slice() {
+        &[fx, fy, cx, cy, w, h]
+            if fx > 0.0 && fy > 0.0 && w >= 1.0 && h >= 1.0 && v.iter().all(|x| x.is_finite()) =>
+        {
+            Ok([fx, fy, cx, cy, w, h])
+        }
+        _ => Err(Error::Parse {
+            source_name: source.into(),
+            message: format!("expected `fx fy cx cy width height` (fx, fy > 0), found {line:?}"),
+        }),
     }
 }
 
@@ -81,6 +108,10 @@ impl TumSequence {
         let ta: Vec<f64> = rgb.iter().map(|e| e.0).collect();
         let tb: Vec<f64> = depth.iter().map(|e| e.0).collect();
         let pairs = associate(&ta, &tb, 0.0, max_difference);
+        let camera_path = root.join("camera.txt");
+        let camera = optional(&camera_path)?
+            .map(|t| parse_camera(&t, &camera_path.display().to_string()))
+            .transpose()?;
         Ok(Self {
             root,
             rgb,
@@ -89,6 +120,7 @@ impl TumSequence {
             odometry,
             semantic,
             actions,
+            camera,
             pairs,
         })
     }
