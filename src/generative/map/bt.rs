@@ -5,16 +5,18 @@ use super::header::{BINARY_HEADER, read_header, write_header};
 use super::key::{KeyCoder, TREE_DEPTH};
 use super::params::OccupancyParams;
 use super::tree::{NodeId, Octree};
-use super::voxel::VoxelData;
+use super::voxel::{Occupancy, VoxelData};
 use crate::io::fsio::{atomic_write, read};
 use crate::{Error, Result};
 use std::path::Path;
 
 impl<D: VoxelData> Octree<D> {
-    /// The `.bt` bytes of this tree: a maximum-likelihood, pruned copy (OctoMap's
-    /// `writeBinary`, which does the same to the tree itself before writing).
+    /// The `.bt` bytes of this tree: a maximum-likelihood, pruned copy of its occupancy
+    /// (OctoMap's `writeBinary`, which does the same to the tree itself before writing).
+    /// Node data beyond occupancy (labels) is not part of the format and does not stop
+    /// pruning.
     pub fn to_bt_bytes(&self) -> Vec<u8> {
-        let mut ml = self.clone();
+        let mut ml = self.map_data(|d| Occupancy(d.log_odds()));
         ml.to_max_likelihood();
         let mut out = write_header(BINARY_HEADER, "OcTree", ml.size(), ml.resolution());
         if let Some(r) = ml.root() {
