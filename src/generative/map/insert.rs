@@ -102,22 +102,22 @@ pub fn compute_update(
         lo.map(|v| v.saturating_sub(1)),
         hi.map(|v| v.saturating_add(1)),
     );
-    let chunk = ends
-        .len()
-        .div_ceil(rayon::current_num_threads().max(1))
-        .max(4096);
+    // Small chunks folded into one pair of bitmaps per worker: rays differ in length
+    // (near floor, far walls), so work stealing balances the threads.
     let (free, occupied) = ends
-        .par_chunks(chunk)
-        .map(|part| {
-            let (mut free, mut occupied) = (KeyMarks::new(lo, hi), KeyMarks::new(lo, hi));
-            for &(end, measured) in part {
-                for_each_ray_key(coder, origin, end, |k| free.mark(k));
-                if measured && let Some(k) = coder.point_to_key(end) {
-                    occupied.mark(k);
+        .par_chunks(1024)
+        .fold(
+            || (KeyMarks::new(lo, hi), KeyMarks::new(lo, hi)),
+            |(mut free, mut occupied), part| {
+                for &(end, measured) in part {
+                    for_each_ray_key(coder, origin, end, |k| free.mark(k));
+                    if measured && let Some(k) = coder.point_to_key(end) {
+                        occupied.mark(k);
+                    }
                 }
-            }
-            (free, occupied)
-        })
+                (free, occupied)
+            },
+        )
         .reduce(
             || (KeyMarks::new(lo, hi), KeyMarks::new(lo, hi)),
             |mut a, b| {
