@@ -52,7 +52,6 @@ pub fn for_each_ray_key(
     let mut step = [0i32; 3];
     let mut t_max = [f64::MAX; 3];
     let mut t_delta = [f64::MAX; 3];
-    let mut current = key_origin;
     for i in 0..3 {
         step[i] = if direction[i] > 0.0 {
             1
@@ -63,36 +62,61 @@ pub fn for_each_ray_key(
         };
         if step[i] != 0 {
             // The voxel border the ray leaves through, as OctoMap rounds it.
-            let border = coder.key_to_coord(current.0[i])
+            let border = coder.key_to_coord(key_origin.0[i])
                 + ((step[i] as f64 * resolution * 0.5) as f32) as f64;
             t_max[i] = (border - origin[i] as f64) / direction[i] as f64;
             t_delta[i] = resolution / direction[i].abs() as f64;
         }
     }
-    // The axis whose border comes first; equal to the minimum of `t_max` (ties give the
-    // same value), which is the distance travelled at that border.
-    let select = |t: &[f64; 3]| {
-        if t[0] < t[1] {
-            if t[0] < t[2] { 0 } else { 2 }
-        } else if t[1] < t[2] {
+    // The traversal state lives in scalars so that it stays in registers (an indexed array
+    // on the stack costs a store-forwarding stall per step).
+    let (mut t0, mut t1, mut t2) = (t_max[0], t_max[1], t_max[2]);
+    let (d0, d1, d2) = (t_delta[0], t_delta[1], t_delta[2]);
+    let (s0, s1, s2) = (step[0] as i16, step[1] as i16, step[2] as i16);
+    let [mut k0, mut k1, mut k2] = key_origin.0;
+    let [e0, e1, e2] = key_end.0;
+    let length = length as f64;
+    // The axis whose border comes first (OctoMap's comparisons); its `t` is the minimum of
+    // the three (ties give the same value), the distance travelled at that border.
+    let select = |t0: f64, t1: f64, t2: f64| {
+        if t0 < t1 {
+            if t0 < t2 { 0 } else { 2 }
+        } else if t1 < t2 {
             1
         } else {
             2
         }
     };
-    let mut dim = select(&t_max);
+    let mut dim = select(t0, t1, t2);
     loop {
-        current.0[dim] = current.0[dim].wrapping_add_signed(step[dim] as i16);
-        t_max[dim] += t_delta[dim];
-        if current == key_end {
+        match dim {
+            0 => {
+                k0 = k0.wrapping_add_signed(s0);
+                t0 += d0;
+            }
+            1 => {
+                k1 = k1.wrapping_add_signed(s1);
+                t1 += d1;
+            }
+            _ => {
+                k2 = k2.wrapping_add_signed(s2);
+                t2 += d2;
+            }
+        }
+        if k0 == e0 && k1 == e1 && k2 == e2 {
             return true;
         }
-        dim = select(&t_max);
+        dim = select(t0, t1, t2);
         // Rounding can step past the end voxel; stop once beyond the segment.
-        if t_max[dim] > length as f64 {
+        let travelled = match dim {
+            0 => t0,
+            1 => t1,
+            _ => t2,
+        };
+        if travelled > length {
             return true;
         }
-        visit(current);
+        visit(OcTreeKey([k0, k1, k2]));
     }
 }
 
