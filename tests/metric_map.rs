@@ -244,3 +244,23 @@ fn a_star_on_the_projected_map_drives_across_the_room_without_collision() {
         assert!(((pose.x - goal[0]).powi(2) + (pose.y - goal[1]).powi(2)).sqrt() <= 0.1);
     }
 }
+
+#[test]
+fn point_goal_navigation_on_the_online_map_reaches_its_goals() {
+    use actinf::agent::point_goal::{PointGoalConfig, PointGoalMethod, run_point_goal_suite};
+    let methods = [PointGoalMethod::Expert, PointGoalMethod::OnlineMap];
+    // The first two seeded episodes of the room (3.4 and 3.6 m geodesic): the map starts
+    // empty, so the robot plans through unknown space and replans as it sees obstacles.
+    let s = run_point_goal_suite(
+        &room(),
+        (1.5, 5.0),
+        2,
+        0,
+        &methods,
+        &PointGoalConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(s[0].success, 1.0, "expert {:?}", s[0]);
+    assert_eq!(s[1].success, 1.0, "online map {:?}", s[1]);
+    assert!(s[1].spl > 0.9 && s[1].collisions == 0.0, "{:?}", s[1]);
+}

@@ -64,6 +64,7 @@ mod observer;
 pub mod odometry_source;
 #[cfg(feature = "neural")]
 pub mod place_data;
+pub mod point_goal;
 #[cfg(feature = "neural")]
 pub mod topo_nav;
 pub mod vo_data;

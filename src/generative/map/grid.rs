@@ -56,6 +56,40 @@ impl ProjectedGrid {
     pub fn at(&self, col: usize, row: usize) -> CellState {
         self.cells[row * self.width + col]
     }
+
+    /// The grid grown (with unknown cells) to cover the metric rectangle `[min, max]`, cells
+    /// staying aligned with the octree's voxels.
+    pub fn covering(&self, min: [f64; 2], max: [f64; 2]) -> ProjectedGrid {
+        let r = self.resolution;
+        let grow_lo = |a: usize| (((self.origin[a] - min[a]) / r).ceil().max(0.0)) as usize;
+        let (left, bottom) = (grow_lo(0), grow_lo(1));
+        let far = |a: usize, n: usize| {
+            let end = self.origin[a] + n as f64 * r;
+            (((max[a] - end) / r).ceil().max(0.0)) as usize
+        };
+        let (right, top) = (far(0, self.width), far(1, self.height));
+        let (w, h) = (self.width + left + right, self.height + bottom + top);
+        let mut cells = vec![CellState::Unknown; w * h];
+        let mut labels = vec![None; w * h];
+        for row in 0..self.height {
+            for col in 0..self.width {
+                let i = (row + bottom) * w + col + left;
+                cells[i] = self.cells[row * self.width + col];
+                labels[i] = self.labels[row * self.width + col];
+            }
+        }
+        ProjectedGrid {
+            origin: [
+                self.origin[0] - left as f64 * r,
+                self.origin[1] - bottom as f64 * r,
+            ],
+            resolution: r,
+            width: w,
+            height: h,
+            cells,
+            labels,
+        }
+    }
 }
 
 impl<D: VoxelData> Octree<D> {

@@ -92,6 +92,81 @@ impl GridPlanner {
         )
     }
 
+    /// The unblocked cell nearest to `p` (breadth first over 8-neighbours), at most
+    /// `max_distance` metres away.
+    pub fn nearest_free(&self, p: [f64; 2], max_distance: f64) -> Option<(i64, i64)> {
+        let start = self.cell(p);
+        let inside = |(c, r): (i64, i64)| {
+            c >= 0 && r >= 0 && (c as usize) < self.width && (r as usize) < self.height
+        };
+        if !inside(start) {
+            return None;
+        }
+        let reach = (max_distance / self.resolution).ceil() as i64;
+        let mut seen = std::collections::HashSet::from([start]);
+        let mut queue = std::collections::VecDeque::from([start]);
+        while let Some((c, r)) = queue.pop_front() {
+            if !self.is_blocked(c, r) {
+                return Some((c, r));
+            }
+            for (dc, dr) in [
+                (1, 0),
+                (-1, 0),
+                (0, 1),
+                (0, -1),
+                (1, 1),
+                (1, -1),
+                (-1, 1),
+                (-1, -1),
+            ] {
+                let n = (c + dc, r + dr);
+                if inside(n)
+                    && (n.0 - start.0).abs().max((n.1 - start.1).abs()) <= reach
+                    && seen.insert(n)
+                {
+                    queue.push_back(n);
+                }
+            }
+        }
+        None
+    }
+
+    /// [`GridPlanner::plan`] from and to the free cells nearest to `start` and `goal` (within
+    /// `snap` metres) when those are blocked: a robot pushed into an obstacle's inflated
+    /// margin plans its way out. `None` when no free cell is near or no path exists.
+    ///
+    /// # Errors
+    /// A start or goal outside the grid.
+    pub fn plan_from_nearest_free(
+        &self,
+        start: [f64; 2],
+        goal: [f64; 2],
+        snap: f64,
+    ) -> Result<Option<GridPath>> {
+        let center = |(c, r): (i64, i64)| {
+            [
+                self.origin[0] + (c as f64 + 0.5) * self.resolution,
+                self.origin[1] + (r as f64 + 0.5) * self.resolution,
+            ]
+        };
+        let (Some(s), Some(g)) = (
+            self.nearest_free(start, snap),
+            self.nearest_free(goal, snap),
+        ) else {
+            let outside = |p: [f64; 2]| {
+                let (c, r) = self.cell(p);
+                c < 0 || r < 0 || c as usize >= self.width || r as usize >= self.height
+            };
+            if outside(start) || outside(goal) {
+                return Err(Error::Config(
+                    "start or goal outside the planner's grid".into(),
+                ));
+            }
+            return Ok(None);
+        };
+        self.plan(center(s), center(g))
+    }
+
     /// The shortest 8-connected path between two points (no diagonal step past a blocked
     /// corner), `None` when the goal is unreachable.
     ///

@@ -10,6 +10,7 @@ mod ssm;
 use std::path::PathBuf;
 
 mod octree;
+mod pointgoal;
 mod pomdp;
 
 /// What to benchmark.
@@ -22,6 +23,9 @@ pub enum BenchCommand {
     /// Octree scan insertion (paper 001's semantic map) against OctoMap's C++
     /// insertPointCloud on the same clouds (scripts/octomap/build.sh builds the reference).
     Octree(octree::OctreeArgs),
+    /// Paper 001's point-goal navigation: A* on the semantic octree built online from depth
+    /// against the shortest-path expert (success within 0.5 m, SPL, collisions).
+    Pointgoal(pointgoal::PointGoalArgs),
     /// infer_states / infer_policies on the T-maze, a 5x5 grid (64 policies) and a
     /// 2x20-state model (729 policies), against jitted pymdp 1.0.4 where importable.
     Pomdp {
@@ -120,6 +124,7 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
         #[cfg(feature = "neural")]
         BenchCommand::Imagegoal(a) => imagegoal::run(&a),
         BenchCommand::Octree(a) => octree::run(&a),
+        BenchCommand::Pointgoal(a) => pointgoal::run(&a),
     }
 }
 
