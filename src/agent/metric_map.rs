@@ -138,9 +138,100 @@ pub fn sequence_pose_convention(seq: &crate::io::tum::TumSequence) -> Result<Pos
     )
 }
 
-/// Builds a semantic octree from a TUM RGB-D sequence (ours or anyone's): each frame's depth
-/// back-projected through the intrinsics and its ground-truth pose, inserted as one scan.
-/// `progress(done, total)` is called after every frame.
+/// A TUM RGB-D sequence read as world-frame clouds: each frame's depth (and labels)
+/// back-projected through the intrinsics and its ground-truth pose.
+#[derive(Debug)]
+pub struct SequenceClouds<'a> {
+    seq: &'a crate::io::tum::TumSequence,
+    cfg: SequenceMapConfig,
+    /// The pose convention in use.
+    pub poses: PoseConvention,
+    intrinsics: Intrinsics,
+}
+
+impl<'a> SequenceClouds<'a> {
+    /// Settles the pose convention and intrinsics of a sequence (see [`SequenceMapConfig`]).
+    ///
+    /// # Errors
+    /// A sequence without ground truth.
+    pub fn new(seq: &'a crate::io::tum::TumSequence, cfg: &SequenceMapConfig) -> Result<Self> {
+        if seq.groundtruth.is_none() {
+            return Err(crate::Error::Config(format!(
+                "{} has no groundtruth.txt: an octree needs a pose per frame",
+                seq.root().display()
+            )));
+        }
+        let poses = match cfg.poses {
+            Some(p) => p,
+            None => sequence_pose_convention(seq)?,
+        };
+        let intrinsics = cfg.intrinsics.unwrap_or(match seq.camera {
+            Some([fx, fy, cx, cy, w, h]) => Intrinsics {
+                fx,
+                fy,
+                cx,
+                cy,
+                width: w as usize,
+                height: h as usize,
+            },
+            None => Intrinsics::TUM_DEFAULT,
+        });
+        Ok(Self {
+            seq,
+            cfg: cfg.clone(),
+            poses,
+            intrinsics,
+        })
+    }
+
+    /// The frames to use (every `frame_step`-th).
+    pub fn frames(&self) -> impl Iterator<Item = usize> + use<> {
+        (0..self.seq.len()).step_by(self.cfg.frame_step.max(1))
+    }
+
+    /// Frame `k`'s cloud, `None` when it has no ground-truth pose.
+    ///
+    /// # Errors
+    /// Unreadable images, a depth image whose size is not the intrinsics', a bad pose.
+    pub fn cloud(&self, k: usize) -> Result<Option<PointCloud>> {
+        let Some(g) = self.seq.groundtruth_at(k, 0.02) else {
+            return Ok(None);
+        };
+        let frame = self.seq.frame(k)?;
+        let labels = if self.cfg.semantic {
+            self.seq.semantic(k, 0.02)?
+        } else {
+            None
+        };
+        let (t, q) = ([g[0], g[1], g[2]], [g[3], g[4], g[5], g[6]]);
+        let to_world = match self.poses {
+            PoseConvention::Body => RigidTransform::body_to_optical(t, q)?,
+            PoseConvention::Optical => RigidTransform::from_quaternion(t, q)?,
+        };
+        let k_in = &self.intrinsics;
+        if (frame.width, frame.height) != (k_in.width, k_in.height) {
+            return Err(crate::Error::Shape {
+                what: format!("depth image of frame {k}"),
+                expected: format!("{} x {} (the intrinsics' size)", k_in.width, k_in.height),
+                found: format!("{} x {}", frame.width, frame.height),
+            });
+        }
+        back_project(
+            &frame.depth,
+            labels.as_deref(),
+            k_in,
+            DepthKind::ZDepth,
+            &to_world,
+            self.cfg.max_depth,
+            self.cfg.stride,
+        )
+        .map(Some)
+    }
+}
+
+/// Builds a semantic octree from a TUM RGB-D sequence (ours or anyone's): each frame's cloud
+/// ([`SequenceClouds`]) inserted as one scan. `progress(done, total)` is called after every
+/// frame.
 ///
 /// # Errors
 /// A sequence without ground truth, unreadable or wrongly sized images, bad intrinsics.
@@ -150,84 +241,26 @@ pub fn map_sequence(
     mut progress: impl FnMut(usize, usize),
 ) -> Result<(crate::generative::map::SemanticOctree, SequenceMapReport)> {
     use crate::generative::map::{KeyCoder, OccupancyParams, SemanticOctree};
-    if seq.groundtruth.is_none() {
-        return Err(crate::Error::Config(format!(
-            "{} has no groundtruth.txt: an octree needs a pose per frame",
-            seq.root().display()
-        )));
-    }
-    let poses = match cfg.poses {
-        Some(p) => p,
-        None => sequence_pose_convention(seq)?,
-    };
-    let intrinsics = cfg.intrinsics.unwrap_or(match seq.camera {
-        Some([fx, fy, cx, cy, w, h]) => Intrinsics {
-            fx,
-            fy,
-            cx,
-            cy,
-            width: w as usize,
-            height: h as usize,
-        },
-        None => Intrinsics::TUM_DEFAULT,
-    });
+    let clouds = SequenceClouds::new(seq, cfg)?;
     let mut tree = SemanticOctree::new(KeyCoder::new(cfg.resolution)?, OccupancyParams::default());
     let mut report = SequenceMapReport {
         frames: 0,
         without_pose: 0,
         points: 0,
         labelled: false,
-        poses,
+        poses: clouds.poses,
     };
-    let step = cfg.frame_step.max(1);
-    let total = seq.len().div_ceil(step);
-    for (done, k) in (0..seq.len()).step_by(step).enumerate() {
-        let Some(g) = seq.groundtruth_at(k, 0.02) else {
-            report.without_pose += 1;
-            continue;
-        };
-        let frame = seq.frame(k)?;
-        let labels = if cfg.semantic {
-            seq.semantic(k, 0.02)?
-        } else {
-            None
-        };
-        let to_world = match poses {
-            PoseConvention::Body => {
-                RigidTransform::body_to_optical([g[0], g[1], g[2]], [g[3], g[4], g[5], g[6]])?
+    let total = clouds.frames().count();
+    for (done, k) in clouds.frames().enumerate() {
+        match clouds.cloud(k)? {
+            None => report.without_pose += 1,
+            Some(cloud) => {
+                report.labelled |= cloud.labels.is_some();
+                report.points += cloud.points.len();
+                tree.insert_cloud(&cloud, cfg.max_range)?;
+                report.frames += 1;
             }
-            PoseConvention::Optical => {
-                RigidTransform::from_quaternion([g[0], g[1], g[2]], [g[3], g[4], g[5], g[6]])?
-            }
-        };
-        let frame_intrinsics = Intrinsics {
-            width: frame.width,
-            height: frame.height,
-            ..intrinsics
-        };
-        if (frame.width, frame.height) != (intrinsics.width, intrinsics.height) {
-            return Err(crate::Error::Shape {
-                what: format!("depth image of frame {k}"),
-                expected: format!(
-                    "{} x {} (the intrinsics' size)",
-                    intrinsics.width, intrinsics.height
-                ),
-                found: format!("{} x {}", frame.width, frame.height),
-            });
         }
-        let cloud = back_project(
-            &frame.depth,
-            labels.as_deref(),
-            &frame_intrinsics,
-            DepthKind::ZDepth,
-            &to_world,
-            cfg.max_depth,
-            cfg.stride,
-        )?;
-        report.labelled |= cloud.labels.is_some();
-        report.points += cloud.points.len();
-        tree.insert_cloud(&cloud, cfg.max_range)?;
-        report.frames += 1;
         progress(done + 1, total);
     }
     Ok((tree, report))

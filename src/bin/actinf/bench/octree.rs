@@ -1,7 +1,7 @@
 //! `actinf bench octree`: scan insertion against OctoMap's C++ `insertPointCloud` on the same
 //! clouds, in the same run, with a check that both trees are identical.
 
-use actinf::agent::metric_map::sampled_clouds;
+use actinf::agent::metric_map::{SequenceClouds, SequenceMapConfig, sampled_clouds};
 use actinf::generative::map::{OccupancyOctree, ScanFile, compute_update};
 use actinf::world::CameraConfig;
 use actinf::{Error, Result};
@@ -38,6 +38,10 @@ pub struct OctreeArgs {
     /// Seed of the frame poses.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// A TUM RGB-D sequence to take the clouds from (its first `--frames` frames, every
+    /// pixel) instead of rendering frames from seeded poses.
+    #[arg(long)]
+    data: Option<PathBuf>,
     /// The reference tool (`bash scripts/octomap/build.sh` builds it).
     #[arg(long, default_value = "target/octomap_reference")]
     reference: PathBuf,
@@ -140,13 +144,34 @@ fn same_tree(tool: &Path, scans: &Path, dir: &Path, ours: &OccupancyOctree) -> R
 
 /// Runs the benchmark and returns its report.
 pub fn run(a: &OctreeArgs) -> Result<String> {
-    let scene = actinf::world::scenes::by_name(&a.scene)?;
-    let camera = CameraConfig {
-        width: a.width,
-        height: a.height,
-        ..CameraConfig::default()
+    let clouds = match &a.data {
+        Some(dir) => {
+            let seq = actinf::io::tum::TumSequence::open(dir, 0.02)?;
+            let cfg = SequenceMapConfig {
+                max_depth: 100.0,
+                semantic: false,
+                ..SequenceMapConfig::default()
+            };
+            let source = SequenceClouds::new(&seq, &cfg)?;
+            let mut clouds = Vec::new();
+            for k in source.frames() {
+                if clouds.len() == a.frames {
+                    break;
+                }
+                clouds.extend(source.cloud(k)?);
+            }
+            clouds
+        }
+        None => {
+            let scene = actinf::world::scenes::by_name(&a.scene)?;
+            let camera = CameraConfig {
+                width: a.width,
+                height: a.height,
+                ..CameraConfig::default()
+            };
+            sampled_clouds(&scene, camera, a.frames, a.seed, 100.0)?
+        }
     };
-    let clouds = sampled_clouds(&scene, camera, a.frames, a.seed, 100.0)?;
     let scans = ScanFile {
         resolution: a.resolution,
         max_range: a.max_range,
@@ -163,8 +188,19 @@ pub fn run(a: &OctreeArgs) -> Result<String> {
     let mut r = String::new();
     let _ = writeln!(
         r,
-        "# actinf bench octree: {} frames of {} x {} in '{}' ({} points), resolution {} m, max range {}, median of {} repeats",
-        a.frames, a.width, a.height, a.scene, points, a.resolution, a.max_range, a.repeats
+        "# actinf bench octree: {} scans from {} ({} points), resolution {} m, max range {}, median of {} repeats",
+        scans.scans.len(),
+        match &a.data {
+            Some(d) => format!("the sequence {}", d.display()),
+            None => format!(
+                "{} x {} frames rendered in '{}'",
+                a.width, a.height, a.scene
+            ),
+        },
+        points,
+        a.resolution,
+        a.max_range,
+        a.repeats
     );
     let leaves = tree.num_leaves();
     let reference = a
