@@ -1146,3 +1146,27 @@ fn writes_are_atomic_and_leave_no_temporary_files() {
         other => panic!("{:?}", other.map(|t| t.size())),
     }
 }
+
+#[test]
+fn an_inner_bt_node_without_children_and_a_zero_resolution_scan_file_are_refused() {
+    use actinf::generative::map::header::{BINARY_HEADER, write_header};
+    // Root: child 0 "has children" (0b11); that child then announces none.
+    let mut bytes = write_header(BINARY_HEADER, "OcTree", 2, 0.1);
+    bytes.extend_from_slice(&[0b11, 0, 0, 0]);
+    let e = parse_message(OccupancyOctree::from_bt_bytes(&bytes, params(), SOURCE));
+    assert!(e.contains("has none"), "{e}");
+    // The same child with one occupied leaf below reads.
+    let mut ok = write_header(BINARY_HEADER, "OcTree", 3, 0.1);
+    ok.extend_from_slice(&[0b11, 0, 0b10, 0]);
+    assert_eq!(
+        OccupancyOctree::from_bt_bytes(&ok, params(), SOURCE)
+            .unwrap()
+            .size(),
+        3
+    );
+    for res in ["0", "-0.1"] {
+        let text = format!("resolution {res}\nmax_range 4\nscans 0\n");
+        let e = parse_message(ScanFile::parse(&text, SOURCE));
+        assert!(e.contains("must be > 0"), "{e}");
+    }
+}

@@ -133,6 +133,9 @@ impl BtReader<'_> {
             return Err(self.error("truncated tree data".into()));
         };
         let bits = u16::from_le_bytes([b[0], b[1]]);
+        if bits == 0 && depth > 0 {
+            return Err(self.error("a node marked as having children has none".into()));
+        }
         self.pos += 2;
         let (lo, hi) = (tree.params().clamp_min, tree.params().clamp_max);
         let mut inner = Vec::new();

@@ -99,7 +99,10 @@ impl ScanFile {
                 .ok_or_else(|| err(n, format!("expected `{name} <number>`, found {l:?}")))?;
             Ok((n, v))
         };
-        let (_, resolution) = field("resolution")?;
+        let (n, resolution) = field("resolution")?;
+        if resolution <= 0.0 {
+            return Err(err(n, format!("resolution {resolution} must be > 0")));
+        }
         let (_, max_range) = field("max_range")?;
         let (n, count) = field("scans")?;
         if count < 0.0 || count.fract() != 0.0 {
