@@ -142,9 +142,10 @@ fn same_tree(tool: &Path, scans: &Path, dir: &Path, ours: &OccupancyOctree) -> R
     )
 }
 
-/// Runs the benchmark and returns its report.
-pub fn run(a: &OctreeArgs) -> Result<String> {
-    let clouds = match &a.data {
+/// The benchmark's clouds: a recorded sequence's first frames, or frames rendered from
+/// seeded poses.
+fn load_clouds(a: &OctreeArgs) -> Result<Vec<actinf::generative::map::PointCloud>> {
+    match &a.data {
         Some(dir) => {
             let seq = actinf::io::tum::TumSequence::open(dir, 0.02)?;
             let cfg = SequenceMapConfig {
@@ -160,7 +161,7 @@ pub fn run(a: &OctreeArgs) -> Result<String> {
                 }
                 clouds.extend(source.cloud(k)?);
             }
-            clouds
+            Ok(clouds)
         }
         None => {
             let scene = actinf::world::scenes::by_name(&a.scene)?;
@@ -169,9 +170,14 @@ pub fn run(a: &OctreeArgs) -> Result<String> {
                 height: a.height,
                 ..CameraConfig::default()
             };
-            sampled_clouds(&scene, camera, a.frames, a.seed, 100.0)?
+            sampled_clouds(&scene, camera, a.frames, a.seed, 100.0)
         }
-    };
+    }
+}
+
+/// Runs the benchmark and returns its report.
+pub fn run(a: &OctreeArgs) -> Result<String> {
+    let clouds = load_clouds(a)?;
     let scans = ScanFile {
         resolution: a.resolution,
         max_range: a.max_range,
