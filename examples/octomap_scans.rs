@@ -50,6 +50,19 @@ fn edge_scans() -> ScanFile {
             grid.push([i as f32 * 0.3, j as f32 * 0.2, 1.0]);
         }
     }
+    // A 2 × 2 × 2 block of endpoints, seen twice so that pruning merges it.
+    let block = scan(
+        [-1.0, 2.0, 0.5],
+        (0..8)
+            .map(|i| {
+                [
+                    0.8 + 0.1 * (i & 1) as f32,
+                    0.8 + 0.1 * ((i >> 1) & 1) as f32,
+                    0.8 + 0.1 * (i >> 2) as f32,
+                ]
+            })
+            .collect(),
+    );
     let scans = vec![
         // Origin on a voxel corner, rays along each axis and the diagonals.
         scan(
@@ -78,31 +91,8 @@ fn edge_scans() -> ScanFile {
                 [-1.25, -0.75, -0.3],
             ],
         ),
-        // A 2 × 2 × 2 block of endpoints seen twice, so that pruning merges it.
-        scan(
-            [-1.0, 2.0, 0.5],
-            (0..8)
-                .map(|i| {
-                    [
-                        0.8 + 0.1 * (i & 1) as f32,
-                        0.8 + 0.1 * ((i >> 1) & 1) as f32,
-                        0.8 + 0.1 * (i >> 2) as f32,
-                    ]
-                })
-                .collect(),
-        ),
-        scan(
-            [-1.0, 2.0, 0.5],
-            (0..8)
-                .map(|i| {
-                    [
-                        0.8 + 0.1 * (i & 1) as f32,
-                        0.8 + 0.1 * ((i >> 1) & 1) as f32,
-                        0.8 + 0.1 * (i >> 2) as f32,
-                    ]
-                })
-                .collect(),
-        ),
+        block.clone(),
+        block,
     ];
     ScanFile {
         resolution: 0.1,

@@ -79,27 +79,18 @@ pub fn read_header(bytes: &[u8], first_line: &str, source: &str) -> Result<(Head
             Some("data") => break,
             Some(w) if w.starts_with('#') => {}
             Some("id") => id = words.next().unwrap_or_default().to_string(),
-            Some("size") => {
-                size = words
-                    .next()
-                    .and_then(|v| v.parse::<usize>().ok())
-                    .or(Some(usize::MAX))
-            }
-            Some("res") => {
-                res = words
-                    .next()
-                    .and_then(|v| v.parse::<f64>().ok())
-                    .or(Some(f64::NAN))
-            }
+            Some("size") => size = Some(words.next().unwrap_or_default().to_string()),
+            Some("res") => res = Some(words.next().unwrap_or_default().to_string()),
             _ => {}
         }
     }
-    let size = match size {
-        Some(s) if s != usize::MAX => s,
-        Some(_) => return Err(parse_error(source, "`size` is not a non-negative integer")),
+    let size = match size.map(|t| t.parse::<usize>()) {
+        Some(Ok(s)) => s,
+        Some(Err(_)) => return Err(parse_error(source, "`size` is not a non-negative integer")),
         None => return Err(parse_error(source, "header has no `size` line")),
     };
-    let resolution = match res {
+    // Unreadable numbers report as NaN.
+    let resolution = match res.map(|t| t.parse::<f64>().unwrap_or(f64::NAN)) {
         Some(r) if r.is_finite() && r > 0.0 => r,
         Some(r) => {
             return Err(parse_error(

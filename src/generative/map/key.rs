@@ -157,7 +157,7 @@ impl KeyCoder {
             return self.key_to_coord(key);
         }
         let size = (1u32 << (TREE_DEPTH - depth)) as f64;
-        let k = key.at_depth_scalar(depth) as i32 - TREE_MAX_VAL;
+        let k = OcTreeKey([key, 0, 0]).at_depth(depth).0[0] as i32 - TREE_MAX_VAL;
         (k as f64 + size / 2.0) * self.resolution
     }
 
@@ -169,16 +169,6 @@ impl KeyCoder {
     /// The edge length of a node at `depth` (m).
     pub fn node_size(&self, depth: u32) -> f64 {
         self.resolution * (1u64 << (TREE_DEPTH - depth.min(TREE_DEPTH))) as f64
-    }
-}
-
-trait DepthMask {
-    fn at_depth_scalar(self, depth: u32) -> u16;
-}
-
-impl DepthMask for u16 {
-    fn at_depth_scalar(self, depth: u32) -> u16 {
-        OcTreeKey([self, 0, 0]).at_depth(depth).0[0]
     }
 }
 

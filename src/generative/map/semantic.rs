@@ -121,12 +121,22 @@ impl SemanticOctree {
         }
         let update = compute_update(self.coder(), &cloud.points, cloud.origin, max_range)?;
         self.apply_update(&update);
-        for (p, &l) in cloud.points.iter().zip(labels) {
-            if in_range(*p, cloud.origin, max_range)
-                && let Some(k) = self.coder().point_to_key(*p)
-            {
-                self.update_with(k, |d, _| d.vote(l));
-            }
+        // The votes grouped by voxel (in point order within a voxel, which the saturation
+        // depends on), so that each labelled voxel is descended to once.
+        let mut votes: Vec<(u64, u8)> = cloud
+            .points
+            .iter()
+            .zip(labels)
+            .filter(|(p, _)| in_range(**p, cloud.origin, max_range))
+            .filter_map(|(p, &l)| Some((self.coder().point_to_key(*p)?.morton(), l)))
+            .collect();
+        votes.sort_by_key(|v| v.0);
+        for group in votes.chunk_by(|a, b| a.0 == b.0) {
+            self.update_with(OcTreeKey::from_morton(group[0].0), |d, _| {
+                for &(_, l) in group {
+                    d.vote(l);
+                }
+            });
         }
         Ok(())
     }

@@ -8,6 +8,17 @@ use crate::{Error, Result};
 /// the search is exact): `1000` and `round(1000 √2)`.
 const STRAIGHT: u64 = 1000;
 const DIAGONAL: u64 = 1414;
+/// The 8-neighbourhood, straight steps first.
+const NEIGHBOURS: [(i64, i64); 8] = [
+    (1, 0),
+    (-1, 0),
+    (0, 1),
+    (0, -1),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
 
 /// A planner over one projected grid.
 #[derive(Clone, Debug)]
@@ -109,16 +120,7 @@ impl GridPlanner {
             if !self.is_blocked(c, r) {
                 return Some((c, r));
             }
-            for (dc, dr) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
+            for (dc, dr) in NEIGHBOURS {
                 let n = (c + dc, r + dr);
                 if inside(n)
                     && (n.0 - start.0).abs().max((n.1 - start.1).abs()) <= reach
@@ -167,6 +169,29 @@ impl GridPlanner {
         self.plan(center(s), center(g))
     }
 
+    /// The free 8-neighbours of a cell with their step costs; a diagonal step needs both
+    /// cells beside it free (no corner cutting).
+    fn steps(&self, (c, r): (i64, i64)) -> Vec<((i64, i64), u64)> {
+        NEIGHBOURS
+            .iter()
+            .filter(|&&(dc, dr)| {
+                let diagonal = dc != 0 && dr != 0;
+                !(self.is_blocked(c + dc, r + dr)
+                    || (diagonal && (self.is_blocked(c + dc, r) || self.is_blocked(c, r + dr))))
+            })
+            .map(|&(dc, dr)| {
+                (
+                    (c + dc, r + dr),
+                    if dc != 0 && dr != 0 {
+                        DIAGONAL
+                    } else {
+                        STRAIGHT
+                    },
+                )
+            })
+            .collect()
+    }
+
     /// The shortest 8-connected path between two points (no diagonal step past a blocked
     /// corner), `None` when the goal is unreachable.
     ///
@@ -182,29 +207,7 @@ impl GridPlanner {
                 )));
             }
         }
-        let successors = |&(c, r): &(i64, i64)| {
-            let mut out = Vec::with_capacity(8);
-            for (dc, dr) in [
-                (1, 0),
-                (-1, 0),
-                (0, 1),
-                (0, -1),
-                (1, 1),
-                (1, -1),
-                (-1, 1),
-                (-1, -1),
-            ] {
-                let (nc, nr) = (c + dc, r + dr);
-                let diagonal = dc != 0 && dr != 0;
-                if self.is_blocked(nc, nr)
-                    || (diagonal && (self.is_blocked(c + dc, r) || self.is_blocked(c, r + dr)))
-                {
-                    continue;
-                }
-                out.push(((nc, nr), if diagonal { DIAGONAL } else { STRAIGHT }));
-            }
-            out
-        };
+        let successors = |&cell: &(i64, i64)| self.steps(cell);
         let octile = |&(c, r): &(i64, i64)| {
             let (dx, dy) = ((c - g.0).unsigned_abs(), (r - g.1).unsigned_abs());
             let (lo, hi) = (dx.min(dy), dx.max(dy));
@@ -265,31 +268,11 @@ mod tests {
         assert!(p.cells.iter().all(|&(c, r)| !(c == 10 && r < 15)));
         assert_eq!(p.cells.first(), Some(&(5, 5)));
         assert_eq!(p.cells.last(), Some(&(15, 5)));
-        // Brute force: Dijkstra on the same graph gives the same cost.
+        // Dijkstra (no heuristic) on the same graph gives the same cost: the octile heuristic
+        // is admissible.
         let dijkstra = pathfinding::prelude::dijkstra(
             &(5i64, 5i64),
-            |&(c, r)| {
-                let mut v = Vec::new();
-                for (dc, dr) in [
-                    (1, 0),
-                    (-1, 0),
-                    (0, 1),
-                    (0, -1),
-                    (1, 1),
-                    (1, -1),
-                    (-1, 1),
-                    (-1, -1),
-                ] {
-                    let diag = dc != 0 && dr != 0;
-                    if open.is_blocked(c + dc, r + dr)
-                        || (diag && (open.is_blocked(c + dc, r) || open.is_blocked(c, r + dr)))
-                    {
-                        continue;
-                    }
-                    v.push(((c + dc, r + dr), if diag { DIAGONAL } else { STRAIGHT }));
-                }
-                v
-            },
+            |&cell| open.steps(cell),
             |&c| c == (15, 5),
         )
         .unwrap();
