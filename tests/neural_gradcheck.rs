@@ -325,7 +325,7 @@ fn cbam_and_mbconv() {
         1e-6,
     );
 
-    for (stride, cin, cout) in [(1, 3, 3), (2, 3, 4)] {
+    for (stride, cin, cout, norm_groups) in [(1, 3, 3, 0), (2, 3, 4, 0), (1, 4, 4, 2)] {
         let s = ParamStore::new(11);
         let cfg = MbConvConfig {
             in_channels: cin,
@@ -334,10 +334,11 @@ fn cbam_and_mbconv() {
             kernel: 3,
             stride,
             se_ratio: 0.5,
+            norm_groups,
         };
         let m = MbConv::new(&cfg, vb(&s).pp("mb")).unwrap();
         check(
-            &format!("MbConv s{stride}"),
+            &format!("MbConv s{stride} groups {norm_groups}"),
             &s,
             input(&[2, cin, 5, 6], 13),
             |x| m.forward(x),

@@ -67,6 +67,8 @@ pub mod place_data;
 pub mod point_goal;
 #[cfg(feature = "neural")]
 pub mod topo_nav;
+#[cfg(feature = "neural")]
+pub mod velocity_data;
 pub mod vo_data;
 
 pub use episode::Episode;

@@ -6,7 +6,7 @@
 
 use super::metric_map::frame_cloud;
 use crate::generative::map::{KeyCoder, OccupancyParams, SemanticOctree};
-use crate::geometry::Vec2;
+use crate::geometry::{Pose2, Vec2};
 use crate::planning::metric::{GridPath, GridPlanner, PurePursuit};
 use crate::world::metrics::{EpisodeLog, NavMetrics, nav_metrics};
 use crate::world::robot::{Command, RobotConfig, Twist, apply};
@@ -15,12 +15,32 @@ use crate::{Error, Result};
 use rand::SeedableRng;
 
 /// Who drives.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PointGoalMethod {
+#[derive(Clone, Copy, Debug)]
+pub enum PointGoalMethod<'a> {
     /// The shortest-path expert on the true scene (upper bound).
     Expert,
     /// A* on the octree built online from depth, pure pursuit, replanning.
     OnlineMap,
+    /// The learned velocity regressor: each frame and the goal in the body frame → `(v, ω)`.
+    #[cfg(feature = "neural")]
+    Regressor(&'a crate::generative::neural::velocity::VelocityRegressor),
+    #[doc(hidden)]
+    #[cfg(not(feature = "neural"))]
+    _Lifetime(std::marker::PhantomData<&'a ()>),
+}
+
+impl PointGoalMethod<'_> {
+    /// A short name for tables.
+    pub fn name(&self) -> &'static str {
+        match self {
+            PointGoalMethod::Expert => "expert",
+            PointGoalMethod::OnlineMap => "online-map A*",
+            #[cfg(feature = "neural")]
+            PointGoalMethod::Regressor(_) => "velocity regressor",
+            #[cfg(not(feature = "neural"))]
+            PointGoalMethod::_Lifetime(_) => "",
+        }
+    }
 }
 
 /// Settings of a point-goal episode.
@@ -108,6 +128,77 @@ impl OnlineNavigator {
         self.path = planner.plan_from_nearest_free(at, goal, 1.0)?;
         Ok(())
     }
+
+    /// The online mapper's command at `pose`: insert the frame, back off after a collision,
+    /// replan when due, follow the path (or turn to see more when there is none); `None`
+    /// at the goal.
+    fn step(
+        &mut self,
+        renderer: &Renderer,
+        cfg: &PointGoalConfig,
+        pursuit: &PurePursuit,
+        pose: &Pose2,
+        g: [f64; 2],
+    ) -> Result<Option<Twist>> {
+        let frame = renderer.render(pose);
+        self.tree.insert_cloud(
+            &frame_cloud(&frame, &cfg.camera, pose, cfg.max_range, 1)?,
+            cfg.max_range,
+        )?;
+        let here = [pose.x, pose.y];
+        if (here[0] - g[0]).hypot(here[1] - g[1]) <= cfg.success_distance / 2.0 {
+            return Ok(None);
+        }
+        if self.backing > 0 {
+            // After a collision: back off a little, then plan again.
+            self.backing -= 1;
+            return Ok(Some(Twist {
+                v: -0.1,
+                omega: 0.0,
+                dt: cfg.dt,
+            }));
+        }
+        if self.path.is_none() || self.since_plan >= cfg.replan_every {
+            self.replan(cfg, here, g)?;
+        }
+        self.since_plan += 1;
+        Ok(match &self.path {
+            Some(p) => pursuit.command(pose, &p.points).map(|t| Twist {
+                v: t.linear,
+                omega: t.angular,
+                dt: cfg.dt,
+            }),
+            // No path on the map as seen: turn in place to see more.
+            None => Some(Twist {
+                v: 0.0,
+                omega: pursuit.max_turn_rate,
+                dt: cfg.dt,
+            }),
+        })
+    }
+}
+
+/// The regressor's command at `pose` (`None` within half the success radius of the goal,
+/// by the robot's pose, as for the online mapper).
+#[cfg(feature = "neural")]
+fn regressor_twist(
+    net: &crate::generative::neural::velocity::VelocityRegressor,
+    renderer: &Renderer,
+    cfg: &PointGoalConfig,
+    pose: &Pose2,
+    g: [f64; 2],
+) -> Result<Option<Twist>> {
+    use super::velocity_data::{goal_in_body, velocity_view};
+    if (pose.x - g[0]).hypot(pose.y - g[1]) <= cfg.success_distance / 2.0 {
+        return Ok(None);
+    }
+    let view = velocity_view(&renderer.render(pose), net.config())?;
+    let [v, omega] = net.predict(&[view], &[goal_in_body(pose, g)])?[0];
+    Ok(Some(Twist {
+        v,
+        omega,
+        dt: cfg.dt,
+    }))
 }
 
 /// Runs one point-goal episode (goal = `episode.goal`'s position). `field` is the geodesic
@@ -121,7 +212,7 @@ pub fn run_point_goal(
     renderer: &Renderer,
     field: &GeodesicField,
     episode: &Episode,
-    method: PointGoalMethod,
+    method: PointGoalMethod<'_>,
     cfg: &PointGoalConfig,
     seed: u64,
 ) -> Result<PointGoalOutcome> {
@@ -149,43 +240,11 @@ pub fn run_point_goal(
     while steps < cfg.max_steps {
         let twist = match method {
             PointGoalMethod::Expert => expert.twist(&pose, cfg.dt),
-            PointGoalMethod::OnlineMap => {
-                let frame = renderer.render(&pose);
-                nav.tree.insert_cloud(
-                    &frame_cloud(&frame, &cfg.camera, &pose, cfg.max_range, 1)?,
-                    cfg.max_range,
-                )?;
-                let here = [pose.x, pose.y];
-                if (here[0] - g[0]).hypot(here[1] - g[1]) <= cfg.success_distance / 2.0 {
-                    None
-                } else if nav.backing > 0 {
-                    // After a collision: back off a little, then plan again.
-                    nav.backing -= 1;
-                    Some(Twist {
-                        v: -0.1,
-                        omega: 0.0,
-                        dt: cfg.dt,
-                    })
-                } else {
-                    if nav.path.is_none() || nav.since_plan >= cfg.replan_every {
-                        nav.replan(cfg, here, g)?;
-                    }
-                    nav.since_plan += 1;
-                    match &nav.path {
-                        Some(p) => pursuit.command(&pose, &p.points).map(|t| Twist {
-                            v: t.linear,
-                            omega: t.angular,
-                            dt: cfg.dt,
-                        }),
-                        // No path on the map as seen: turn in place to see more.
-                        None => Some(Twist {
-                            v: 0.0,
-                            omega: pursuit.max_turn_rate,
-                            dt: cfg.dt,
-                        }),
-                    }
-                }
-            }
+            PointGoalMethod::OnlineMap => nav.step(renderer, cfg, &pursuit, &pose, g)?,
+            #[cfg(feature = "neural")]
+            PointGoalMethod::Regressor(net) => regressor_twist(net, renderer, cfg, &pose, g)?,
+            #[cfg(not(feature = "neural"))]
+            PointGoalMethod::_Lifetime(_) => None,
         };
         let Some(t) = twist else {
             called_stop = true;
@@ -193,7 +252,7 @@ pub fn run_point_goal(
         };
         let m = apply(scene, &cfg.robot, &pose, &Command::Twist(t), &mut rng);
         collisions += usize::from(m.collided);
-        if m.collided && method == PointGoalMethod::OnlineMap {
+        if m.collided && matches!(method, PointGoalMethod::OnlineMap) {
             nav.path = None;
             nav.backing = 3;
         }
@@ -220,8 +279,8 @@ pub fn run_point_goal(
 /// Mean metrics of one method over a set of episodes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointGoalSummary {
-    /// The method.
-    pub method: PointGoalMethod,
+    /// The method's name ([`PointGoalMethod::name`]).
+    pub method: &'static str,
     /// Episodes.
     pub episodes: usize,
     /// Success rate.
@@ -244,7 +303,7 @@ pub fn run_point_goal_suite(
     range: (f64, f64),
     episodes: usize,
     seed: u64,
-    methods: &[PointGoalMethod],
+    methods: &[PointGoalMethod<'_>],
     cfg: &PointGoalConfig,
 ) -> Result<Vec<PointGoalSummary>> {
     use crate::world::episode::{TaskConfig, sample_episode};
@@ -277,11 +336,11 @@ pub fn run_point_goal_suite(
     Ok(methods
         .iter()
         .zip(out)
-        .map(|(&method, o)| {
+        .map(|(method, o)| {
             let n = o.len().max(1) as f64;
             let mean = |f: &dyn Fn(&PointGoalOutcome) -> f64| o.iter().map(f).sum::<f64>() / n;
             PointGoalSummary {
-                method,
+                method: method.name(),
                 episodes: o.len(),
                 success: mean(&|r| r.metrics.success),
                 spl: mean(&|r| r.metrics.spl),

@@ -16,6 +16,8 @@ mod train_fvo;
 mod train_policy;
 #[cfg(feature = "neural")]
 mod train_ssm;
+#[cfg(feature = "neural")]
+mod train_velocity;
 mod world;
 
 /// actinf: active inference, from tabular POMDPs to robot navigation.
@@ -81,6 +83,9 @@ enum TrainCommand {
     /// Paper 000's learned image-goal policies (TMFT, LSTM, reactive) by behaviour cloning
     /// from the shortest-path expert, with a held-out imitation report.
     Policy(train_policy::TrainPolicyArgs),
+    /// Paper 001's end-to-end velocity regressor (EfficientNet-B2 layout + RESB) on expert
+    /// drives in the room, with MSE/MAE curves on held-out drives (PNG) and point-goal rows.
+    Velocity(train_velocity::TrainVelocityArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -129,6 +134,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Policy(a),
         } => train_policy::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Velocity(a),
+        } => train_velocity::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

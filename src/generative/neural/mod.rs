@@ -31,5 +31,6 @@ pub mod place;
 pub mod ssm;
 pub mod threads;
 pub mod train;
+pub mod velocity;
 
 pub use threads::set_num_threads;

@@ -1,5 +1,6 @@
 //! `actinf bench pointgoal`: paper 001's point-goal navigation — A* on the semantic octree
-//! built online from depth against the shortest-path expert on the true scene.
+//! built online from depth (and, with `--regressor`, the learned velocity regressor) against
+//! the shortest-path expert on the true scene.
 
 use actinf::Result;
 use actinf::agent::point_goal::{PointGoalConfig, PointGoalMethod, run_point_goal_suite};
@@ -28,6 +29,11 @@ pub struct PointGoalArgs {
     /// Step limit per episode (0.1 s each).
     #[arg(long, default_value_t = 1000)]
     max_steps: usize,
+    /// Also drive with this velocity regressor (`actinf train velocity --out`); `shipped`
+    /// for the one in `models/`.
+    #[cfg(feature = "neural")]
+    #[arg(long)]
+    regressor: Option<String>,
 }
 
 /// Runs the benchmark and returns a Markdown table.
@@ -36,7 +42,22 @@ pub fn run(a: &PointGoalArgs) -> Result<String> {
         max_steps: a.max_steps,
         ..PointGoalConfig::default()
     };
-    let methods = [PointGoalMethod::Expert, PointGoalMethod::OnlineMap];
+    #[cfg(feature = "neural")]
+    let net = match a.regressor.as_deref() {
+        None => None,
+        Some(p) => Some(
+            actinf::generative::neural::velocity::VelocityRegressor::load_bundle(
+                std::path::Path::new(p),
+                None,
+            )?,
+        ),
+    };
+    #[allow(unused_mut)]
+    let mut methods = vec![PointGoalMethod::Expert, PointGoalMethod::OnlineMap];
+    #[cfg(feature = "neural")]
+    if let Some(n) = &net {
+        methods.push(PointGoalMethod::Regressor(n));
+    }
     let mut r = format!(
         "# actinf bench pointgoal: {} episodes per scene, geodesic {}-{} m, success within {} m, seed {}\n\n| scene | method | SR | SPL | collisions / episode | final distance (m) |\n|---|---|---|---|---|---|\n",
         a.episodes, a.range[0], a.range[1], cfg.success_distance, a.seed
@@ -53,7 +74,7 @@ pub fn run(a: &PointGoalArgs) -> Result<String> {
         )? {
             let _ = writeln!(
                 r,
-                "| {name} | {:?} | {:.1} % | {:.3} | {:.1} | {:.2} |",
+                "| {name} | {} | {:.1} % | {:.3} | {:.1} | {:.2} |",
                 s.method,
                 100.0 * s.success,
                 s.spl,

@@ -11,8 +11,10 @@
 //! The column matrices computed by the forward pass are kept with the op and reused by the
 //! weight gradient. The whole batch is one column matrix `(C_g·kh·kw, N·Ho·Wo)`, so each pass
 //! is one large GEMM per group (parallel inside the GEMM, which splits only output blocks, so
-//! results do not depend on scheduling).
+//! results do not depend on scheduling). Depthwise layers (`groups = C = O`) take the
+//! direct kernels of [`depthwise`](super::depthwise) instead.
 
+use super::depthwise;
 use super::kernels::{ConvGeom, MatRef, col2im, gemm, im2col};
 use super::util::{dispatch_float, slice};
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Shape, Tensor, WithDType};
@@ -64,7 +66,9 @@ impl Conv2dOp {
     }
 
     fn run<T: ColsCache>(&self, d: &Dims, x: &[T], w: &[T], b: Option<&[T]>) -> Vec<T> {
-        if self.train {
+        if d.depthwise() {
+            depthwise::forward(&d.g, d.n, x, w, b)
+        } else if self.train {
             let (y, cols) = forward(d, x, w, b);
             *self.cols.lock().expect("conv cache poisoned") = Some(T::wrap_cols(cols));
             y
@@ -129,6 +133,10 @@ impl Dims {
                 ))
             })?;
         Ok(Self { n, o, groups, g })
+    }
+    /// One input and one output channel per group: the direct depthwise kernels apply.
+    fn depthwise(&self) -> bool {
+        self.groups == self.g.c && self.o == self.g.c && self.groups > 1
     }
     fn ckk_g(&self) -> usize {
         self.g.col_rows() / self.groups
@@ -443,8 +451,11 @@ impl CustomOp2 for InputGrad {
         dispatch_float!(s1, "conv2d-input-grad", |T| {
             let gy = slice::<T>(s1, l1, "conv2d-input-grad")?;
             let w = slice::<T>(s2, l2, "conv2d-input-grad")?;
-            let gyt = relayout(gy, d.n, d.o, d.hw(), true);
-            let dx = input_grad(&d, &gyt, w);
+            let dx = if d.depthwise() {
+                depthwise::input_grad(&d.g, d.n, gy, w)
+            } else {
+                input_grad(&d, &relayout(gy, d.n, d.o, d.hw(), true), w)
+            };
             Ok((
                 T::to_cpu_storage_owned(dx),
                 Shape::from(self.x_dims.clone()),
@@ -473,6 +484,13 @@ impl CustomOp2 for WeightGrad<'_> {
         let d = Dims::new(l2.dims(), &self.w_dims, &self.op.p)?;
         dispatch_float!(s1, "conv2d-weight-grad", |T| {
             let gy = slice::<T>(s1, l1, "conv2d-weight-grad")?;
+            if d.depthwise() {
+                let x = slice::<T>(s2, l2, "conv2d-weight-grad")?;
+                return Ok((
+                    T::to_cpu_storage_owned(depthwise::weight_grad(&d.g, d.n, gy, x)),
+                    Shape::from(self.w_dims.clone()),
+                ));
+            }
             let guard = self.op.cols.lock().expect("conv cache poisoned");
             let cached = guard
                 .as_ref()

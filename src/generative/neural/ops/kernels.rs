@@ -182,7 +182,13 @@ impl ConvGeom {
         self.ho * self.wo
     }
     /// Range of output columns `ox` whose input column `ox·s − p + j` lies in `[0, w)`.
-    fn valid_range(out: usize, inp: usize, s: usize, p: usize, j: usize) -> (usize, usize) {
+    pub(crate) fn valid_range(
+        out: usize,
+        inp: usize,
+        s: usize,
+        p: usize,
+        j: usize,
+    ) -> (usize, usize) {
         // ox·s + j ≥ p  ⇔ ox ≥ ceil((p − j)/s);  ox·s + j − p ≤ inp − 1.
         let lo = if j >= p { 0 } else { (p - j).div_ceil(s) };
         let hi = if inp + p < j + 1 {

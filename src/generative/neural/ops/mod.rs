@@ -3,6 +3,7 @@
 //! primitives whose gradients are correct (softmax, layer norm).
 
 mod conv;
+mod depthwise;
 mod grad_mode;
 pub(crate) mod kernels;
 mod lstm;

@@ -1,0 +1,53 @@
+//! Velocity-regressor weights and configuration in one safetensors file
+//! ([`bundle`](crate::generative::neural::bundle) format, configuration in
+//! `meta/velocity_config`).
+
+use super::net::{VelocityConfig, VelocityRegressor};
+use crate::generative::neural::bundle::{BundleTensors, check_finite_weights, write_bundle};
+use crate::{Error, Result};
+use std::path::Path;
+
+/// Name of the tensor holding the configuration JSON.
+pub const VELOCITY_CONFIG_TENSOR: &str = "meta/velocity_config";
+
+impl VelocityRegressor {
+    /// Writes the weights and configuration to `path` atomically.
+    ///
+    /// # Errors
+    /// Serialisation or I/O failures.
+    pub fn save_bundle(&self, path: &Path) -> Result<()> {
+        write_bundle(self.store(), VELOCITY_CONFIG_TENSOR, self.config(), path)
+    }
+
+    /// Reads a bundle from memory; `expected`, when given, must equal its configuration.
+    ///
+    /// # Errors
+    /// [`Error::Parse`] for bytes that are not a velocity-regressor bundle or miss a tensor;
+    /// [`Error::Config`] for an invalid or unexpected configuration; [`Error::Numerical`] for
+    /// non-finite weights.
+    pub fn from_bytes_named(
+        bytes: &[u8],
+        expected: Option<&VelocityConfig>,
+        source: &str,
+    ) -> Result<Self> {
+        let tensors = BundleTensors::parse(bytes, source, "velocity regressor bundle")?;
+        let cfg = tensors.expected_config(
+            VELOCITY_CONFIG_TENSOR,
+            "a velocity regressor config",
+            expected,
+        )?;
+        let net = Self::new(cfg, 0)?;
+        tensors.load_into(net.store())?;
+        check_finite_weights(net.store(), "velocity regressor")?;
+        Ok(net)
+    }
+
+    /// Reads a bundle file ([`Self::save_bundle`]).
+    ///
+    /// # Errors
+    /// [`Error::Io`] when the file cannot be read, otherwise as [`Self::from_bytes_named`].
+    pub fn load_bundle(path: &Path, expected: Option<&VelocityConfig>) -> Result<Self> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::from_bytes_named(&bytes, expected, &path.display().to_string())
+    }
+}
