@@ -66,6 +66,8 @@ pub mod odometry_source;
 pub mod place_data;
 pub mod point_goal;
 #[cfg(feature = "neural")]
+pub mod segment_data;
+#[cfg(feature = "neural")]
 pub mod topo_nav;
 pub mod vo_data;
 

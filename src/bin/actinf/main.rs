@@ -15,6 +15,8 @@ mod train_fvo;
 #[cfg(feature = "neural")]
 mod train_policy;
 #[cfg(feature = "neural")]
+mod train_seg;
+#[cfg(feature = "neural")]
 mod train_ssm;
 mod world;
 
@@ -81,6 +83,10 @@ enum TrainCommand {
     /// Paper 000's learned image-goal policies (TMFT, LSTM, reactive) by behaviour cloning
     /// from the shortest-path expert, with a held-out imitation report.
     Policy(train_policy::TrainPolicyArgs),
+    /// Paper 001's semantic segmentation network on augmented frames of the training
+    /// apartments and the 7×7 m room, with held-out pixel accuracy, mIoU and the voxel
+    /// label accuracy of the map built from its labels.
+    Seg(train_seg::TrainSegArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -129,6 +135,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Policy(a),
         } => train_policy::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Seg(a),
+        } => train_seg::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

@@ -28,6 +28,7 @@ pub mod odometry;
 pub mod ops;
 pub mod params;
 pub mod place;
+pub mod segment;
 pub mod ssm;
 pub mod threads;
 pub mod train;
