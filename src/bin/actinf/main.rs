@@ -15,6 +15,8 @@ mod train_fvo;
 #[cfg(feature = "neural")]
 mod train_policy;
 #[cfg(feature = "neural")]
+mod train_seg;
+#[cfg(feature = "neural")]
 mod train_ssm;
 #[cfg(feature = "neural")]
 mod train_velocity;
@@ -86,6 +88,10 @@ enum TrainCommand {
     /// Paper 001's end-to-end velocity regressor (EfficientNet-B2 layout + RESB) on expert
     /// drives in the room, with MSE/MAE curves on held-out drives (PNG) and point-goal rows.
     Velocity(train_velocity::TrainVelocityArgs),
+    /// Paper 001's semantic segmentation network on augmented frames of the training
+    /// apartments and the 7×7 m room, with held-out pixel accuracy, mIoU and the voxel
+    /// label accuracy of the map built from its labels.
+    Seg(train_seg::TrainSegArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -138,6 +144,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Velocity(a),
         } => train_velocity::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::Seg(a),
+        } => train_seg::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }
