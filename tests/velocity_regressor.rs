@@ -169,3 +169,22 @@ fn bad_inputs_get_typed_errors() {
     let g = goal_in_body(&pose, [0.0, 1.0]);
     assert!(g[0].abs() < 1e-12 && (g[1] - 1.0).abs() < 1e-12, "{g:?}");
 }
+
+#[test]
+fn the_shipped_regressor_loads_and_drives_a_held_out_room_episode_to_its_goal() {
+    use actinf::agent::point_goal::{PointGoalConfig, PointGoalMethod, run_point_goal_suite};
+    let net = actinf::generative::neural::velocity::shipped::room().unwrap();
+    assert_eq!(net.config(), &VelocityConfig::cpu());
+    // Episodes of seed 77: drawn by the point-goal suite's own stream, unlike the training and
+    // validation drives, and not among the report's episodes (seed 1000).
+    let s = run_point_goal_suite(
+        &room(),
+        (1.5, 5.0),
+        1,
+        77,
+        &[PointGoalMethod::Regressor(&net)],
+        &PointGoalConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(s[0].success, 1.0, "{:?}", s[0]);
+}

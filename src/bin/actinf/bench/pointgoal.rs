@@ -45,6 +45,7 @@ pub fn run(a: &PointGoalArgs) -> Result<String> {
     #[cfg(feature = "neural")]
     let net = match a.regressor.as_deref() {
         None => None,
+        Some("shipped") => Some(actinf::generative::neural::velocity::shipped::room()?),
         Some(p) => Some(
             actinf::generative::neural::velocity::VelocityRegressor::load_bundle(
                 std::path::Path::new(p),

@@ -29,7 +29,7 @@
 
 mod bundle;
 mod net;
-// SHIPPED pub mod shipped;
+pub mod shipped;
 mod train;
 
 pub use net::{MbStage, VelocityConfig, VelocityRegressor, goal_features};
