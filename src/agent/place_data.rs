@@ -29,16 +29,25 @@ pub fn place_view(frame: &Frame, cfg: &PlaceEncoderConfig) -> Result<SsmImage> {
             found: format!("{} x {}", frame.height, frame.width),
         });
     }
-    let rgb = SsmImage::from_rgb8(frame.width, frame.height, &frame.rgb)?;
     if cfg.channels == 3 {
-        return Ok(rgb);
+        return SsmImage::from_rgb8(frame.width, frame.height, &frame.rgb);
     }
+    rgbd_image(frame, cfg.max_depth)
+}
+
+/// A frame as a 4-channel image: RGB in `[0, 1]` and z-depth / `max_depth` clamped to
+/// `[0, 1]` (0 where nothing was hit).
+///
+/// # Errors
+/// [`Error::Shape`] for a frame whose buffers do not match its size.
+pub fn rgbd_image(frame: &Frame, max_depth: f64) -> Result<SsmImage> {
+    let rgb = SsmImage::from_rgb8(frame.width, frame.height, &frame.rgb)?;
     let mut data = rgb.data().to_vec();
     data.extend(
         frame
             .depth
             .iter()
-            .map(|d| (f64::from(*d) / cfg.max_depth).clamp(0.0, 1.0) as f32),
+            .map(|d| (f64::from(*d) / max_depth).clamp(0.0, 1.0) as f32),
     );
     SsmImage::new(4, frame.height, frame.width, data)
 }

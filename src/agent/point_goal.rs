@@ -21,6 +21,9 @@ pub enum PointGoalMethod<'a> {
     Expert,
     /// A* on the octree built online from depth, pure pursuit, replanning.
     OnlineMap,
+    /// Blind goal seeking, the baseline that uses the goal alone: turn towards the goal's
+    /// bearing and drive (the expert's twist law on the straight line), no perception.
+    GoalBearing,
     /// The learned velocity regressor: each frame and the goal in the body frame → `(v, ω)`.
     #[cfg(feature = "neural")]
     Regressor(&'a crate::generative::neural::velocity::VelocityRegressor),
@@ -35,6 +38,7 @@ impl PointGoalMethod<'_> {
         match self {
             PointGoalMethod::Expert => "expert",
             PointGoalMethod::OnlineMap => "online-map A*",
+            PointGoalMethod::GoalBearing => "goal bearing, blind",
             #[cfg(feature = "neural")]
             PointGoalMethod::Regressor(_) => "velocity regressor",
             #[cfg(not(feature = "neural"))]
@@ -178,6 +182,32 @@ impl OnlineNavigator {
     }
 }
 
+/// The blind baseline's command: the expert's twist law (`ω = clamp(2e, ±ω_max)`,
+/// `v = v_max cos e` for `|e| < 60°`) towards the goal's bearing `e`; `None` within half the
+/// success radius.
+fn bearing_twist(
+    expert: &ShortestPathExpert,
+    cfg: &PointGoalConfig,
+    pose: &Pose2,
+    g: [f64; 2],
+) -> Option<Twist> {
+    let (dx, dy) = (g[0] - pose.x, g[1] - pose.y);
+    if dx.hypot(dy) <= cfg.success_distance / 2.0 {
+        return None;
+    }
+    let e = crate::geometry::wrap_angle(dy.atan2(dx) - pose.theta);
+    let v = if e.abs() < 60f64.to_radians() {
+        expert.v_max * e.cos()
+    } else {
+        0.0
+    };
+    Some(Twist {
+        v,
+        omega: (2.0 * e).clamp(-expert.omega_max, expert.omega_max),
+        dt: cfg.dt,
+    })
+}
+
 /// The regressor's command at `pose` (`None` within half the success radius of the goal,
 /// by the robot's pose, as for the online mapper).
 #[cfg(feature = "neural")]
@@ -241,6 +271,7 @@ pub fn run_point_goal(
         let twist = match method {
             PointGoalMethod::Expert => expert.twist(&pose, cfg.dt),
             PointGoalMethod::OnlineMap => nav.step(renderer, cfg, &pursuit, &pose, g)?,
+            PointGoalMethod::GoalBearing => bearing_twist(&expert, cfg, &pose, g),
             #[cfg(feature = "neural")]
             PointGoalMethod::Regressor(net) => regressor_twist(net, renderer, cfg, &pose, g)?,
             #[cfg(not(feature = "neural"))]

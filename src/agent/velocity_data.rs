@@ -40,15 +40,7 @@ pub fn velocity_view(frame: &Frame, cfg: &VelocityConfig) -> Result<SsmImage> {
             found: format!("{}", frame.depth.len()),
         });
     }
-    let rgb = SsmImage::from_rgb8(frame.width, frame.height, &frame.rgb)?;
-    let mut data = rgb.data().to_vec();
-    data.extend(
-        frame
-            .depth
-            .iter()
-            .map(|d| (f64::from(*d) / cfg.max_depth).clamp(0.0, 1.0) as f32),
-    );
-    let view = SsmImage::new(4, frame.height, frame.width, data)?;
+    let view = super::place_data::rgbd_image(frame, cfg.max_depth)?;
     Ok(if (frame.height, frame.width) == (cfg.height, cfg.width) {
         view
     } else {

@@ -115,6 +115,7 @@ fn point_goal_rows(a: &TrainVelocityArgs, net: &VelocityRegressor, out: &mut Str
     let methods = [
         PointGoalMethod::Expert,
         PointGoalMethod::OnlineMap,
+        PointGoalMethod::GoalBearing,
         PointGoalMethod::Regressor(net),
     ];
     let rows = run_point_goal_suite(

@@ -54,7 +54,11 @@ pub fn run(a: &PointGoalArgs) -> Result<String> {
         ),
     };
     #[allow(unused_mut)]
-    let mut methods = vec![PointGoalMethod::Expert, PointGoalMethod::OnlineMap];
+    let mut methods = vec![
+        PointGoalMethod::Expert,
+        PointGoalMethod::OnlineMap,
+        PointGoalMethod::GoalBearing,
+    ];
     #[cfg(feature = "neural")]
     if let Some(n) = &net {
         methods.push(PointGoalMethod::Regressor(n));

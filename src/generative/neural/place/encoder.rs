@@ -21,7 +21,7 @@ use super::super::ops::{self, Conv2dParams};
 use super::super::params::ParamStore;
 use super::super::ssm::SsmImage;
 use crate::{Error, Result};
-use candle_core::{DType, Device, Module, Tensor};
+use candle_core::{DType, Module, Tensor};
 use candle_nn::{Init, Linear, VarBuilder};
 use serde::{Deserialize, Serialize};
 
@@ -289,23 +289,7 @@ impl PlaceEncoder {
     /// [`Error::Shape`] naming the first view whose shape differs from the configuration.
     pub fn batch(&self, views: &[&SsmImage]) -> Result<Tensor> {
         let c = &self.cfg;
-        let mut data = Vec::with_capacity(views.len() * c.pixels());
-        for (i, v) in views.iter().enumerate() {
-            if (v.channels(), v.height(), v.width()) != (c.channels, c.height, c.width) {
-                return Err(Error::Shape {
-                    what: format!("place encoder input view {i}"),
-                    expected: format!("{} x {} x {}", c.channels, c.height, c.width),
-                    found: format!("{} x {} x {}", v.channels(), v.height(), v.width()),
-                });
-            }
-            data.extend_from_slice(v.data());
-        }
-        Tensor::from_vec(
-            data,
-            (views.len(), c.channels, c.height, c.width),
-            &Device::Cpu,
-        )
-        .map_err(terr("batching"))
+        SsmImage::stack(views, (c.channels, c.height, c.width), "place encoder")
     }
 
     /// The embeddings `h` of `views` (no gradient, batches of 64).

@@ -5,7 +5,7 @@ use crate::generative::neural::ops;
 use crate::generative::neural::params::ParamStore;
 use crate::generative::neural::ssm::SsmImage;
 use crate::{Error, Result};
-use candle_core::{DType, Device, Module, Tensor};
+use candle_core::{DType, Module, Tensor};
 use candle_nn::VarBuilder;
 use serde::{Deserialize, Serialize};
 
@@ -245,23 +245,7 @@ impl SegNet {
     /// [`Error::Shape`] naming the first view whose shape differs from the configuration.
     pub fn batch(&self, views: &[&SsmImage]) -> Result<Tensor> {
         let c = &self.cfg;
-        let mut data = Vec::with_capacity(views.len() * c.values());
-        for (i, v) in views.iter().enumerate() {
-            if (v.channels(), v.height(), v.width()) != (c.channels, c.height, c.width) {
-                return Err(Error::Shape {
-                    what: format!("segmentation input view {i}"),
-                    expected: format!("{} x {} x {}", c.channels, c.height, c.width),
-                    found: format!("{} x {} x {}", v.channels(), v.height(), v.width()),
-                });
-            }
-            data.extend_from_slice(v.data());
-        }
-        Tensor::from_vec(
-            data,
-            (views.len(), c.channels, c.height, c.width),
-            &Device::Cpu,
-        )
-        .map_err(terr("batching"))
+        SsmImage::stack(views, (c.channels, c.height, c.width), "segmentation")
     }
 
     /// The most probable class of every pixel (row-major `H·W` labels per view), without
@@ -320,7 +304,7 @@ mod tests {
             ..SegNetConfig::tiny()
         };
         let net = SegNet::new(cfg.clone(), 0).unwrap();
-        let x = Tensor::zeros((2, 4, 17, 21), DType::F32, &Device::Cpu).unwrap();
+        let x = Tensor::zeros((2, 4, 17, 21), DType::F32, &candle_core::Device::Cpu).unwrap();
         assert_eq!(net.forward_train(&x).unwrap().dims(), &[2, 11, 17, 21]);
         let v = SsmImage::new(4, 17, 21, vec![0.3; 4 * 17 * 21]).unwrap();
         assert_eq!(net.predict(&[v]).unwrap()[0].len(), 17 * 21);

@@ -103,6 +103,32 @@ impl SsmImage {
         &self.data
     }
 
+    /// Stacks `views` into one `(N, C, H, W)` f32 tensor after checking that each is
+    /// `shape = (C, H, W)`; `what` names the network in errors.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming the first view of another shape.
+    pub fn stack(
+        views: &[&SsmImage],
+        shape: (usize, usize, usize),
+        what: &str,
+    ) -> Result<candle_core::Tensor> {
+        let (c, h, w) = shape;
+        let mut data = Vec::with_capacity(views.len() * c * h * w);
+        for (i, v) in views.iter().enumerate() {
+            if (v.channels, v.height, v.width) != shape {
+                return Err(Error::Shape {
+                    what: format!("{what} input view {i}"),
+                    expected: format!("{c} x {h} x {w}"),
+                    found: format!("{} x {} x {}", v.channels, v.height, v.width),
+                });
+            }
+            data.extend_from_slice(&v.data);
+        }
+        candle_core::Tensor::from_vec(data, (views.len(), c, h, w), &candle_core::Device::Cpu)
+            .map_err(|e| Error::Numerical(format!("{what} batching: {e}")))
+    }
+
     /// Nearest-neighbour resize to `h×w` (for datasets recorded at another resolution;
     /// never applied silently — callers ask for it).
     pub fn resized(&self, height: usize, width: usize) -> Self {

@@ -362,31 +362,19 @@ impl VelocityRegressor {
                 found: format!("{}", goals.len()),
             });
         }
-        let mut data = Vec::with_capacity(views.len() * c.pixels());
         let mut g = Vec::with_capacity(3 * goals.len());
-        for (i, (v, goal)) in views.iter().zip(goals).enumerate() {
-            if (v.channels(), v.height(), v.width()) != (c.channels, c.height, c.width) {
-                return Err(Error::Shape {
-                    what: format!("velocity regressor input view {i}"),
-                    expected: format!("{} x {} x {}", c.channels, c.height, c.width),
-                    found: format!("{} x {} x {}", v.channels(), v.height(), v.width()),
-                });
-            }
+        for (i, goal) in goals.iter().enumerate() {
             if !goal.iter().all(|x| x.is_finite()) {
                 return Err(Error::Numerical(format!(
                     "velocity regressor goal {i} is not finite: {goal:?}"
                 )));
             }
-            data.extend_from_slice(v.data());
             g.extend(goal_features(*goal, c.goal_scale));
         }
-        let n = views.len();
-        let terr = |e: candle_core::Error| Error::Numerical(format!("batching: {e}"));
-        Ok((
-            Tensor::from_vec(data, (n, c.channels, c.height, c.width), &Device::Cpu)
-                .map_err(terr)?,
-            Tensor::from_vec(g, (n, 3), &Device::Cpu).map_err(terr)?,
-        ))
+        let images = SsmImage::stack(views, (c.channels, c.height, c.width), "velocity regressor")?;
+        let goals = Tensor::from_vec(g, (goals.len(), 3), &Device::Cpu)
+            .map_err(|e| Error::Numerical(format!("velocity regressor batching: {e}")))?;
+        Ok((images, goals))
     }
 
     /// The twists `(v, ω)` (m/s, rad/s) for views and goals (no gradient, batches of 64).
