@@ -3,7 +3,7 @@
 
 use actinf::Error;
 use actinf::agent::velocity_data::{
-    VelocityDataConfig, goal_in_body, velocity_drives, velocity_view,
+    VelocityDataConfig, avoidance_errors, goal_in_body, velocity_drives, velocity_view,
 };
 use actinf::generative::neural::ssm::SsmImage;
 use actinf::generative::neural::velocity::{
@@ -78,6 +78,11 @@ fn the_regressor_learns_the_experts_twist_on_held_out_drives() {
         "trained {trained:?} vs constant {baseline}"
     );
     assert!(trained.mae_omega < 0.35, "{trained:?}");
+    // The split by the blind law covers every frame; on the "direct" frames the blind law is
+    // within its 0.3 rad/s band by definition, on the others outside it.
+    let av = avoidance_errors(&net, &val).unwrap();
+    assert_eq!(av.avoidance_frames + av.direct_frames, val.len());
+    assert!(av.direct_blind <= 0.3 && av.avoidance_blind > 0.3, "{av:?}");
 }
 
 #[test]

@@ -22,9 +22,11 @@ pub enum PointGoalMethod<'a> {
     /// A* on the octree built online from depth, pure pursuit, replanning.
     OnlineMap,
     /// Blind goal seeking, the baseline that uses the goal alone: turn towards the goal's
-    /// bearing and drive (the expert's twist law on the straight line), no perception.
+    /// bearing and drive (the expert's twist law on the straight line), no perception; after
+    /// a collision the A* method's bump reflex (back off for three steps).
     GoalBearing,
-    /// The learned velocity regressor: each frame and the goal in the body frame → `(v, ω)`.
+    /// The learned velocity regressor: each frame and the goal in the body frame → `(v, ω)`;
+    /// after a collision the A* method's bump reflex (back off for three steps).
     #[cfg(feature = "neural")]
     Regressor(&'a crate::generative::neural::velocity::VelocityRegressor),
     #[doc(hidden)]
@@ -156,11 +158,7 @@ impl OnlineNavigator {
         if self.backing > 0 {
             // After a collision: back off a little, then plan again.
             self.backing -= 1;
-            return Ok(Some(Twist {
-                v: -0.1,
-                omega: 0.0,
-                dt: cfg.dt,
-            }));
+            return Ok(Some(back_off(cfg)));
         }
         if self.path.is_none() || self.since_plan >= cfg.replan_every {
             self.replan(cfg, here, g)?;
@@ -179,6 +177,18 @@ impl OnlineNavigator {
                 dt: cfg.dt,
             }),
         })
+    }
+}
+
+/// Steps of backing off after a collision.
+const BACK_OFF_STEPS: usize = 3;
+
+/// The bump reflex: straight back at 0.1 m/s for one control period.
+fn back_off(cfg: &PointGoalConfig) -> Twist {
+    Twist {
+        v: -0.1,
+        omega: 0.0,
+        dt: cfg.dt,
     }
 }
 
@@ -267,8 +277,15 @@ pub fn run_point_goal(
     let mut pose = episode.start;
     let mut positions = vec![Vec2::new(pose.x, pose.y)];
     let (mut collisions, mut called_stop, mut steps) = (0, false, 0);
+    // The reactive methods share the A* method's bump reflex: back off, then go on.
+    let reactive = !matches!(method, PointGoalMethod::Expert | PointGoalMethod::OnlineMap);
+    let mut reflex = 0;
     while steps < cfg.max_steps {
         let twist = match method {
+            _ if reactive && reflex > 0 => {
+                reflex -= 1;
+                Some(back_off(cfg))
+            }
             PointGoalMethod::Expert => expert.twist(&pose, cfg.dt),
             PointGoalMethod::OnlineMap => nav.step(renderer, cfg, &pursuit, &pose, g)?,
             PointGoalMethod::GoalBearing => bearing_twist(&expert, cfg, &pose, g),
@@ -285,7 +302,10 @@ pub fn run_point_goal(
         collisions += usize::from(m.collided);
         if m.collided && matches!(method, PointGoalMethod::OnlineMap) {
             nav.path = None;
-            nav.backing = 3;
+            nav.backing = BACK_OFF_STEPS;
+        }
+        if m.collided && reactive {
+            reflex = BACK_OFF_STEPS;
         }
         pose = m.pose;
         positions.push(Vec2::new(pose.x, pose.y));

@@ -200,3 +200,54 @@ pub fn velocity_drives(
         .map(|e| drive(scene, &grid, &renderer, net, cfg, e))
         .collect()
 }
+
+/// Turn-rate errors on two kinds of frames: where the expert turns as the blind goal-bearing
+/// law would (`|ω_expert − clamp(2ψ, ±1)| ≤ 0.3` rad/s, ψ the goal's bearing) and where it
+/// does not — the frames on which only the image can tell the network that an obstacle is in
+/// the way.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AvoidanceErrors {
+    /// Frames where the expert departs from the blind law.
+    pub avoidance_frames: usize,
+    /// Mean |ω| error of the network on those frames (rad/s).
+    pub avoidance_net: f64,
+    /// Mean |ω| error of the blind law on those frames (rad/s).
+    pub avoidance_blind: f64,
+    /// The other frames.
+    pub direct_frames: usize,
+    /// Mean |ω| error of the network on them (rad/s).
+    pub direct_net: f64,
+    /// Mean |ω| error of the blind law on them (rad/s).
+    pub direct_blind: f64,
+}
+
+/// [`AvoidanceErrors`] of `net` on `samples` (the blind law with the expert's gains:
+/// `ω = clamp(2ψ, ±1 rad/s)`).
+///
+/// # Errors
+/// As [`VelocityRegressor::predict`](crate::generative::neural::velocity::VelocityRegressor::predict).
+pub fn avoidance_errors(
+    net: &crate::generative::neural::velocity::VelocityRegressor,
+    samples: &[VelocitySample],
+) -> Result<AvoidanceErrors> {
+    let views: Vec<SsmImage> = samples.iter().map(|s| s.view.clone()).collect();
+    let goals: Vec<[f64; 2]> = samples.iter().map(|s| s.goal).collect();
+    let pred = net.predict(&views, &goals)?;
+    let mut acc = [[0.0f64; 3]; 2];
+    for (s, p) in samples.iter().zip(&pred) {
+        let blind = (2.0 * s.goal[1].atan2(s.goal[0])).clamp(-1.0, 1.0);
+        let k = usize::from((s.twist[1] - blind).abs() > 0.3);
+        acc[k][0] += 1.0;
+        acc[k][1] += (p[1] - s.twist[1]).abs();
+        acc[k][2] += (blind - s.twist[1]).abs();
+    }
+    let mean = |a: [f64; 3], i: usize| if a[0] > 0.0 { a[i] / a[0] } else { f64::NAN };
+    Ok(AvoidanceErrors {
+        avoidance_frames: acc[1][0] as usize,
+        avoidance_net: mean(acc[1], 1),
+        avoidance_blind: mean(acc[1], 2),
+        direct_frames: acc[0][0] as usize,
+        direct_net: mean(acc[0], 1),
+        direct_blind: mean(acc[0], 2),
+    })
+}

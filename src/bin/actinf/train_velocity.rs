@@ -5,7 +5,9 @@
 
 use actinf::Result;
 use actinf::agent::point_goal::{PointGoalConfig, PointGoalMethod, run_point_goal_suite};
-use actinf::agent::velocity_data::{VelocityDataConfig, VelocityDrive, velocity_drives};
+use actinf::agent::velocity_data::{
+    VelocityDataConfig, VelocityDrive, avoidance_errors, velocity_drives,
+};
 use actinf::generative::neural::velocity::{
     CurvePoint, VelocityConfig, VelocityErrors, VelocityRegressor, VelocitySample,
     VelocityTrainConfig, train_velocity,
@@ -213,6 +215,17 @@ pub fn run(a: &TrainVelocityArgs) -> Result<String> {
     out.push_str(&errors_row("untrained, validation", &first.validation));
     out.push_str(&errors_row("trained, training subset", &last.train));
     out.push_str(&errors_row("trained, validation", &last.validation));
+    let av = avoidance_errors(&net, &val)?;
+    let _ = writeln!(
+        out,
+        "\nturn-rate MAE (rad/s) on validation frames where the expert turns unlike the blind goal-bearing law ({} frames): network {:.3}, blind law {:.3}; on the others ({} frames): network {:.3}, blind law {:.3}",
+        av.avoidance_frames,
+        av.avoidance_net,
+        av.avoidance_blind,
+        av.direct_frames,
+        av.direct_net,
+        av.direct_blind
+    );
     if let Some(dir) = &a.curves {
         write_curves(dir, &rep.curve)?;
         let _ = writeln!(out, "\ncurves: {}/velocity_{{mse,mae}}.png", dir.display());
