@@ -50,7 +50,9 @@
 
 mod episode;
 pub mod free_space;
+#[cfg(feature = "neural")]
 pub mod goal_demos;
+#[cfg(feature = "neural")]
 pub mod goal_input;
 pub mod image_goal;
 pub mod image_goal_table;
@@ -59,8 +61,10 @@ pub mod map_audit;
 pub mod map_drive;
 pub mod metric_map;
 mod navigation;
+#[cfg(feature = "neural")]
 pub mod net_nav;
 mod observer;
+#[cfg(feature = "neural")]
 pub mod odometry_source;
 #[cfg(feature = "neural")]
 pub mod place_data;
@@ -71,6 +75,7 @@ pub mod segment_data;
 pub mod topo_nav;
 #[cfg(feature = "neural")]
 pub mod velocity_data;
+#[cfg(feature = "neural")]
 pub mod vo_data;
 
 pub use episode::Episode;

@@ -51,6 +51,7 @@ use rand::Rng;
 
 mod capabilities;
 pub mod gaussian;
+#[cfg(feature = "neural")]
 pub(crate) use capabilities::check_rngs;
 pub use capabilities::{BatchedStateSampling, LogLikelihood, ObservationVector, StateVector};
 pub mod location;
