@@ -25,6 +25,7 @@
 mod attention;
 mod cbam;
 mod conv;
+mod conv_norm;
 mod decoder;
 mod encoder;
 mod gaussian;
@@ -37,6 +38,7 @@ mod residual;
 pub use attention::{AttentionConfig, MultiHeadAttention};
 pub use cbam::{Cbam, CbamConfig, ChannelAttention, SpatialAttention};
 pub use conv::{Activation, Conv2d, Conv2dConfig, ConvBlock, ConvBlockConfig, sigmoid};
+pub use conv_norm::ConvNorm;
 pub use decoder::{DecoderLayer, UpsampleDecoder, UpsampleDecoderConfig};
 pub use encoder::{ConvEncoder, ConvEncoderConfig};
 pub use gaussian::{GaussianHead, GaussianHeadConfig, GaussianParams, standard_normal};

@@ -1,6 +1,6 @@
 //! The segmentation network (module docs of [`segment`](super)).
 
-use crate::generative::neural::layers::{Conv2d, Conv2dConfig, GroupNorm, norm_groups_for};
+use crate::generative::neural::layers::{Activation, Conv2d, Conv2dConfig, ConvNorm};
 use crate::generative::neural::ops;
 use crate::generative::neural::params::ParamStore;
 use crate::generative::neural::ssm::SsmImage;
@@ -113,37 +113,20 @@ impl SegNetConfig {
     }
 }
 
-/// `ReLU(GroupNorm(conv(x)))`, the network's one building unit (the convolution has no bias:
-/// the norm's shift replaces it).
-#[derive(Clone, Debug)]
-struct Unit {
-    conv: Conv2d,
-    norm: GroupNorm,
-}
-
-impl Unit {
-    fn new(
-        c_in: usize,
-        c_out: usize,
-        stride: usize,
-        groups: usize,
-        vb: VarBuilder,
-    ) -> candle_core::Result<Self> {
-        let conv = Conv2dConfig {
-            bias: false,
-            ..Conv2dConfig::new(c_in, c_out, 3, stride)
-        };
-        Ok(Self {
-            conv: Conv2d::new(&conv, vb.pp("conv"))?,
-            norm: GroupNorm::new(c_out, norm_groups_for(c_out, groups), 1e-5, vb.pp("norm"))?,
-        })
-    }
-}
-
-impl Module for Unit {
-    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        self.norm.forward(&self.conv.forward(x)?)?.relu()
-    }
+/// `ReLU(GroupNorm(conv₃ₓ₃(x)))`, the network's one building unit (the convolution has no
+/// bias: the norm's shift replaces it).
+fn unit(
+    c_in: usize,
+    c_out: usize,
+    stride: usize,
+    groups: usize,
+    vb: VarBuilder,
+) -> candle_core::Result<ConvNorm> {
+    let conv = Conv2dConfig {
+        bias: false,
+        ..Conv2dConfig::new(c_in, c_out, 3, stride)
+    };
+    ConvNorm::new(&conv, groups, Activation::Relu, vb)
 }
 
 /// A U-Net-style encoder–decoder for per-pixel classification (module docs).
@@ -152,10 +135,10 @@ pub struct SegNet {
     cfg: SegNetConfig,
     store: ParamStore,
     /// Per level: the entry unit (stride 2 below level 0) and a second unit.
-    encoder: Vec<[Unit; 2]>,
+    encoder: Vec<[ConvNorm; 2]>,
     /// Per level `0..L−1`: the two units after the concatenation of the upsampled level below
     /// with this level's skip.
-    decoder: Vec<[Unit; 2]>,
+    decoder: Vec<[ConvNorm; 2]>,
     head: Conv2d,
 }
 
@@ -186,16 +169,16 @@ impl SegNet {
             };
             let vb = vb.pp(format!("enc{i}"));
             encoder.push([
-                Unit::new(c_in, c, stride, g, vb.pp("a"))?,
-                Unit::new(c, c, 1, g, vb.pp("b"))?,
+                unit(c_in, c, stride, g, vb.pp("a"))?,
+                unit(c, c, 1, g, vb.pp("b"))?,
             ]);
         }
         let mut decoder = Vec::with_capacity(w.len() - 1);
         for i in 0..w.len() - 1 {
             let vb = vb.pp(format!("dec{i}"));
             decoder.push([
-                Unit::new(w[i] + w[i + 1], w[i], 1, g, vb.pp("a"))?,
-                Unit::new(w[i], w[i], 1, g, vb.pp("b"))?,
+                unit(w[i] + w[i + 1], w[i], 1, g, vb.pp("a"))?,
+                unit(w[i], w[i], 1, g, vb.pp("b"))?,
             ]);
         }
         let head = Conv2d::new(&Conv2dConfig::new(w[0], cfg.classes, 1, 1), vb.pp("head"))?;

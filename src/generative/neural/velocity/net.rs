@@ -1,8 +1,6 @@
 //! The velocity regressor (module docs of [`velocity`](super)).
 
-use crate::generative::neural::layers::{
-    Conv2d, Conv2dConfig, GroupNorm, MbConv, MbConvConfig, norm_groups_for,
-};
+use crate::generative::neural::layers::{Activation, Conv2dConfig, ConvNorm, MbConv, MbConvConfig};
 use crate::generative::neural::params::ParamStore;
 use crate::generative::neural::ssm::SsmImage;
 use crate::{Error, Result};
@@ -199,27 +197,9 @@ pub fn goal_features(goal_body: [f64; 2], goal_scale: f64) -> [f32; 3] {
     ]
 }
 
-/// A convolution followed by group normalisation and SiLU (the paper's CBS).
-#[derive(Clone, Debug)]
-struct Cbs {
-    conv: Conv2d,
-    norm: GroupNorm,
-}
-
-impl Cbs {
-    fn new(cfg: &Conv2dConfig, groups: usize, vb: VarBuilder) -> candle_core::Result<Self> {
-        let c = cfg.out_channels;
-        Ok(Self {
-            conv: Conv2d::new(cfg, vb.pp("conv"))?,
-            norm: GroupNorm::new(c, norm_groups_for(c, groups), 1e-5, vb.pp("norm"))?,
-        })
-    }
-}
-
-impl Module for Cbs {
-    fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
-        self.norm.forward(&self.conv.forward(x)?)?.silu()
-    }
+/// The paper's CBS: convolution, normalisation (group norm for batch norm), SiLU.
+fn cbs(cfg: &Conv2dConfig, groups: usize, vb: VarBuilder) -> candle_core::Result<ConvNorm> {
+    ConvNorm::new(cfg, groups, Activation::Silu, vb)
 }
 
 /// The paper's RESB branch: a linear layer to `width`, then residual blocks
@@ -261,9 +241,9 @@ impl Module for PoseBranch {
 pub struct VelocityRegressor {
     cfg: VelocityConfig,
     store: ParamStore,
-    stem: Cbs,
+    stem: ConvNorm,
     blocks: Vec<MbConv>,
-    head: Cbs,
+    head: ConvNorm,
     pose: PoseBranch,
     fuse: Linear,
     out: Linear,
@@ -280,7 +260,7 @@ impl VelocityRegressor {
         let vb = store.var_builder(DType::F32);
         let terr = |e: candle_core::Error| Error::Config(format!("velocity regressor: {e}"));
         let g = cfg.norm_groups;
-        let stem = Cbs::new(
+        let stem = cbs(
             &Conv2dConfig::new(cfg.channels, cfg.stem, 3, 2),
             g,
             vb.pp("stem"),
@@ -303,8 +283,7 @@ impl VelocityRegressor {
                 c = st.channels;
             }
         }
-        let head =
-            Cbs::new(&Conv2dConfig::new(c, cfg.head, 1, 1), g, vb.pp("head")).map_err(terr)?;
+        let head = cbs(&Conv2dConfig::new(c, cfg.head, 1, 1), g, vb.pp("head")).map_err(terr)?;
         let pose = PoseBranch::new(cfg.pose_width, cfg.pose_blocks, vb.pp("resb")).map_err(terr)?;
         let fuse = candle_nn::linear(cfg.head + cfg.pose_width, cfg.fusion, vb.pp("fuse"))
             .map_err(terr)?;
