@@ -9,6 +9,7 @@
 //! while the label stays the expert's command at the state actually reached: the data then
 //! also show how to come back to the path.
 
+use crate::Result;
 use crate::generative::neural::ssm::SsmImage;
 use crate::generative::neural::velocity::{VelocityConfig, VelocitySample};
 use crate::geometry::Pose2;
@@ -18,7 +19,6 @@ use crate::world::expert::ShortestPathExpert;
 use crate::world::fmm::FmmOrder;
 use crate::world::robot::{Command, RobotConfig, Twist, apply};
 use crate::world::{CameraConfig, GeodesicField, OccupancyGrid, Renderer, Scene};
-use crate::{Error, Result};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -32,14 +32,6 @@ use serde::{Deserialize, Serialize};
 /// # Errors
 /// [`Error::Shape`] for a frame whose buffers do not match its size.
 pub fn velocity_view(frame: &Frame, cfg: &VelocityConfig) -> Result<SsmImage> {
-    let n = frame.width * frame.height;
-    if frame.depth.len() != n {
-        return Err(Error::Shape {
-            what: "depth of the frame for the velocity regressor".into(),
-            expected: format!("{n} values"),
-            found: format!("{}", frame.depth.len()),
-        });
-    }
     let view = super::place_data::rgbd_image(frame, cfg.max_depth)?;
     Ok(if (frame.height, frame.width) == (cfg.height, cfg.width) {
         view
