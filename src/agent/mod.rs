@@ -49,6 +49,7 @@
 //! ```
 
 mod episode;
+pub mod explore;
 pub mod free_space;
 #[cfg(feature = "neural")]
 pub mod goal_demos;

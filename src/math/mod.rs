@@ -1,5 +1,6 @@
 //! Numerical helpers shared by every model: stable log-sum-exp and softmax,
-//! special functions (log-gamma, digamma) needed by Dirichlet beliefs.
+//! special functions (log-gamma, digamma) needed by Dirichlet beliefs, and the Fast
+//! Marching Method ([`fmm`]) for distance fields on grids (geodesics, planners).
 //!
 //! ```
 //! use actinf::math::{softmax, ln_sum_exp};
@@ -8,6 +9,7 @@
 //! assert!((ln_sum_exp(&[0.0, 0.0]) - 2f64.ln()).abs() < 1e-15);
 //! ```
 
+pub mod fmm;
 mod ln;
 mod special;
 

@@ -38,6 +38,7 @@ pub use planner::{
     ActionSelection, Planner, PolicyPosterior, policy_posterior, policy_posterior_g, select_policy,
 };
 pub mod discrete;
+pub mod exploration;
 pub mod hierarchical;
 pub mod metric;
 pub mod route;

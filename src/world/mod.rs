@@ -16,7 +16,7 @@
 //!   90° HFOV, camera at 0.88 m); [`topdown`] draws maps.
 //! * Robot — [`robot`]: unicycle kinematics from twists and Habitat's discrete actions,
 //!   collision handling, seeded actuation and odometry noise.
-//! * Geodesics — [`fmm`]: the Fast Marching Method (first/second order, equal to
+//! * Geodesics — [`fmm`] (= [`crate::math::fmm`]): the Fast Marching Method (first/second order, equal to
 //!   scikit-fmm); [`GeodesicField`] on occupancy grids.
 //! * Tasks — [`episode`] (image-goal Easy/Medium/Hard, exploration), [`NavEnv`] (the
 //!   [`Environment`]), [`metrics`] (success, SPL, Soft-SPL, DTS, coverage), [`explored`],
@@ -108,7 +108,9 @@ pub mod env;
 pub mod episode;
 pub mod expert;
 pub mod explored;
-pub mod fmm;
+/// The Fast Marching Method lives in [`crate::math::fmm`] (planners use it too); re-exported
+/// here where the geodesics use it.
+pub use crate::math::fmm;
 pub mod geodesic;
 pub mod material;
 pub mod metrics;

@@ -200,6 +200,12 @@ impl NavEnv {
             .expect("masks share the grid layout")
     }
 
+    /// The explorable area of the current episode (m²): the free space connected to the
+    /// start, what coverage fractions are taken of (0 before the first reset).
+    pub fn explorable_area_m2(&self) -> f64 {
+        self.explorable.iter().filter(|b| **b).count() as f64 * self.explored.grid().cell_area()
+    }
+
     fn observe(&mut self, odometry: Pose2, collided: bool) -> NavObservation {
         let frame = self.renderer.render(&self.pose);
         self.explored.observe(&self.pose, &self.cfg.camera, &frame);

@@ -104,6 +104,21 @@ impl<D: VoxelData> Octree<D> {
         z_max: f64,
         label: impl Fn(&D) -> Option<u8>,
     ) -> Result<ProjectedGrid> {
+        self.try_project(z_min, z_max, label)?
+            .ok_or_else(|| Error::Config("the map has no voxel in the height band".into()))
+    }
+
+    /// [`Octree::project`], with `None` for a map that has no voxel in the band yet (a robot
+    /// that has just started).
+    ///
+    /// # Errors
+    /// An empty or non-finite band, a projection too large to hold.
+    pub fn try_project(
+        &self,
+        z_min: f64,
+        z_max: f64,
+        label: impl Fn(&D) -> Option<u8>,
+    ) -> Result<Option<ProjectedGrid>> {
         if !(z_min.is_finite() && z_max.is_finite() && z_min <= z_max) {
             return Err(Error::Config(format!(
                 "height band [{z_min}, {z_max}] is empty or not finite"
@@ -124,9 +139,7 @@ impl<D: VoxelData> Octree<D> {
             }
         }
         if leaves.is_empty() {
-            return Err(Error::Config(
-                "the map has no voxel in the height band".into(),
-            ));
+            return Ok(None);
         }
         let (width, height) = ((hi[0] - lo[0]) as usize + 1, (hi[1] - lo[1]) as usize + 1);
         if width * height > 1 << 26 {
@@ -163,13 +176,13 @@ impl<D: VoxelData> Octree<D> {
             }
         }
         let origin = [0, 1].map(|a| c.key_to_coord(lo[a]) - c.resolution() / 2.0);
-        Ok(ProjectedGrid {
+        Ok(Some(ProjectedGrid {
             origin,
             resolution: c.resolution(),
             width,
             height,
             cells,
             labels,
-        })
+        }))
     }
 }

@@ -4,7 +4,9 @@
 //!
 //! A view's expected information gain follows the occlusion-aware volumetric information of
 //! Isler et al. (ICRA 2016): `IG = Σ_rays Σ_v P(ray reaches v) · r(v)` with
-//! `P(reach v) = Π_{u before v} (1 − p_u)`, unknown voxels at `p = ½`. Isler et al. take
+//! `P(reach v) = Π_{u before v} (1 − p_u)`; an unknown voxel blocks with the view's
+//! `unknown_occupancy` (Isler et al.: ½; indoors most unseen space is free, and
+//! [`Octree::empirical_occupancy`] estimates the rate from the map). Isler et al. take
 //! `r(v) = H(v)`, the voxel's whole entropy. Under OctoMap's clamped updates a voxel never
 //! gets more certain than its clamp (`p = 0.1192` free, `0.971` occupied), so observing a
 //! clamped voxel again teaches the map nothing, although `H(0.1192) = 0.365` nats. We count
@@ -41,6 +43,11 @@ pub struct Viewpoint {
     pub stride: usize,
     /// Sensor range (m).
     pub max_range: f64,
+    /// The prior probability that an unknown voxel blocks the ray (Isler et al. take ½). It
+    /// sets how far a ray is expected to see into unknown space; what observing an unknown
+    /// voxel teaches stays the entropy an unknown voxel can lose (module docs).
+    /// [`Octree::empirical_occupancy`] estimates it from the map.
+    pub unknown_occupancy: f64,
 }
 
 /// Models that can score how much a view would teach them about their hidden state.
@@ -73,13 +80,38 @@ impl<D: VoxelData> Octree<D> {
         }
     }
 
-    /// The expected information gain of one ray (module docs).
-    fn ray_gain(&self, origin: [f64; 3], dir: [f64; 3], range: f64) -> Result<f64> {
+    /// The share of occupied voxels among the known ones, Laplace-smoothed,
+    /// `(n_occ + 1) / (n_known + 2)` (a pruned leaf counts for every voxel it covers): the
+    /// empirical prior that an unseen voxel is occupied.
+    pub fn empirical_occupancy(&self) -> f64 {
+        let (mut occ, mut known) = (0.0, 0.0);
+        for l in self.leaves() {
+            let n = (1u64 << (3 * (TREE_DEPTH - l.depth))) as f64;
+            known += n;
+            if self.params().is_occupied(self.data(l.id).log_odds()) {
+                occ += n;
+            }
+        }
+        (occ + 1.0) / (known + 2.0)
+    }
+
+    /// The expected information gain of one ray (module docs); unknown voxels block it with
+    /// probability `unknown_occupancy`.
+    fn ray_gain(
+        &self,
+        origin: [f64; 3],
+        dir: [f64; 3],
+        range: f64,
+        unknown_occupancy: f64,
+    ) -> Result<f64> {
         let mut reach = 1.0;
         let mut gain = 0.0;
         for k in self.ray_voxels(origin, dir, range)? {
             let l = self.search(k).map(|(id, _)| self.data(id).log_odds());
-            let (r, p) = self.reducible_entropy(l);
+            let (r, mut p) = self.reducible_entropy(l);
+            if l.is_none() {
+                p = unknown_occupancy;
+            }
             gain += reach * r;
             reach *= 1.0 - p;
             if reach < 1e-4 {
@@ -134,6 +166,12 @@ impl<D: VoxelData> ViewInformation for Octree<D> {
         if view.stride == 0 {
             return Err(Error::Config("viewpoint stride must be ≥ 1".into()));
         }
+        if !(0.0..=1.0).contains(&view.unknown_occupancy) {
+            return Err(Error::Config(format!(
+                "viewpoint unknown_occupancy {} must lie in [0, 1]",
+                view.unknown_occupancy
+            )));
+        }
         let k = &view.intrinsics;
         let origin = view.pose.translation;
         let mut total = 0.0;
@@ -142,7 +180,7 @@ impl<D: VoxelData> ViewInformation for Octree<D> {
                 let ray = [(u as f64 - k.cx) / k.fx, (v as f64 - k.cy) / k.fy, 1.0];
                 let w = view.pose.apply(ray);
                 let dir = [0, 1, 2].map(|i| w[i] - origin[i]);
-                total += self.ray_gain(origin, dir, view.max_range)?;
+                total += self.ray_gain(origin, dir, view.max_range, view.unknown_occupancy)?;
             }
         }
         Ok(total)
@@ -186,6 +224,7 @@ mod tests {
             intrinsics: k,
             stride: 1,
             max_range: 3.0,
+            unknown_occupancy: 0.5,
         };
         let at_wall = t.expected_information_gain(&facing(0.0)).unwrap();
         let away = t
@@ -211,5 +250,47 @@ mod tests {
             }
         }
         assert!((away - expect).abs() < 1e-9, "{away} vs {expect}");
+        // Unknown space that never blocks: every unknown voxel to the range is counted.
+        let clear = Viewpoint {
+            unknown_occupancy: 0.0,
+            ..view
+        };
+        let mut expect_clear = 0.0;
+        for v in 0..8 {
+            for u in 0..8 {
+                let ray = [(u as f64 - k.cx) / k.fx, (v as f64 - k.cy) / k.fy, 1.0];
+                let w = view.pose.apply(ray);
+                let dir = [0, 1, 2].map(|i| w[i] - view.pose.translation[i]);
+                let n = t.ray_voxels(view.pose.translation, dir, 3.0).unwrap().len();
+                expect_clear += (1.0 - p_origin) * r_unknown * (n - 1) as f64;
+            }
+        }
+        let got = t.expected_information_gain(&clear).unwrap();
+        assert!((got - expect_clear).abs() < 1e-9, "{got} vs {expect_clear}");
+        assert!(got > 2.0 * away);
+        let bad = Viewpoint {
+            unknown_occupancy: 1.5,
+            ..view
+        };
+        assert!(t.expected_information_gain(&bad).is_err());
+    }
+
+    #[test]
+    fn empirical_occupancy_is_the_smoothed_share_of_occupied_voxels() {
+        let mut t = OccupancyOctree::with_resolution(0.5).unwrap();
+        assert_eq!(t.empirical_occupancy(), 0.5);
+        // One free voxel (the sensor's) and one hit.
+        t.insert_point_cloud(&[[0.75, 0.25, 0.25]], [0.25, 0.25, 0.25], -1.0)
+            .unwrap();
+        assert_eq!(t.empirical_occupancy(), 0.5);
+        // A second ray along y: two more free voxels and a second hit, (2 + 1) / (5 + 2).
+        t.insert_point_cloud(&[[0.25, 1.75, 0.25]], [0.25, 0.25, 0.25], -1.0)
+            .unwrap();
+        let expect = 3.0 / 7.0;
+        assert!(
+            (t.empirical_occupancy() - expect).abs() < 1e-12,
+            "{}",
+            t.empirical_occupancy()
+        );
     }
 }

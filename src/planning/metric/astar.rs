@@ -8,8 +8,8 @@ use crate::{Error, Result};
 /// the search is exact): `1000` and `round(1000 √2)`.
 const STRAIGHT: u64 = 1000;
 const DIAGONAL: u64 = 1414;
-/// The 8-neighbourhood, straight steps first.
-const NEIGHBOURS: [(i64, i64); 8] = [
+/// The 8-neighbourhood `(Δcol, Δrow)` of a grid cell, straight steps first.
+pub const NEIGHBOURS: [(i64, i64); 8] = [
     (1, 0),
     (-1, 0),
     (0, 1),
@@ -85,6 +85,11 @@ impl GridPlanner {
             height: h,
             blocked,
         })
+    }
+
+    /// The blocked mask, `blocked[row · width + col]`, in the projected grid's layout.
+    pub fn blocked_cells(&self) -> &[bool] {
+        &self.blocked
     }
 
     /// Whether a cell is blocked (outside the grid counts as blocked).

@@ -5,5 +5,5 @@
 mod astar;
 mod pursuit;
 
-pub use astar::{GridPath, GridPlanner};
+pub use astar::{GridPath, GridPlanner, NEIGHBOURS};
 pub use pursuit::PurePursuit;

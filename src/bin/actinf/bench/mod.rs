@@ -9,6 +9,7 @@ mod neural;
 mod ssm;
 use std::path::PathBuf;
 
+mod explore;
 mod octree;
 mod pointgoal;
 mod pomdp;
@@ -20,6 +21,10 @@ pub enum BenchCommand {
     /// the map quality (wrong edges) of each map variant.
     #[cfg(feature = "neural")]
     Imagegoal(imagegoal::ImageGoalArgs),
+    /// Paper 002's exploration: random, nearest-frontier and active-inference (information
+    /// gain minus path cost) global policies on unseen apartments, coverage with 95 %
+    /// intervals, large/small scenes, map IoU.
+    Explore(explore::ExploreArgs),
     /// Octree scan insertion (paper 001's semantic map) against OctoMap's C++
     /// insertPointCloud on the same clouds (scripts/octomap/build.sh builds the reference).
     Octree(octree::OctreeArgs),
@@ -123,6 +128,7 @@ pub fn run(cmd: BenchCommand) -> actinf::Result<String> {
         } => ssm(steps, rounds, threads, no_torch, python),
         #[cfg(feature = "neural")]
         BenchCommand::Imagegoal(a) => imagegoal::run(&a),
+        BenchCommand::Explore(a) => explore::run(&a),
         BenchCommand::Octree(a) => octree::run(&a),
         BenchCommand::Pointgoal(a) => pointgoal::run(&a),
     }
