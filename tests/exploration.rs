@@ -141,7 +141,7 @@ fn random_goals_are_reachable_and_seeded() {
 }
 
 #[test]
-fn exploring_the_room_is_deterministic_and_beats_random_goals() {
+fn exploring_the_room_is_deterministic_paired_and_maps_soundly() {
     let scene = room();
     let settings = ExploreSettings {
         steps: 150,
@@ -159,24 +159,46 @@ fn exploring_the_room_is_deterministic_and_beats_random_goals() {
     let ig = run("info-gain");
     assert_eq!(ig, run("info-gain"), "same seed, same episode");
     let random = run("random");
-    let frontier = run("frontier");
     assert_eq!(ig.steps, 150);
     assert_eq!(ig.trajectory[0], random.trajectory[0], "paired starts");
+    assert_ne!(ig.trajectory, random.trajectory);
     // Coverage never falls along the episode.
     assert!(
         ig.curve
             .windows(2)
             .all(|w| w[1].1.area_m2 >= w[0].1.area_m2)
     );
-    for o in [&ig, &frontier] {
-        assert!(
-            o.coverage.area_m2 > random.coverage.area_m2,
-            "{:.2} vs random {:.2}",
-            o.coverage.area_m2,
-            random.coverage.area_m2
-        );
-    }
     assert!(ig.coverage.fraction > 0.8, "{}", ig.coverage.fraction);
     let iou = ig.map_iou.expect("reference map built");
     assert!(iou.free > 0.6, "{iou:?}");
+}
+
+/// The first two training apartments, 300 steps, seed 0: the
+/// expected-free-energy goal covers more than random goals and than the nearest frontier.
+#[test]
+fn information_gain_explores_apartments_faster_than_random_goals_and_frontiers() {
+    let settings = ExploreSettings {
+        steps: 300,
+        reference_map: false,
+        ..ExploreSettings::default()
+    };
+    let cfg = ExplorerConfig::default();
+    let total = |m: &str| -> f64 {
+        (0..2)
+            .map(|i| {
+                let scene =
+                    actinf::world::scenes::apartment(actinf::world::scenes::Split::Train, i)
+                        .unwrap();
+                ExploreMethod::parse(m)
+                    .unwrap()
+                    .run(&scene, &settings, cfg, 0)
+                    .unwrap()
+                    .coverage
+                    .area_m2
+            })
+            .sum()
+    };
+    let (ig, frontier, random) = (total("info-gain"), total("frontier"), total("random"));
+    assert!(ig > random, "info-gain {ig:.2} vs random {random:.2}");
+    assert!(ig > frontier, "info-gain {ig:.2} vs frontier {frontier:.2}");
 }

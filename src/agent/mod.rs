@@ -65,7 +65,6 @@ mod navigation;
 #[cfg(feature = "neural")]
 pub mod net_nav;
 mod observer;
-#[cfg(feature = "neural")]
 pub mod odometry_source;
 #[cfg(feature = "neural")]
 pub mod place_data;

@@ -2,16 +2,24 @@
 //! the observation, the horizon-scan matcher initialised with it ([`match_scans`]), or the
 //! learned visual odometry `F_vo` on the previous and current frames.
 
+#[cfg(feature = "neural")]
 use super::place_data::place_view;
-use super::vo_data::{SCAN_RANGE, vo_view_config};
+#[cfg(feature = "neural")]
+use super::vo_data::vo_view_config;
+use crate::Result;
+#[cfg(feature = "neural")]
 use crate::generative::neural::odometry::VisualOdometry;
+#[cfg(feature = "neural")]
 use crate::generative::neural::ssm::SsmImage;
 use crate::generative::pose::{Scan, ScanMatchConfig, match_scans};
 use crate::geometry::Pose2;
 use crate::world::NavObservation;
 use crate::world::camera::CameraConfig;
-use crate::{Error, Result};
+#[cfg(feature = "neural")]
 use std::sync::Arc;
+
+/// Range beyond which depth returns are dropped from the horizon scans (m).
+pub const SCAN_RANGE: f64 = 6.0;
 
 /// The source.
 #[derive(Clone, Debug)]
@@ -22,6 +30,7 @@ pub enum OdometrySource {
     /// (the wheel increment where the match is refused).
     Scan(ScanMatchConfig),
     /// `F_vo` on consecutive frames.
+    #[cfg(feature = "neural")]
     Visual(Arc<VisualOdometry>),
 }
 
@@ -31,6 +40,7 @@ impl OdometrySource {
         match self {
             Self::Wheel => "wheel",
             Self::Scan(_) => "scan",
+            #[cfg(feature = "neural")]
             Self::Visual(_) => "F_vo",
         }
     }
@@ -40,6 +50,7 @@ impl OdometrySource {
 enum Previous {
     None,
     Scan(Scan),
+    #[cfg(feature = "neural")]
     View(SsmImage),
 }
 
@@ -57,10 +68,11 @@ impl OdometryEstimator {
     /// # Errors
     /// `F_vo` built for another frame size.
     pub fn new(source: OdometrySource, camera: CameraConfig) -> Result<Self> {
+        #[cfg(feature = "neural")]
         if let OdometrySource::Visual(vo) = &source {
             let e = &vo.config().encoder;
             if (camera.height, camera.width) != (e.height, e.width) {
-                return Err(Error::Config(format!(
+                return Err(crate::Error::Config(format!(
                     "camera {}x{} does not match F_vo's {}x{} input",
                     camera.height, camera.width, e.height, e.width
                 )));
@@ -105,6 +117,7 @@ impl OdometryEstimator {
                 self.previous = Previous::Scan(scan);
                 Ok(d)
             }
+            #[cfg(feature = "neural")]
             OdometrySource::Visual(vo) => {
                 let view = place_view(&obs.frame, &vo_view_config(&vo.config().encoder))?;
                 let d = match &self.previous {

@@ -16,8 +16,7 @@ use crate::world::scenes::{Split, apartment};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-/// Range beyond which depth returns are dropped from the scans (m).
-pub const SCAN_RANGE: f64 = 6.0;
+pub use super::odometry_source::SCAN_RANGE;
 
 /// One drive's frame pairs with every odometry source's increment.
 #[derive(Clone, Debug, Default, PartialEq)]

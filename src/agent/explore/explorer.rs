@@ -7,12 +7,24 @@
 use super::mapper::{GeometricMapper, MapperConfig};
 use crate::Result;
 use crate::agent::metric_map::camera_intrinsics;
+use crate::agent::odometry_source::{OdometryEstimator, OdometrySource};
 use crate::generative::map::ProjectedGrid;
+use crate::generative::pose::ScanMatchConfig;
 use crate::geometry::Pose2;
 use crate::planning::exploration::{
     GlobalPolicy, GoalChoice, GoalContext, LocalAction, PlanningGrid, TurnThenGo, ViewModel,
 };
 use crate::world::{CameraConfig, DiscreteAction, NavObservation};
+
+/// Where the explorer's pose increments come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OdometryKind {
+    /// The wheel odometry as the robot reports it (dead reckoning).
+    Wheel,
+    /// The wheel increment refined by point-to-line ICP of consecutive horizon scans from
+    /// depth (a geometric pose estimator; the wheel increment where the match is refused).
+    Scan,
+}
 
 /// Settings of the exploring agent.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,12 +48,14 @@ pub struct ExplorerConfig {
     pub local: TurnThenGo,
     /// The robot's radius (m), where bump marks are put.
     pub robot_radius: f64,
+    /// The pose increments.
+    pub odometry: OdometryKind,
 }
 
 impl Default for ExplorerConfig {
     /// The default mapper; ANS's 25-step goals and 0.25 m short-term goals; 0.2 m inflation;
     /// goals reached within 0.3 m; 1 m unknown margin; views cast every 8th pixel's ray; ANS's
-    /// 15° turn threshold; a 0.18 m robot.
+    /// 15° turn threshold; a 0.18 m robot; wheel odometry.
     fn default() -> Self {
         Self {
             mapper: MapperConfig::default(),
@@ -53,6 +67,7 @@ impl Default for ExplorerConfig {
             view_stride: 8,
             local: TurnThenGo::default(),
             robot_radius: 0.18,
+            odometry: OdometryKind::Wheel,
         }
     }
 }
@@ -71,6 +86,7 @@ pub struct Explorer<P: GlobalPolicy> {
     cfg: ExplorerConfig,
     camera: CameraConfig,
     mapper: GeometricMapper,
+    odometry: OdometryEstimator,
     policy: P,
     pose: Pose2,
     bumps: Vec<[f64; 2]>,
@@ -88,8 +104,13 @@ impl<P: GlobalPolicy> Explorer<P> {
     /// # Errors
     /// An invalid mapper configuration.
     pub fn new(policy: P, camera: CameraConfig, cfg: ExplorerConfig, start: Pose2) -> Result<Self> {
+        let source = match cfg.odometry {
+            OdometryKind::Wheel => OdometrySource::Wheel,
+            OdometryKind::Scan => OdometrySource::Scan(ScanMatchConfig::default()),
+        };
         Ok(Self {
             mapper: GeometricMapper::new(camera, cfg.mapper)?,
+            odometry: OdometryEstimator::new(source, camera)?,
             cfg,
             camera,
             policy,
@@ -136,13 +157,14 @@ impl<P: GlobalPolicy> Explorer<P> {
         self.mapper.belief(self.cfg.margin)
     }
 
-    /// One perception–action cycle: integrate odometry, mark a bump, map the frame, choose a
+    /// One perception–action cycle: integrate the odometry increment, mark a bump, map the frame, choose a
     /// goal when due, plan to the short-term goal and act.
     ///
     /// # Errors
     /// A frame of the wrong size, a failing map query.
     pub fn step(&mut self, obs: &NavObservation) -> Result<DiscreteAction> {
-        self.pose = self.pose.compose(&obs.odometry);
+        let increment = self.odometry.increment(obs)?;
+        self.pose = self.pose.compose(&increment);
         if obs.collided && self.last == Some(DiscreteAction::MoveForward) {
             self.mark_bump();
         }

@@ -17,9 +17,9 @@ mod mapper;
 mod suite;
 
 pub use episode::{ExplorationOutcome, ExploreSettings, explore_episode};
-pub use explorer::{Explorer, ExplorerConfig, GoalRecord};
+pub use explorer::{Explorer, ExplorerConfig, GoalRecord, OdometryKind};
 pub use mapper::{GeometricMapper, MapIou, MapperConfig, map_iou};
 pub use suite::{
-    ExploreMethod, ExploreRow, ExploreSummary, episode_seed, large_scenes, paired_difference,
-    run_explore_suite, summarise,
+    ExploreMethod, ExploreRow, ExploreSummary, METHOD_NAMES, episode_seed, large_scenes,
+    paired_difference, run_explore_suite, summarise,
 };

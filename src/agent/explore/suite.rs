@@ -19,9 +19,18 @@ pub enum ExploreMethod {
     Random,
     /// The nearest frontier.
     Frontier(NearestFrontier),
-    /// The expected-free-energy goal (information gain minus path cost).
-    InfoGain(InformationGainGoal),
+    /// The expected-free-energy goal (information gain minus path cost), under a name.
+    InfoGain(InformationGainGoal, &'static str),
 }
+
+/// The names [`ExploreMethod::parse`] knows.
+pub const METHOD_NAMES: [&str; 5] = [
+    "random",
+    "frontier",
+    "info-gain",
+    "info-gain-no-path-cost",
+    "info-gain-half-prior",
+];
 
 impl ExploreMethod {
     /// The method's name in tables.
@@ -29,22 +38,40 @@ impl ExploreMethod {
         match self {
             ExploreMethod::Random => "random",
             ExploreMethod::Frontier(_) => "frontier",
-            ExploreMethod::InfoGain(_) => "info-gain",
+            ExploreMethod::InfoGain(_, name) => name,
         }
     }
 
-    /// `random`, `frontier` or `info-gain` with default settings.
+    /// A method by name, default settings: `random`, `frontier`, `info-gain`, and the
+    /// ablations `info-gain-no-path-cost` (`λ = 0`) and `info-gain-half-prior` (unknown voxels
+    /// block rays with Isler et al.'s ½ instead of the map's estimate).
     ///
     /// # Errors
     /// Any other name.
     pub fn parse(name: &str) -> Result<Self> {
+        let ig = InformationGainGoal::default();
         Ok(match name {
             "random" => ExploreMethod::Random,
             "frontier" => ExploreMethod::Frontier(NearestFrontier::default()),
-            "info-gain" => ExploreMethod::InfoGain(InformationGainGoal::default()),
+            "info-gain" => ExploreMethod::InfoGain(ig, "info-gain"),
+            "info-gain-no-path-cost" => ExploreMethod::InfoGain(
+                InformationGainGoal {
+                    cost_per_metre: 0.0,
+                    ..ig
+                },
+                "info-gain-no-path-cost",
+            ),
+            "info-gain-half-prior" => ExploreMethod::InfoGain(
+                InformationGainGoal {
+                    unknown_occupancy: Some(0.5),
+                    ..ig
+                },
+                "info-gain-half-prior",
+            ),
             _ => {
                 return Err(Error::Config(format!(
-                    "unknown exploration method '{name}' (random, frontier, info-gain)"
+                    "unknown exploration method '{name}' (one of {})",
+                    METHOD_NAMES.join(", ")
                 )));
             }
         })
@@ -67,7 +94,7 @@ impl ExploreMethod {
                 explore_episode(scene, policy, settings, cfg, seed)?.0
             }
             ExploreMethod::Frontier(p) => explore_episode(scene, p, settings, cfg, seed)?.0,
-            ExploreMethod::InfoGain(p) => explore_episode(scene, p, settings, cfg, seed)?.0,
+            ExploreMethod::InfoGain(p, _) => explore_episode(scene, p, settings, cfg, seed)?.0,
         })
     }
 }
@@ -151,6 +178,8 @@ pub struct ExploreSummary {
     pub iou_occupied: Estimate,
     /// Map IoU of free cells.
     pub iou_free: Estimate,
+    /// Distance between the estimated and the true position at the end (m).
+    pub pose_error: Estimate,
     /// Agent decisions per second (all episodes together).
     pub steps_per_second: f64,
 }
@@ -230,6 +259,7 @@ pub fn summarise(rows: &[ExploreRow]) -> Vec<ExploreSummary> {
                 curve,
                 iou_occupied: pick(&|r| r.outcome.map_iou.map(|i| i.occupied)),
                 iou_free: pick(&|r| r.outcome.map_iou.map(|i| i.free)),
+                pose_error: pick(&|r| Some(r.outcome.pose_error_m)),
                 steps_per_second: steps_total as f64 / secs.max(1e-12),
             }
         })

@@ -101,7 +101,7 @@ impl PlanningGrid {
     }
 
     /// The geodesic distance (m) from `source` to every open cell: `skfmm.distance` of `φ = 1`
-    /// with `φ = 0` at the source's cell and blocked cells masked, second order. The source is
+    /// with `φ = 0` at the source's cell and blocked cells masked, first order (cheaper than second order, and the same coverage on the episode we compared). The source is
     /// snapped to the nearest open cell within 0.5 m; `None` when there is none.
     ///
     /// # Errors
@@ -120,7 +120,7 @@ impl PlanningGrid {
             g.height,
             g.width,
             [r, r],
-            FmmOrder::Second,
+            FmmOrder::First,
         )?;
         Ok(Some(DistanceField {
             values,

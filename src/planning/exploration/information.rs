@@ -29,11 +29,14 @@ pub struct InformationGainGoal {
     pub min_cluster: usize,
     /// Nearest goal distance (m).
     pub min_distance: f64,
+    /// The prior that an unknown voxel blocks a ray: `None` takes the context's view model
+    /// (the agent's estimate from its map), `Some(½)` is Isler et al.'s choice.
+    pub unknown_occupancy: Option<f64>,
 }
 
 impl Default for InformationGainGoal {
     /// `λ = 2` nats/m, 4 headings (a 90° camera sees all around), 48 candidates, clusters of
-    /// ≥ 5 cells, goals ≥ 0.5 m away.
+    /// ≥ 5 cells, goals ≥ 0.5 m away, the view model's unknown-voxel prior.
     fn default() -> Self {
         Self {
             cost_per_metre: 2.0,
@@ -41,6 +44,7 @@ impl Default for InformationGainGoal {
             max_candidates: 48,
             min_cluster: 5,
             min_distance: 0.5,
+            unknown_occupancy: None,
         }
     }
 }
@@ -67,6 +71,10 @@ impl GlobalPolicy for InformationGainGoal {
         let all = reachable_frontiers(ctx, self.min_cluster, self.min_distance);
         let step = all.len().div_ceil(self.max_candidates.max(1)).max(1);
         let candidates: Vec<(usize, f64)> = all.iter().copied().step_by(step).collect();
+        let view = super::ViewModel {
+            unknown_occupancy: self.unknown_occupancy.unwrap_or(ctx.view.unknown_occupancy),
+            ..ctx.view
+        };
         let scored: Vec<(usize, f64, f64, Efe)> = candidates
             .par_iter()
             .map(|&(cell, d)| {
@@ -74,9 +82,7 @@ impl GlobalPolicy for InformationGainGoal {
                 let mut best = (f64::NEG_INFINITY, 0.0);
                 for k in 0..self.headings {
                     let heading = std::f64::consts::TAU * k as f64 / self.headings as f64;
-                    let ig = ctx
-                        .map
-                        .expected_information_gain(&ctx.view.at(p, heading))?;
+                    let ig = ctx.map.expected_information_gain(&view.at(p, heading))?;
                     if ig > best.0 {
                         best = (ig, heading);
                     }

@@ -4,7 +4,7 @@
 //! large/small scenes, coverage curves, map IoU and decisions per second.
 
 use actinf::agent::explore::{
-    ExploreMethod, ExploreRow, ExploreSettings, ExplorerConfig, paired_difference,
+    ExploreMethod, ExploreRow, ExploreSettings, ExplorerConfig, OdometryKind, paired_difference,
     run_explore_suite, summarise,
 };
 use actinf::agent::image_goal_table::Estimate;
@@ -37,16 +37,22 @@ pub struct ExploreArgs {
     /// Seed of the episodes.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Global policies.
+    /// Global policies: random, frontier, info-gain, and the ablations
+    /// info-gain-no-path-cost, info-gain-half-prior.
     #[arg(
         long,
         value_delimiter = ',',
         default_value = "random,frontier,info-gain"
     )]
     methods: Vec<String>,
-    /// Path cost λ of the information-gain policy (nats per metre).
+    /// Path cost λ of the information-gain policies (nats per metre; not of the
+    /// `info-gain-no-path-cost` ablation).
     #[arg(long)]
     cost_per_metre: Option<f64>,
+    /// Pose increments of every agent: `wheel` (dead reckoning) or `scan` (ICP of
+    /// consecutive horizon scans from the wheel increment).
+    #[arg(long, default_value = "wheel")]
+    odometry: String,
     /// Skip the reference map (no map IoU, about half the mapping time).
     #[arg(long)]
     no_map_iou: bool,
@@ -56,6 +62,9 @@ pub struct ExploreArgs {
 }
 
 fn ci(e: &Estimate, digits: usize) -> String {
+    if e.mean.is_nan() {
+        return "-".into();
+    }
     format!(
         "{:.*} [{:.*}, {:.*}]",
         digits, e.mean, digits, e.lo, digits, e.hi
@@ -67,10 +76,15 @@ fn methods(a: &ExploreArgs) -> Result<Vec<ExploreMethod>> {
         .iter()
         .map(|m| {
             Ok(match ExploreMethod::parse(m)? {
-                ExploreMethod::InfoGain(p) => ExploreMethod::InfoGain(InformationGainGoal {
-                    cost_per_metre: a.cost_per_metre.unwrap_or(p.cost_per_metre),
-                    ..p
-                }),
+                ExploreMethod::InfoGain(p, name) if p.cost_per_metre > 0.0 => {
+                    ExploreMethod::InfoGain(
+                        InformationGainGoal {
+                            cost_per_metre: a.cost_per_metre.unwrap_or(p.cost_per_metre),
+                            ..p
+                        },
+                        name,
+                    )
+                }
                 other => other,
             })
         })
@@ -97,6 +111,19 @@ pub fn run(a: &ExploreArgs) -> Result<String> {
         reference_map: !a.no_map_iou,
         ..ExploreSettings::default()
     };
+    let odometry = match a.odometry.as_str() {
+        "wheel" => OdometryKind::Wheel,
+        "scan" => OdometryKind::Scan,
+        s => {
+            return Err(Error::Config(format!(
+                "--odometry {s}: expected wheel or scan"
+            )));
+        }
+    };
+    let cfg = ExplorerConfig {
+        odometry,
+        ..ExplorerConfig::default()
+    };
     let start = std::time::Instant::now();
     let rows = run_explore_suite(
         &scenes,
@@ -104,7 +131,7 @@ pub fn run(a: &ExploreArgs) -> Result<String> {
         a.episodes,
         a.seed,
         &settings,
-        ExplorerConfig::default(),
+        cfg,
         &|r: &ExploreRow| {
             eprintln!(
                 "{} episode {} {}: {:.2} m2 ({:.3})",
@@ -127,14 +154,14 @@ pub fn run(a: &ExploreArgs) -> Result<String> {
 fn report(a: &ExploreArgs, methods: &[ExploreMethod], rows: &[ExploreRow], wall: f64) -> String {
     let summary = summarise(rows);
     let mut r = format!(
-        "# actinf bench explore: {} {} apartments from {}, {} episodes each, {} steps, seed {}, {:.0} s wall\n\n",
-        a.scenes, a.split, a.first, a.episodes, a.steps, a.seed, wall
+        "# actinf bench explore: {} {} apartments from {}, {} episodes each, {} steps, seed {}, {} odometry, {:.0} s wall\n\n",
+        a.scenes, a.split, a.first, a.episodes, a.steps, a.seed, a.odometry, wall
     );
-    r += "| method | episodes | coverage m² | fraction | large m² | large fraction | small m² | small fraction | IoU occupied | IoU free | steps/s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    r += "| method | episodes | coverage m² | fraction | large m² | large fraction | small m² | small fraction | IoU occupied | IoU free | final pose error m | steps/s |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for s in &summary {
         let _ = writeln!(
             r,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} |",
             s.method,
             s.episodes,
             ci(&s.area, 2),
@@ -145,6 +172,7 @@ fn report(a: &ExploreArgs, methods: &[ExploreMethod], rows: &[ExploreRow], wall:
             ci(&s.fraction_small, 3),
             ci(&s.iou_occupied, 3),
             ci(&s.iou_free, 3),
+            ci(&s.pose_error, 2),
             s.steps_per_second
         );
     }
