@@ -1,11 +1,12 @@
 //! Every building block against central finite differences in f64, and a check that every
-//! trainable variable receives a non-zero gradient.
+//! trainable variable receives a non-zero gradient (buffers such as batch normalisation's
+//! running statistics are not trained and are left out).
 #![cfg(feature = "neural")]
 
 use actinf::generative::neural::gradcheck::{check_gradients, probe_loss};
 use actinf::generative::neural::layers::*;
 use actinf::generative::neural::params::ParamStore;
-use candle_core::{DType, Device, Module, Tensor, Var};
+use candle_core::{DType, Device, Module, ModuleT, Tensor, Var};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -17,12 +18,13 @@ fn input(shape: &[usize], seed: u64) -> Var {
     Var::from_tensor(&Tensor::from_vec(v, shape, &Device::Cpu).unwrap()).unwrap()
 }
 
-/// Checks the gradient of `probe_loss(f(x))` w.r.t. `x` and every variable in `store`.
+/// Checks the gradient of `probe_loss(f(x))` w.r.t. `x` and every trainable variable in
+/// `store`.
 fn check<F>(what: &str, store: &ParamStore, x: Var, f: F, tol: f64)
 where
     F: Fn(&Tensor) -> candle_core::Result<Tensor>,
 {
-    let named = store.named_vars();
+    let named = store.trainable_vars();
     assert!(!named.is_empty(), "{what}: no variables");
     let mut vars = vec![x];
     vars.extend(named.iter().map(|(_, v)| v.clone()));
@@ -396,19 +398,160 @@ fn group_norm_and_basic_block() {
             in_channels: cin,
             out_channels: cout,
             stride,
-            norm_groups: 2,
+            norm: BlockNorm::Group(2),
         };
         let b = BasicBlock::new(&cfg, vb(&s).pp("block")).unwrap();
         check(
             &format!("BasicBlock s{stride} {cin}->{cout}"),
             &s,
             input(&[2, cin, 5, 6], 17),
-            |x| b.forward(x),
+            |x| b.forward_t(x, true),
             1e-6,
         );
     }
     assert_eq!(norm_groups_for(6, 4), 3);
     assert_eq!(norm_groups_for(7, 4), 1);
+}
+
+/// Moves every trainable variable of `store` off its initial value (γ = 1, β = 0 would hide
+/// errors in their gradients).
+fn perturb(store: &ParamStore, seed: u64) {
+    for (i, (_, v)) in store.trainable_vars().iter().enumerate() {
+        let d = input(v.dims(), seed + i as u64);
+        v.set(&(v.as_tensor() + (d.as_tensor() * 0.3).unwrap()).unwrap())
+            .unwrap();
+    }
+}
+
+#[test]
+fn conv_transpose_layers() {
+    // (C_in, C_out, k, stride, padding, output padding, groups, bias)
+    for (ci, co, k, st, p, op, g, bias) in [
+        (2, 3, 3, 1, 1, 0, 1, true),
+        (3, 2, 4, 2, 1, 0, 1, true),
+        (2, 2, 3, 2, 1, 1, 1, false),
+        (4, 2, 3, 3, 0, 2, 2, true),
+        (3, 3, 3, 2, 1, 1, 3, true),
+    ] {
+        let s = ParamStore::new(40);
+        let cfg = ConvTranspose2dConfig {
+            in_channels: ci,
+            out_channels: co,
+            kernel: k,
+            stride: st,
+            padding: p,
+            output_padding: op,
+            groups: g,
+            bias,
+        };
+        let l = ConvTranspose2d::new(&cfg, vb(&s).pp("up")).unwrap();
+        check(
+            &format!("ConvTranspose2d {cfg:?}"),
+            &s,
+            input(&[2, ci, 3, 4], 41),
+            |x| l.forward(x),
+            1e-6,
+        );
+    }
+}
+
+#[test]
+fn gru_cell_steps_and_sequence() {
+    let s = ParamStore::new(42);
+    let cell = GruCell::new(
+        &GruConfig {
+            input: 3,
+            hidden: 4,
+        },
+        vb(&s).pp("gru"),
+    )
+    .unwrap();
+    let h0 = input(&[2, 4], 43);
+    check(
+        "GruCell step",
+        &s,
+        input(&[2, 3], 44),
+        |x| {
+            let h1 = cell.step(x, h0.as_tensor())?;
+            cell.step(&(x * 0.5)?, &h1)
+        },
+        1e-6,
+    );
+    check(
+        "GruCell sequence",
+        &s,
+        input(&[3, 2, 3], 45),
+        |xs| Ok(cell.sequence(xs, h0.as_tensor())?.0),
+        1e-6,
+    );
+    // The state's gradient too.
+    let xs = input(&[3, 2, 3], 46);
+    let r = check_gradients(
+        &[h0.clone()],
+        |v| probe_loss(&cell.sequence(xs.as_tensor(), v[0].as_tensor())?.1),
+        1e-5,
+    )
+    .unwrap();
+    assert!(r.max_rel_error < 1e-6 && r.max_abs_grad[0] > 0.0, "{r:?}");
+}
+
+#[test]
+fn batch_norm_train_and_eval() {
+    let s = ParamStore::new(47);
+    let bn = BatchNorm2d::with_defaults(3, vb(&s).pp("bn")).unwrap();
+    perturb(&s, 48);
+    check(
+        "BatchNorm2d train",
+        &s,
+        input(&[2, 3, 3, 2], 49),
+        |x| bn.forward_t(x, true),
+        1e-6,
+    );
+    // Running statistics away from (0, 1), then the evaluation mode.
+    for k in 0..3 {
+        bn.forward_t(
+            &(input(&[2, 3, 3, 2], 50 + k).as_tensor() * 2.0).unwrap(),
+            true,
+        )
+        .unwrap();
+    }
+    check(
+        "BatchNorm2d eval",
+        &s,
+        input(&[2, 3, 3, 2], 53),
+        |x| bn.forward_t(x, false),
+        1e-6,
+    );
+}
+
+#[test]
+fn batch_normalised_basic_block() {
+    for (stride, cin, cout) in [(1, 3, 3), (2, 3, 4)] {
+        let s = ParamStore::new(54);
+        let cfg = BasicBlockConfig {
+            in_channels: cin,
+            out_channels: cout,
+            stride,
+            norm: BlockNorm::Batch,
+        };
+        let b = BasicBlock::new(&cfg, vb(&s).pp("block")).unwrap();
+        perturb(&s, 55);
+        let x = input(&[2, cin, 5, 6], 56);
+        check(
+            &format!("BN BasicBlock train s{stride} {cin}->{cout}"),
+            &s,
+            x.clone(),
+            |x| b.forward_t(x, true),
+            1e-6,
+        );
+        check(
+            &format!("BN BasicBlock eval s{stride} {cin}->{cout}"),
+            &s,
+            x,
+            |x| b.forward_t(x, false),
+            1e-6,
+        );
+    }
 }
 
 #[test]

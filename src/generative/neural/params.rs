@@ -6,6 +6,14 @@
 //! candle's initialisers are reproduced: `Const`, `Uniform`, `Randn`, and `Kaiming`
 //! (std `gain/√fan`, uniform bound `√3·std`; He et al. 2015).
 //!
+//! **Buffers.** State that is saved with a model but not trained — batch normalisation's
+//! running statistics — lives in the store as ordinary variables whose last path segment is
+//! one of [`BUFFER_NAMES`] (PyTorch's state-dict names). Bundles and checkpoints therefore
+//! save and load buffers with the parameters, unchanged. The layers only read them detached
+//! and update them with `Var::set`, so they never get a gradient, and AdamW, which leaves a
+//! variable without a gradient untouched, never moves them. [`ParamStore::trainable_vars`] and
+//! [`ParamStore::buffers`] split the two.
+//!
 //! ```
 //! use actinf::generative::neural::params::ParamStore;
 //! use candle_core::DType;
@@ -23,6 +31,15 @@ use candle_nn::{Init, VarBuilder, VarMap};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
+
+/// Last path segments that mark a variable as a buffer (module docs).
+pub const BUFFER_NAMES: [&str; 2] = ["running_mean", "running_var"];
+
+/// Whether the variable `name` is a buffer: its last `.`-separated segment is one of
+/// [`BUFFER_NAMES`].
+pub fn is_buffer(name: &str) -> bool {
+    BUFFER_NAMES.contains(&name.rsplit('.').next().unwrap_or(name))
+}
 
 /// A [`VarMap`] plus the seed its variables are initialised from.
 #[derive(Clone)]
@@ -170,12 +187,26 @@ impl ParamStore {
         v
     }
 
+    /// The variables that are trained: [`Self::named_vars`] without the buffers.
+    pub fn trainable_vars(&self) -> Vec<(String, Var)> {
+        let mut v = self.named_vars();
+        v.retain(|(name, _)| !is_buffer(name));
+        v
+    }
+
+    /// The buffers (module docs), sorted by name.
+    pub fn buffers(&self) -> Vec<(String, Var)> {
+        let mut v = self.named_vars();
+        v.retain(|(name, _)| is_buffer(name));
+        v
+    }
+
     /// Variable names, sorted.
     pub fn names(&self) -> Vec<String> {
         self.named_vars().into_iter().map(|(k, _)| k).collect()
     }
 
-    /// Total number of scalar parameters.
+    /// Total number of scalars in the store (parameters and buffers).
     pub fn num_params(&self) -> usize {
         self.named_vars().iter().map(|(_, v)| v.elem_count()).sum()
     }

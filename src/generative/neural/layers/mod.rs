@@ -23,27 +23,33 @@
 //! ```
 
 mod attention;
+mod batch_norm;
 mod cbam;
 mod conv;
 mod conv_norm;
+mod conv_transpose;
 mod decoder;
 mod encoder;
 mod gaussian;
 mod graph;
+mod gru;
 mod lstm;
 mod mbconv;
 mod norm;
 mod residual;
 
 pub use attention::{AttentionConfig, MultiHeadAttention};
+pub use batch_norm::{BATCH_NORM_EPS, BATCH_NORM_MOMENTUM, BatchNorm2d};
 pub use cbam::{Cbam, CbamConfig, ChannelAttention, SpatialAttention};
 pub use conv::{Activation, Conv2d, Conv2dConfig, ConvBlock, ConvBlockConfig, sigmoid};
 pub use conv_norm::ConvNorm;
+pub use conv_transpose::{ConvTranspose2d, ConvTranspose2dConfig};
 pub use decoder::{DecoderLayer, UpsampleDecoder, UpsampleDecoderConfig};
 pub use encoder::{ConvEncoder, ConvEncoderConfig};
 pub use gaussian::{GaussianHead, GaussianHeadConfig, GaussianParams, standard_normal};
 pub use graph::{GraphConv, normalized_adjacency};
+pub use gru::{GruCell, GruConfig};
 pub use lstm::{LstmCell, LstmConfig, LstmState};
 pub use mbconv::{MbConv, MbConvConfig};
 pub use norm::{GroupNorm, LayerNorm};
-pub use residual::{BasicBlock, BasicBlockConfig, norm_groups_for};
+pub use residual::{BasicBlock, BasicBlockConfig, BlockNorm, norm_groups_for};

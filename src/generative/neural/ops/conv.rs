@@ -105,15 +105,15 @@ fn forward_chunked<T: WithDType>(d: &Dims, x: &[T], w: &[T], bias: Option<&[T]>)
 
 /// Problem sizes derived from the two operand shapes.
 #[derive(Clone, Copy)]
-struct Dims {
-    n: usize,
-    o: usize,
-    groups: usize,
-    g: ConvGeom,
+pub(super) struct Dims {
+    pub(super) n: usize,
+    pub(super) o: usize,
+    pub(super) groups: usize,
+    pub(super) g: ConvGeom,
 }
 
 impl Dims {
-    fn new(xs: &[usize], ws: &[usize], p: &Conv2dParams) -> candle_core::Result<Self> {
+    pub(super) fn new(xs: &[usize], ws: &[usize], p: &Conv2dParams) -> candle_core::Result<Self> {
         let (&[n, c, h, w], &[o, cg, kh, kw]) = (xs, ws) else {
             candle_core::bail!(
                 "conv2d: input must be (N,C,H,W) and weight (O,C/g,kh,kw), got {xs:?} and {ws:?}"
@@ -135,7 +135,7 @@ impl Dims {
         Ok(Self { n, o, groups, g })
     }
     /// One input and one output channel per group: the direct depthwise kernels apply.
-    fn depthwise(&self) -> bool {
+    pub(super) fn depthwise(&self) -> bool {
         self.groups == self.g.c && self.o == self.g.c && self.groups > 1
     }
     fn ckk_g(&self) -> usize {
@@ -144,10 +144,10 @@ impl Dims {
     fn og(&self) -> usize {
         self.o / self.groups
     }
-    fn hw(&self) -> usize {
+    pub(super) fn hw(&self) -> usize {
         self.g.col_cols()
     }
-    fn col_len(&self) -> usize {
+    pub(super) fn col_len(&self) -> usize {
         self.g.col_rows() * self.hw()
     }
     fn out_shape(&self) -> Shape {
@@ -156,7 +156,13 @@ impl Dims {
 }
 
 /// `(N, O, HW)` ↔ `(O, N·HW)` layout change (`to_batched = true` goes right).
-fn relayout<T: WithDType>(src: &[T], n: usize, o: usize, hw: usize, to_batched: bool) -> Vec<T> {
+pub(super) fn relayout<T: WithDType>(
+    src: &[T],
+    n: usize,
+    o: usize,
+    hw: usize,
+    to_batched: bool,
+) -> Vec<T> {
     relayout_bias(src, n, o, hw, to_batched, None)
 }
 
@@ -201,7 +207,12 @@ fn relayout_bias<T: WithDType>(
 
 /// Forward: `cols = im2col(x)` `(C·k², N·HW)`, `Y = W_g · cols_g` per group `(O, N·HW)`,
 /// then back to `(N, O, Ho, Wo)`. One large GEMM per group (parallel inside).
-fn forward<T: WithDType>(d: &Dims, x: &[T], w: &[T], bias: Option<&[T]>) -> (Vec<T>, Vec<T>) {
+pub(super) fn forward<T: WithDType>(
+    d: &Dims,
+    x: &[T],
+    w: &[T],
+    bias: Option<&[T]>,
+) -> (Vec<T>, Vec<T>) {
     let zero = T::from_f64(0.0);
     let (og, ck, hw) = (d.og(), d.ckk_g(), d.hw());
     let ld = d.n * hw;
@@ -226,7 +237,7 @@ fn forward<T: WithDType>(d: &Dims, x: &[T], w: &[T], bias: Option<&[T]>) -> (Vec
 }
 
 /// `∂W_g = ∂Y_g · cols_gᵀ` with `∂Y` in `(O, N·HW)` layout (one GEMM, K = N·HW).
-fn weight_grad<T: WithDType>(d: &Dims, gyt: &[T], cols: &[T]) -> Vec<T> {
+pub(super) fn weight_grad<T: WithDType>(d: &Dims, gyt: &[T], cols: &[T]) -> Vec<T> {
     let (og, ck) = (d.og(), d.ckk_g());
     let ld = d.n * d.hw();
     let mut dw = vec![T::from_f64(0.0); d.o * ck];
@@ -246,7 +257,7 @@ fn weight_grad<T: WithDType>(d: &Dims, gyt: &[T], cols: &[T]) -> Vec<T> {
 }
 
 /// `∂x = col2im(W_gᵀ · ∂Y_g)`.
-fn input_grad<T: WithDType>(d: &Dims, gyt: &[T], w: &[T]) -> Vec<T> {
+pub(super) fn input_grad<T: WithDType>(d: &Dims, gyt: &[T], w: &[T]) -> Vec<T> {
     let zero = T::from_f64(0.0);
     let (og, ck) = (d.og(), d.ckk_g());
     let ld = d.n * d.hw();

@@ -87,3 +87,41 @@ pub fn group_norm(
     xn.broadcast_mul(&gamma.reshape((1, c, 1, 1))?)?
         .broadcast_add(&beta.reshape((1, c, 1, 1))?)
 }
+
+/// Batch statistics of an `(N, C, H, W)` tensor for batch normalisation: the per-channel mean
+/// `μ_c` and biased variance `σ_c² = mean((x − μ_c)²)` over `N·H·W` values, each
+/// `(1, C, 1, 1)`, differentiable.
+///
+/// # Errors
+/// A non-4-D input.
+pub fn batch_moments(x: &Tensor) -> candle_core::Result<(Tensor, Tensor)> {
+    x.dims4()?;
+    let mu = x.mean_keepdim((0, 2, 3))?;
+    let var = x.broadcast_sub(&mu)?.sqr()?.mean_keepdim((0, 2, 3))?;
+    Ok((mu, var))
+}
+
+/// Batch normalisation (Ioffe & Szegedy 2015) of an `(N, C, H, W)` tensor by given statistics
+/// `mean`, `var` (`C` elements each): `y = (x − μ_c) / √(σ_c² + ε) · γ_c + β_c`. Training
+/// passes the batch's own [`batch_moments`] (the gradient then flows through them);
+/// evaluation passes the running statistics, detached.
+///
+/// # Errors
+/// A non-4-D input or statistics / `gamma` / `beta` without `C` elements.
+pub fn batch_norm(
+    x: &Tensor,
+    mean: &Tensor,
+    var: &Tensor,
+    gamma: &Tensor,
+    beta: &Tensor,
+    eps: f64,
+) -> candle_core::Result<Tensor> {
+    let (_, c, _, _) = x.dims4()?;
+    if [mean, var, gamma, beta].iter().any(|t| t.elem_count() != c) {
+        candle_core::bail!("batch_norm: mean, var, gamma and beta need {c} elements");
+    }
+    let per_c = |t: &Tensor| t.reshape((1, c, 1, 1));
+    let scale = per_c(gamma)?.broadcast_div(&(per_c(var)? + eps)?.sqrt()?)?;
+    let shift = (per_c(beta)? - per_c(mean)?.broadcast_mul(&scale)?)?;
+    x.broadcast_mul(&scale)?.broadcast_add(&shift)
+}

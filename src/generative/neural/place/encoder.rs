@@ -16,12 +16,12 @@
 //! [`layers::residual`](crate::generative::neural::layers::BasicBlock)); the stem's pool
 //! is `2×2` without padding instead of `3×3/2` padded (our max-pool op has no padding).
 
-use super::super::layers::{BasicBlock, BasicBlockConfig, GroupNorm, norm_groups_for};
+use super::super::layers::{BasicBlock, BasicBlockConfig, BlockNorm, GroupNorm, norm_groups_for};
 use super::super::ops::{self, Conv2dParams};
 use super::super::params::ParamStore;
 use super::super::ssm::SsmImage;
 use crate::{Error, Result};
-use candle_core::{DType, Module, Tensor};
+use candle_core::{DType, Module, ModuleT, Tensor};
 use candle_nn::{Init, Linear, VarBuilder};
 use serde::{Deserialize, Serialize};
 
@@ -171,7 +171,7 @@ impl PlaceEncoder {
                     in_channels: c_in,
                     out_channels: w,
                     stride: if k == 0 && s > 0 { 2 } else { 1 },
-                    norm_groups: cfg.norm_groups,
+                    norm: BlockNorm::Group(cfg.norm_groups),
                 };
                 stages.push(BasicBlock::new(&block, vb.pp(format!("stage{s}.{k}")))?);
                 c_in = w;
@@ -215,7 +215,7 @@ impl PlaceEncoder {
             .relu()?;
         let mut h = ops::max_pool2d(&h, (2, 2), (2, 2))?;
         for b in &self.stages {
-            h = b.forward(&h)?;
+            h = b.forward_t(&h, false)?; // group norm: the mode has no effect
         }
         h.mean(3)?.mean(2)
     }
