@@ -487,7 +487,7 @@ fn gru_cell_steps_and_sequence() {
     // The state's gradient too.
     let xs = input(&[3, 2, 3], 46);
     let r = check_gradients(
-        &[h0.clone()],
+        std::slice::from_ref(&h0),
         |v| probe_loss(&cell.sequence(xs.as_tensor(), v[0].as_tensor())?.1),
         1e-5,
     )

@@ -47,7 +47,7 @@ impl BatchNorm2d {
         momentum: f64,
         vb: VarBuilder,
     ) -> candle_core::Result<Self> {
-        if channels == 0 || !(eps > 0.0) || !(0.0..=1.0).contains(&momentum) {
+        if channels == 0 || eps.is_nan() || eps <= 0.0 || !(0.0..=1.0).contains(&momentum) {
             candle_core::bail!(
                 "BatchNorm2d: invalid channels {channels} / eps {eps} / momentum {momentum}"
             );
