@@ -121,6 +121,40 @@ def main():
 
     times["lstm-forward"] = timeit(lstm_fwd)
     times["lstm-train"] = timeit(lstm_train)
+
+    # convT-train: ANS-style decoder, 4x4 kernels, stride 2, 64->32->16->2, 8x8 -> 64x64.
+    up = nn.Sequential(
+        nn.ConvTranspose2d(64, 32, 4, 2, 1), nn.ReLU(),
+        nn.ConvTranspose2d(32, 16, 4, 2, 1), nn.ReLU(),
+        nn.ConvTranspose2d(16, 2, 4, 2, 1),
+    )
+    uopt = torch.optim.AdamW(up.parameters(), lr=1e-4)
+    zu = torch.rand(8, 64, 8, 8) * 2 - 1
+    tu = torch.rand(8, 2, 64, 64) * 2 - 1
+
+    def convt_train():
+        uopt.zero_grad(set_to_none=True)
+        loss = (up(zu) - tu).pow(2).mean()
+        loss.backward()
+        uopt.step()
+
+    times["convT-train"] = timeit(convt_train)
+
+    # gru-train: GRUCell(256, 256), 20 steps, batch 8.
+    gru = nn.GRUCell(256, 256)
+    gopt = torch.optim.AdamW(gru.parameters(), lr=1e-4)
+    gxs = [torch.rand(8, 256) * 2 - 1 for _ in range(20)]
+
+    def gru_train():
+        gopt.zero_grad(set_to_none=True)
+        h = torch.zeros(8, 256)
+        for x in gxs:
+            h = gru(x, h)
+        loss = h.pow(2).mean()
+        loss.backward()
+        gopt.step()
+
+    times["gru-train"] = timeit(gru_train)
     print(json.dumps({"torch": torch.__version__, "threads": torch.get_num_threads(), "times_ms": times}))
 
 

@@ -45,7 +45,8 @@ pub enum BenchCommand {
         #[arg(long)]
         no_pymdp: bool,
     },
-    /// Neural substrate (conv encoder/decoder, LSTM) against PyTorch where importable.
+    /// Neural substrate (conv encoder/decoder, LSTM, transposed-conv decoder, GRU) against
+    /// PyTorch where importable.
     Neural {
         /// Timed repetitions per workload.
         #[arg(long, default_value_t = 10)]

@@ -10,7 +10,13 @@
 //! * `lstm-forward` / `lstm-train`: `LSTMCell(512, 512)`, 10 steps, batch 30. Forward runs
 //!   step by step under `no_grad`; training runs the 10 steps as one
 //!   [`sequence`](actinf::generative::neural::layers::LstmCell::sequence) (BPTT inside one op), loss `mean(h_10²)`,
-//!   backward and AdamW. PyTorch runs `LSTMCell` step by step in both.
+//!   backward and AdamW. PyTorch runs `LSTMCell` step by step in both;
+//! * `convT-train`: a 3-layer transposed-convolution decoder (ANS's): 4×4 kernels, stride 2,
+//!   padding 1, channels 64→32→16→2 with ReLU between, 8×8 to 64×64, batch 8, MSE loss,
+//!   backward, AdamW;
+//! * `gru-train`: `GRUCell(256, 256)`, 20 steps, batch 8, loss `mean(h_20²)`, backward,
+//!   AdamW ([`sequence`](actinf::generative::neural::layers::GruCell::sequence) here,
+//!   `GRUCell` step by step in PyTorch).
 //!
 //! Run it from a release build (`cargo run --release -- bench neural`): in the dev profile
 //! (opt-level 2 but overflow checks and debug assertions on) the `gemm` kernels run about 5×
@@ -22,7 +28,8 @@
 //! `scripts/bench_neural_torch.py`, run as a subprocess that prints JSON.
 
 use actinf::generative::neural::layers::{
-    ConvEncoder, ConvEncoderConfig, LstmCell, LstmConfig, UpsampleDecoder, UpsampleDecoderConfig,
+    ConvEncoder, ConvEncoderConfig, ConvTranspose2d, ConvTranspose2dConfig, GruCell, GruConfig,
+    LstmCell, LstmConfig, UpsampleDecoder, UpsampleDecoderConfig,
 };
 use actinf::generative::neural::params::ParamStore;
 use actinf::generative::neural::train::{AdamW, AdamWConfig};
@@ -241,7 +248,57 @@ pub fn bench_ours(reps: usize) -> Result<Vec<(String, Timing)>> {
             opt.step(&g, 1e-4, None).map(|_| ())
         })?,
     ));
+    out.push(("convT-train".into(), bench_conv_transpose(reps, adam)?));
+    out.push(("gru-train".into(), bench_gru(reps, adam)?));
     Ok(out)
+}
+
+/// `convT-train` (module docs).
+fn bench_conv_transpose(reps: usize, adam: AdamWConfig) -> Result<Timing> {
+    let e = |e: candle_core::Error| Error::Numerical(format!("bench setup: {e}"));
+    let store = ParamStore::new(20);
+    let vb = store.var_builder(DType::F32);
+    let layers: Vec<ConvTranspose2d> = [(64, 32), (32, 16), (16, 2)]
+        .iter()
+        .enumerate()
+        .map(|(k, &(ci, co))| {
+            let cfg = ConvTranspose2dConfig::new(ci, co, 4, 2);
+            ConvTranspose2d::new(&cfg, vb.pp(format!("up{k}")))
+        })
+        .collect::<candle_core::Result<_>>()
+        .map_err(e)?;
+    let mut opt = AdamW::new(store.named_vars(), adam);
+    let z = data(&[8, 64, 8, 8], 21).map_err(e)?;
+    let target = data(&[8, 2, 64, 64], 22).map_err(e)?;
+    time_ms(reps, || {
+        let mut h = z.clone();
+        for (k, l) in layers.iter().enumerate() {
+            h = l.forward(&h)?;
+            if k + 1 < layers.len() {
+                h = h.relu()?;
+            }
+        }
+        let g = h.sub(&target)?.sqr()?.mean_all()?.backward()?;
+        opt.step(&g, 1e-4, None).map(|_| ())
+    })
+}
+
+/// `gru-train` (module docs).
+fn bench_gru(reps: usize, adam: AdamWConfig) -> Result<Timing> {
+    let e = |e: candle_core::Error| Error::Numerical(format!("bench setup: {e}"));
+    let store = ParamStore::new(23);
+    let cfg = GruConfig {
+        input: 256,
+        hidden: 256,
+    };
+    let cell = GruCell::new(&cfg, store.var_builder(DType::F32).pp("gru")).map_err(e)?;
+    let mut opt = AdamW::new(store.named_vars(), adam);
+    let xs = data(&[20, 8, 256], 24).map_err(e)?;
+    time_ms(reps, || {
+        let (_, h) = cell.sequence(&xs, &cell.zero_state(8, DType::F32)?)?;
+        let g = h.sqr()?.mean_all()?.backward()?;
+        opt.step(&g, 1e-4, None).map(|_| ())
+    })
 }
 
 /// Runs the PyTorch script; `Err(note)` explains why it was skipped.
