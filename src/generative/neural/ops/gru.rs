@@ -138,9 +138,9 @@ impl CustomOp3 for GruPointwiseBwd {
                     let dn = dh * (1.0 - z) * (1.0 - n * n);
                     let dr = dn * br[2 * h + j].to_f64() * rg * (1.0 - rg);
                     let dz = dh * (hr[j].to_f64() - n) * z * (1.0 - z);
-                    for (k, v) in [dr, dz, dn].into_iter().enumerate() {
-                        o[k * h + j] = T::from_f64(v);
-                    }
+                    o[j] = T::from_f64(dr);
+                    o[h + j] = T::from_f64(dz);
+                    o[2 * h + j] = T::from_f64(dn);
                     o[3 * h + j] = T::from_f64(dr);
                     o[4 * h + j] = T::from_f64(dz);
                     o[5 * h + j] = T::from_f64(dn * rg);
