@@ -48,6 +48,8 @@
 //! # Ok::<(), actinf::Error>(())
 //! ```
 
+#[cfg(feature = "neural")]
+pub mod ans_data;
 mod episode;
 pub mod explore;
 pub mod free_space;

@@ -135,6 +135,27 @@ pub fn seg_view<R: Rng + ?Sized>(
             found: format!("{} x {}", frame.height, frame.width),
         });
     }
+    augmented_view(frame, cfg.channels, cfg.max_depth, aug, rng)
+}
+
+/// [`seg_view`] for any network: `frame` under `aug` as RGB in `[0, 1]` (`channels = 3`)
+/// or RGB + depth / `max_depth` (`channels = 4`), drawing from `rng` in the same order.
+///
+/// # Errors
+/// [`Error::Config`] for another channel count; [`Error::Shape`] for a frame whose buffers
+/// do not match its size.
+pub fn augmented_view<R: Rng + ?Sized>(
+    frame: &Frame,
+    channels: usize,
+    max_depth: f64,
+    aug: &Augment,
+    rng: &mut R,
+) -> Result<SsmImage> {
+    if channels != 3 && channels != 4 {
+        return Err(Error::Config(format!(
+            "an augmented view has 3 or 4 channels, not {channels}"
+        )));
+    }
     let u = |rng: &mut R, a: f64| 1.0 + a * (2.0 * rng.random::<f64>() - 1.0);
     let b = u(rng, aug.brightness);
     let c = u(rng, aug.contrast);
@@ -156,7 +177,7 @@ pub fn seg_view<R: Rng + ?Sized>(
         };
         *v = ((*v as f64 - mean) * c + mean + noise).clamp(0.0, 1.0) as f32;
     }
-    if cfg.channels == 4 {
+    if channels == 4 {
         for &d in &frame.depth {
             let dropped = aug.depth_dropout > 0.0 && rng.random::<f64>() < aug.depth_dropout;
             let k = if aug.depth_noise > 0.0 {
@@ -165,10 +186,10 @@ pub fn seg_view<R: Rng + ?Sized>(
                 1.0
             };
             let v = if dropped { 0.0 } else { f64::from(d) * k };
-            data.push((v / cfg.max_depth).clamp(0.0, 1.0) as f32);
+            data.push((v / max_depth).clamp(0.0, 1.0) as f32);
         }
     }
-    SsmImage::new(cfg.channels, frame.height, frame.width, data)
+    SsmImage::new(channels, frame.height, frame.width, data)
 }
 
 /// The camera that renders frames for `cfg` (the worlds' default camera at its input size).

@@ -9,6 +9,8 @@ mod demo;
 mod map;
 mod replay;
 #[cfg(feature = "neural")]
+mod train_ans;
+#[cfg(feature = "neural")]
 mod train_fsim;
 #[cfg(feature = "neural")]
 mod train_fvo;
@@ -92,6 +94,11 @@ enum TrainCommand {
     /// apartments and the 7×7 m room, with held-out pixel accuracy, mIoU and the voxel
     /// label accuracy of the map built from its labels.
     Seg(train_seg::TrainSegArgs),
+    /// Paper 002's neural mapper (Active Neural SLAM's, with NAVS's switchable CBAM) on
+    /// RGB frames of the training apartments against their depth's geometric projection,
+    /// with held-out obstacle/explored IoU and F1.
+    #[command(name = "ans-mapper")]
+    AnsMapper(train_ans::TrainAnsArgs),
 }
 
 #[derive(Subcommand, Debug)]
@@ -148,6 +155,10 @@ fn run(cli: Cli) -> actinf::Result<String> {
         Command::Train {
             which: TrainCommand::Seg(a),
         } => train_seg::run(&a),
+        #[cfg(feature = "neural")]
+        Command::Train {
+            which: TrainCommand::AnsMapper(a),
+        } => train_ans::run(&a),
         Command::Bench { which } => bench::run(which),
     }
 }

@@ -20,6 +20,7 @@
 //! # Ok::<(), candle_core::Error>(())
 //! ```
 
+pub mod ans;
 pub mod bundle;
 pub mod goal_net;
 pub mod gradcheck;
