@@ -15,11 +15,16 @@ use actinf::generative::neural::ans::{
 };
 use actinf::generative::neural::ssm::SsmImage;
 use actinf::geometry::Pose2;
-use actinf::world::scenes::{Split, room};
 use actinf::world::Renderer;
+use actinf::world::scenes::{Split, room};
 use candle_core::{DType, Device, Tensor};
 
-fn tiny_data(split: Split, scenes: std::ops::Range<usize>, frames: usize, seed: u64) -> Vec<AnsSample> {
+fn tiny_data(
+    split: Split,
+    scenes: std::ops::Range<usize>,
+    frames: usize,
+    seed: u64,
+) -> Vec<AnsSample> {
     let cfg = AnsDataConfig {
         scenes: scenes.map(|i| SegScene::Apartment(split, i)).collect(),
         frames_per_scene: frames,
@@ -38,9 +43,10 @@ fn the_geometric_target_of_a_wall_ahead_is_a_row_of_obstacles_with_free_space_be
     let cfg = AnsMapperConfig::cpu(Attention::None);
     let camera = mapper_camera(&cfg);
     let scene = room();
-    let frame = Renderer::new(&scene, camera)
-        .unwrap()
-        .render(&Pose2::new(2.15, 3.6, std::f64::consts::PI));
+    let frame =
+        Renderer::new(&scene, camera)
+            .unwrap()
+            .render(&Pose2::new(2.15, 3.6, std::f64::consts::PI));
     let g = cfg.grid;
     let t = ego_target(&frame, &camera, &g, &EgoProjection::default()).unwrap();
     assert_eq!(t.len(), 2 * 32 * 32);
@@ -68,7 +74,12 @@ fn the_geometric_target_of_a_wall_ahead_is_a_row_of_obstacles_with_free_space_be
     // a frame of another size is refused
     let small = AnsMapperConfig::tiny(Attention::None);
     assert!(matches!(
-        ego_target(&frame, &mapper_camera(&small), &small.grid, &EgoProjection::default()),
+        ego_target(
+            &frame,
+            &mapper_camera(&small),
+            &small.grid,
+            &EgoProjection::default()
+        ),
         Err(Error::Shape { .. })
     ));
     let bad = EgoProjection {
@@ -137,9 +148,11 @@ fn the_four_attention_variants_have_the_expected_parameters() {
     };
     let none = names(Attention::None);
     assert!(!none.iter().any(|n| n.starts_with("cbam_")));
-    assert!(!AnsMapper::new(AnsMapperConfig::cpu(Attention::None), 0)
-        .unwrap()
-        .has_attention_params());
+    assert!(
+        !AnsMapper::new(AnsMapperConfig::cpu(Attention::None), 0)
+            .unwrap()
+            .has_attention_params()
+    );
     let has = |v: &[String], s: &str| v.iter().any(|n| n.contains(s));
     for (a, ch, sp) in [
         (Attention::Channel, true, false),
@@ -170,7 +183,7 @@ fn a_few_steps_lower_the_loss_on_a_fixed_batch() {
     assert_eq!(samples.len(), 8);
     assert!(samples.iter().all(|s| s.target.len() == 2 * 16 * 16));
     // the explored map is never empty (the frustum near the robot is always seen)
-    assert!(samples.iter().all(|s| s.target[256..].iter().any(|&v| v == 1)));
+    assert!(samples.iter().all(|s| s.target[256..].contains(&1)));
     let net = AnsMapper::new(AnsMapperConfig::tiny(Attention::Both), 0).unwrap();
     let before = mapper_loss(&net, &samples).unwrap();
     let cfg = AnsTrainConfig {
@@ -271,8 +284,11 @@ fn the_map_scores_are_the_hand_computed_ones() {
     // obstacle plane: truth 1 1 0 0, predicted 0.9 0.2 0.6 0.1 → tp 1, fn 1, fp 1, tn 1
     // explored plane: truth 1 1 1 0, predicted 0.5 0.7 0.8 0.0 → tp 3, tn 1
     let mut s = MapScores::default();
-    s.add(&[1, 1, 0, 0, 1, 1, 1, 0], &[0.9, 0.2, 0.6, 0.1, 0.5, 0.7, 0.8, 0.0])
-        .unwrap();
+    s.add(
+        &[1, 1, 0, 0, 1, 1, 1, 0],
+        &[0.9, 0.2, 0.6, 0.1, 0.5, 0.7, 0.8, 0.0],
+    )
+    .unwrap();
     assert!((s.obstacle().iou() - 1.0 / 3.0).abs() < 1e-12);
     assert!((s.obstacle().f1() - 0.5).abs() < 1e-12);
     assert_eq!(s.explored().iou(), 1.0);

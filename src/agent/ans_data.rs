@@ -61,7 +61,7 @@ fn check_frame(frame: &Frame, camera: &CameraConfig, p: &EgoProjection) -> Resul
         });
     }
     let ok = p.band.0.is_finite() && p.band.1.is_finite() && p.band.0 < p.band.1;
-    if !ok || !(p.range.is_finite() && p.range > 0.0) {
+    if !(ok && p.range.is_finite() && p.range > 0.0) {
         return Err(Error::Config(format!(
             "egocentric projection: band must be an interval and range > 0, got {p:?}"
         )));

@@ -102,7 +102,8 @@ fn prior_scores(train: &[AnsSample], test: &[AnsSample]) -> Result<MapScores> {
             *f += f32::from(v);
         }
     }
-    freq.iter_mut().for_each(|f| *f /= train.len().max(1) as f32);
+    freq.iter_mut()
+        .for_each(|f| *f /= train.len().max(1) as f32);
     let mut scores = MapScores::default();
     for s in test {
         scores.add(&s.target, &freq)?;

@@ -33,11 +33,8 @@ impl AnsMapper {
         source: &str,
     ) -> Result<Self> {
         let tensors = BundleTensors::parse(bytes, source, "neural mapper bundle")?;
-        let cfg = tensors.expected_config(
-            ANS_MAPPER_CONFIG_TENSOR,
-            "an AnsMapper config",
-            expected,
-        )?;
+        let cfg =
+            tensors.expected_config(ANS_MAPPER_CONFIG_TENSOR, "an AnsMapper config", expected)?;
         let net = Self::new(cfg, 0)?;
         tensors.load_into(net.store())?;
         check_finite_weights(net.store(), "AnsMapper")?;

@@ -40,6 +40,4 @@ pub use config::{AnsMapperConfig, Attention, EgoGrid};
 pub use loss::map_bce;
 pub use metrics::{BinaryCounts, MapScores};
 pub use net::AnsMapper;
-pub use train::{
-    AnsSample, AnsTrainConfig, evaluate_ans_mapper, mapper_loss, train_ans_mapper,
-};
+pub use train::{AnsSample, AnsTrainConfig, evaluate_ans_mapper, mapper_loss, train_ans_mapper};

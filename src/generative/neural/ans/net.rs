@@ -3,8 +3,8 @@
 use super::config::{AnsMapperConfig, Attention};
 use crate::generative::neural::layers::{
     BasicBlock, BasicBlockConfig, BlockNorm, ChannelAttention, Conv2d, Conv2dConfig,
-    ConvTranspose2d, ConvTranspose2dConfig, GroupNorm, SpatialAttention, dropout,
-    norm_groups_for, sigmoid,
+    ConvTranspose2d, ConvTranspose2dConfig, GroupNorm, SpatialAttention, dropout, norm_groups_for,
+    sigmoid,
 };
 use crate::generative::neural::ops;
 use crate::generative::neural::params::ParamStore;
@@ -107,11 +107,7 @@ impl AnsMapper {
         Self::build(cfg, store, vb).map_err(terr("construction"))
     }
 
-    fn build(
-        cfg: AnsMapperConfig,
-        store: ParamStore,
-        vb: VarBuilder,
-    ) -> candle_core::Result<Self> {
+    fn build(cfg: AnsMapperConfig, store: ParamStore, vb: VarBuilder) -> candle_core::Result<Self> {
         let w0 = cfg.widths[0];
         let stem = Conv2d::new(&stem_conv(w0), vb.pp("stem"))?;
         let g0 = norm_groups_for(w0, cfg.norm_groups);
@@ -140,7 +136,11 @@ impl AnsMapper {
         let up = |ci, co, name: &str| {
             ConvTranspose2d::new(&ConvTranspose2dConfig::new(ci, co, 4, 2), vb.pp(name))
         };
-        let deconv = [up(d0, d1, "deconv1")?, up(d1, d2, "deconv2")?, up(d2, 2, "deconv3")?];
+        let deconv = [
+            up(d0, d1, "deconv1")?,
+            up(d1, d2, "deconv2")?,
+            up(d2, 2, "deconv3")?,
+        ];
         Ok(Self {
             cfg,
             store,
