@@ -277,6 +277,14 @@ fn training_is_deterministic_and_checks_its_samples() {
         train_ans_mapper(&net, &samples[..1], &cfg),
         Err(Error::Config(_))
     ));
+    let unweighted = AnsTrainConfig {
+        pos_weight: [0.0, 1.0],
+        ..cfg.clone()
+    };
+    assert!(matches!(
+        train_ans_mapper(&net, &samples, &unweighted),
+        Err(Error::Config(_))
+    ));
 }
 
 #[test]

@@ -48,6 +48,9 @@ pub struct TrainAnsArgs {
     /// Peak learning rate.
     #[arg(long, default_value_t = 1e-3)]
     pub lr: f64,
+    /// Weight of the obstacle channel's positive cells in the BCE (1 = plain BCE).
+    #[arg(long, default_value_t = 5.0)]
+    pub obstacle_weight: f64,
     /// Seed of the network, the poses, the augmentation, the mini-batches and dropout.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -140,6 +143,7 @@ pub fn run(a: &TrainAnsArgs) -> Result<String> {
         steps: a.steps,
         batch: a.batch,
         lr: a.lr,
+        pos_weight: [a.obstacle_weight, 1.0],
         seed: a.seed,
         progress: true,
         ..AnsTrainConfig::default()
@@ -163,8 +167,9 @@ pub fn run(a: &TrainAnsArgs) -> Result<String> {
          map: {}x{} cells of {} m ({:.1} m ahead x {:.1} m across), obstacle band {:?} m, \
          vision range {} m\n\
          training: {} frames (training apartments 0..{}, {} free poses each, lighting \
-         augmentation), {} steps of {}, lr {}, seed {}; BCE {head:.4} → {tail:.4}\n\
-         held-out: {} clean frames (test apartments 0..{}, {} each); BCE {held_loss:.4}; true \
+         augmentation), {} steps of {}, lr {}, seed {}, obstacle cells weighted {}; BCE \
+         {head:.4} → {tail:.4}\n\
+         held-out: {} clean frames (test apartments 0..{}, {} each); plain BCE {held_loss:.4}; true \
          obstacle cells {:.1} %, explored {:.1} %\n",
         attention.paper_name(),
         cfg.height,
@@ -190,6 +195,7 @@ pub fn run(a: &TrainAnsArgs) -> Result<String> {
         a.batch,
         a.lr,
         a.seed,
+        a.obstacle_weight,
         test.len(),
         a.test_scenes,
         a.test_frames,

@@ -12,7 +12,8 @@
 //! stride-2 transposed convolutions (ReLU between) → 2 channels of logits, `σ` of which are
 //! the egocentric obstacle map and explored map on an [`EgoGrid`] (the CPU mapper: 32×32
 //! cells of 0.1 m, 3.2 m ahead × 3.2 m across, ANS's vision range). Training is the per-cell
-//! binary cross-entropy of both channels ([`map_bce`]) against the geometric projection of
+//! binary cross-entropy of both channels ([`map_bce`]; [`map_bce_weighted`] with a weight on
+//! the sparse obstacle cells) against the geometric projection of
 //! the frame's depth (`agent::ans_data`), scored by per-channel IoU and F1 and cell accuracy
 //! ([`MapScores`]).
 //!
@@ -37,7 +38,7 @@ mod train;
 
 pub use bundle::ANS_MAPPER_CONFIG_TENSOR;
 pub use config::{AnsMapperConfig, Attention, EgoGrid};
-pub use loss::map_bce;
+pub use loss::{map_bce, map_bce_weighted};
 pub use metrics::{BinaryCounts, MapScores};
 pub use net::AnsMapper;
 pub use train::{AnsSample, AnsTrainConfig, evaluate_ans_mapper, mapper_loss, train_ans_mapper};

@@ -1,8 +1,8 @@
 //! Training the mapper: AdamW under the warm-up–cosine schedule on the per-cell binary
-//! cross-entropy ([`map_bce`]) of both channels over seeded mini-batches, the dropout masks
-//! seeded per step.
+//! cross-entropy of both channels ([`map_bce_weighted`], obstacle cells weighted) over seeded
+//! mini-batches, the dropout masks seeded per step.
 
-use super::loss::map_bce;
+use super::loss::{map_bce, map_bce_weighted};
 use super::metrics::MapScores;
 use super::net::AnsMapper;
 use crate::generative::neural::ssm::SsmImage;
@@ -34,6 +34,9 @@ pub struct AnsTrainConfig {
     pub lr: f64,
     /// AdamW weight decay.
     pub weight_decay: f64,
+    /// Weights of the positive cells of the obstacle and explored channels
+    /// ([`map_bce_weighted`]; `[1, 1]` is plain BCE).
+    pub pos_weight: [f64; 2],
     /// Mini-batch draws and dropout masks.
     pub seed: u64,
     /// Show a progress bar.
@@ -41,13 +44,15 @@ pub struct AnsTrainConfig {
 }
 
 impl Default for AnsTrainConfig {
-    /// 1000 steps of 16 frames, lr 1e-3, weight decay 1e-4, seed 0.
+    /// 1000 steps of 16 frames, lr 1e-3, weight decay 1e-4, obstacle cells weighted 5
+    /// (explored 1), seed 0.
     fn default() -> Self {
         Self {
             steps: 1000,
             batch: 16,
             lr: 1e-3,
             weight_decay: 1e-4,
+            pos_weight: [5.0, 1.0],
             seed: 0,
             progress: false,
         }
@@ -112,6 +117,12 @@ pub fn train_ans_mapper(
             cfg.steps
         )));
     }
+    if cfg.pos_weight.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(Error::Config(format!(
+            "mapper training: positive weights must be > 0, got {:?}",
+            cfg.pos_weight
+        )));
+    }
     check_samples(net, samples)?;
     let tc = TrainConfig::warmup_cosine(cfg.steps, cfg.lr, cfg.weight_decay, cfg.progress);
     let mut trainer = Trainer::new(net.store(), tc);
@@ -126,12 +137,13 @@ pub fn train_ans_mapper(
         let x = net
             .batch(&views)
             .map_err(|e| candle_core::Error::Msg(e.to_string()))?;
-        let loss = map_bce(&net.forward_train(&x, seed ^ 0xd0)?, &targets(net, &picks)?)?;
+        let z = net.forward_train(&x, seed ^ 0xd0)?;
+        let loss = map_bce_weighted(&z, &targets(net, &picks)?, &cfg.pos_weight)?;
         Ok((loss, b))
     })
 }
 
-/// The mean binary cross-entropy of `net` (inference mode) on `samples`.
+/// The mean (unweighted) binary cross-entropy of `net` (inference mode) on `samples`.
 ///
 /// # Errors
 /// As [`AnsMapper::predict`]; [`Error::Shape`] for a target of another size.
