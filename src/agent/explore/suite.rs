@@ -266,16 +266,32 @@ pub fn summarise(rows: &[ExploreRow]) -> Vec<ExploreSummary> {
         .collect()
 }
 
-/// The paired difference `a − b` of final coverage (m²) over the episodes both methods ran
-/// (same scene, same seed), with its 95 % interval: whether the benchmark resolves a gap.
-pub fn paired_difference(rows: &[ExploreRow], a: &str, b: &str) -> Estimate {
+/// The paired difference `a − b` of coverage (m²) at `step` (`None`: the last step, of
+/// episodes of equal length) over the episodes both methods ran (same scene, same seed), with
+/// its 95 % interval: whether the benchmark resolves a gap. An episode's coverage up to a step
+/// does not depend on its step limit, so rows of runs with different limits pair at the
+/// steps both recorded.
+pub fn paired_difference(rows: &[ExploreRow], a: &str, b: &str, step: Option<usize>) -> Estimate {
+    let at = |r: &ExploreRow| match step {
+        None => Some(r.outcome.coverage.area_m2),
+        Some(s) => r
+            .outcome
+            .curve
+            .iter()
+            .find(|c| c.0 == s)
+            .map(|c| c.1.area_m2),
+    };
     let diffs: Vec<f64> = rows
         .iter()
         .filter(|r| r.method == a)
         .filter_map(|ra| {
-            rows.iter()
-                .find(|rb| rb.method == b && rb.scene == ra.scene && rb.seed == ra.seed)
-                .map(|rb| ra.outcome.coverage.area_m2 - rb.outcome.coverage.area_m2)
+            let rb = rows.iter().find(|rb| {
+                rb.method == b
+                    && rb.scene == ra.scene
+                    && rb.seed == ra.seed
+                    && (step.is_some() || rb.outcome.steps == ra.outcome.steps)
+            })?;
+            Some(at(ra)? - at(rb)?)
         })
         .collect();
     mean_ci(&diffs)

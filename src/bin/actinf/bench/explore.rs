@@ -59,6 +59,10 @@ pub struct ExploreArgs {
     /// Write rows.json, summary.json and coverage.png here.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Summarise the rows.json of an earlier run instead of running (the table, differences
+    /// and, with --out, the figure).
+    #[arg(long)]
+    rows: Option<PathBuf>,
 }
 
 fn ci(e: &Estimate, digits: usize) -> String {
@@ -124,6 +128,17 @@ pub fn run(a: &ExploreArgs) -> Result<String> {
         odometry,
         ..ExplorerConfig::default()
     };
+    if let Some(path) = &a.rows {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let rows: Vec<ExploreRow> = serde_json::from_str(&text).map_err(|e| Error::Parse {
+            source_name: path.display().to_string(),
+            message: format!("not the rows.json of actinf bench explore: {e}"),
+        })?;
+        if let Some(dir) = &a.out {
+            write_outputs(dir, &rows)?;
+        }
+        return Ok(report(a, &rows, f64::NAN));
+    }
     let start = std::time::Instant::now();
     let rows = run_explore_suite(
         &scenes,
@@ -144,18 +159,29 @@ pub fn run(a: &ExploreArgs) -> Result<String> {
         },
     )?;
     let wall = start.elapsed().as_secs_f64();
-    let report = report(a, &methods, &rows, wall);
+    let report = report(a, &rows, wall);
     if let Some(dir) = &a.out {
         write_outputs(dir, &rows)?;
     }
     Ok(report)
 }
 
-fn report(a: &ExploreArgs, methods: &[ExploreMethod], rows: &[ExploreRow], wall: f64) -> String {
+fn report(a: &ExploreArgs, rows: &[ExploreRow], wall: f64) -> String {
     let summary = summarise(rows);
     let mut r = format!(
-        "# actinf bench explore: {} {} apartments from {}, {} episodes each, {} steps, seed {}, {} odometry, {:.0} s wall\n\n",
-        a.scenes, a.split, a.first, a.episodes, a.steps, a.seed, a.odometry, wall
+        "# actinf bench explore: {} {} apartments from {}, {} episodes each, {} steps, seed {}, {} odometry, {}\n\n",
+        a.scenes,
+        a.split,
+        a.first,
+        a.episodes,
+        a.steps,
+        a.seed,
+        a.odometry,
+        if wall.is_nan() {
+            "summarised from saved rows".to_string()
+        } else {
+            format!("{wall:.0} s wall")
+        }
     );
     r += "| method | episodes | coverage m² | fraction | large m² | large fraction | small m² | small fraction | IoU occupied | IoU free | final pose error m | steps/s |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for s in &summary {
@@ -183,34 +209,42 @@ fn report(a: &ExploreArgs, methods: &[ExploreMethod], rows: &[ExploreRow], wall:
     r += "\n|---|";
     r += &"---|".repeat(summary.len());
     r += "\n";
-    if let Some(first) = summary.first() {
-        for (k, (step, _)) in first.curve.iter().enumerate() {
-            if step % 100 != 0 || *step == 0 {
-                continue;
-            }
-            let _ = write!(r, "| {step} |");
-            for s in &summary {
-                let _ = write!(r, " {} |", ci(&s.curve[k].1, 2));
-            }
-            r += "\n";
+    let last = summary
+        .iter()
+        .filter_map(|s| s.curve.last().map(|c| c.0))
+        .max()
+        .unwrap_or(0);
+    for step in (100..=last).step_by(100) {
+        let _ = write!(r, "| {step} |");
+        for s in &summary {
+            let cell = s
+                .curve
+                .iter()
+                .find(|c| c.0 == step)
+                .map_or("-".to_string(), |c| ci(&c.1, 2));
+            let _ = write!(r, " {cell} |");
         }
+        r += "\n";
     }
-    r += "\nPaired differences of final coverage (m², same scenes and seeds):\n\n";
-    for (i, x) in methods.iter().enumerate() {
-        for y in &methods[i + 1..] {
-            let d = paired_difference(rows, y.name(), x.name());
-            let resolved = if d.lo > 0.0 || d.hi < 0.0 {
-                "resolved"
-            } else {
-                "not resolved"
-            };
-            let _ = writeln!(
-                r,
-                "- {} − {}: {} ({resolved})",
-                y.name(),
-                x.name(),
-                ci(&d, 2)
-            );
+    r += "\nPaired differences of coverage (m², same scenes and seeds) at steps 300, 600 and the last:\n\n";
+    let names: Vec<&str> = summary.iter().map(|s| s.method.as_str()).collect();
+    for (i, x) in names.iter().enumerate() {
+        for y in &names[i + 1..] {
+            let mut parts = Vec::new();
+            for step in [Some(300), Some(600), None] {
+                let d = paired_difference(rows, y, x, step);
+                if d.mean.is_nan() {
+                    continue;
+                }
+                let resolved = if d.lo > 0.0 || d.hi < 0.0 {
+                    "resolved"
+                } else {
+                    "not resolved"
+                };
+                let when = step.map_or("last".to_string(), |s| s.to_string());
+                parts.push(format!("{when}: {} ({resolved})", ci(&d, 2)));
+            }
+            let _ = writeln!(r, "- {y} − {x}: {}", parts.join("; "));
         }
     }
     r
