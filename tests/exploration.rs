@@ -42,8 +42,8 @@ fn view(mapper: &GeometricMapper) -> ViewModel {
     }
 }
 
-#[test]
-fn information_gain_goal_is_the_least_efe_frontier_by_brute_force() {
+/// Runs `f` on a goal context over [`belief`].
+fn with_context<R>(f: impl FnOnce(&GoalContext<'_>, &DistanceField) -> R) -> R {
     let (mapper, planning, reach, pose) = belief();
     let ctx = GoalContext {
         planning: &planning,
@@ -52,92 +52,84 @@ fn information_gain_goal_is_the_least_efe_frontier_by_brute_force() {
         map: mapper.tree(),
         view: view(&mapper),
     };
-    let mut policy = InformationGainGoal {
-        max_candidates: usize::MAX,
-        ..InformationGainGoal::default()
-    };
-    let choice = policy
-        .choose(&ctx)
-        .unwrap()
-        .expect("the room has frontiers");
-    let frontiers = reachable_frontiers(&ctx, policy.min_cluster, policy.min_distance);
-    assert_eq!(choice.candidates, frontiers.len());
-    // Brute force over every candidate and heading.
-    let best = frontiers
-        .iter()
-        .map(|&(cell, d)| {
-            let p = reach.center(cell);
-            let ig = (0..4)
-                .map(|k| {
-                    let h = std::f64::consts::TAU * k as f64 / 4.0;
-                    ctx.map
-                        .expected_information_gain(&ctx.view.at(p, h))
-                        .unwrap()
-                })
-                .fold(f64::NEG_INFINITY, f64::max);
-            (cell, policy.cost_per_metre * d - ig, ig, d)
-        })
-        .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
-        .unwrap();
-    assert_eq!(choice.cell, best.0);
-    let efe = choice.efe.unwrap();
-    assert!((efe.total() - best.1).abs() < 1e-9);
-    assert!((efe.state_info_gain - best.2).abs() < 1e-9);
-    assert!((efe.utility + policy.cost_per_metre * best.3).abs() < 1e-9);
-    efe.check_consistency(1e-9).unwrap();
-    assert!(efe.state_info_gain > 0.0);
+    f(&ctx, &reach)
+}
+
+#[test]
+fn information_gain_goal_is_the_least_efe_frontier_by_brute_force() {
+    with_context(|ctx, reach| {
+        let mut policy = InformationGainGoal {
+            max_candidates: usize::MAX,
+            ..InformationGainGoal::default()
+        };
+        let choice = policy.choose(ctx).unwrap().expect("the room has frontiers");
+        let frontiers = reachable_frontiers(ctx, policy.min_cluster, policy.min_distance);
+        assert_eq!(choice.candidates, frontiers.len());
+        // Brute force over every candidate and heading.
+        let best = frontiers
+            .iter()
+            .map(|&(cell, d)| {
+                let p = reach.center(cell);
+                let ig = (0..4)
+                    .map(|k| {
+                        let h = std::f64::consts::TAU * k as f64 / 4.0;
+                        ctx.map
+                            .expected_information_gain(&ctx.view.at(p, h))
+                            .unwrap()
+                    })
+                    .fold(f64::NEG_INFINITY, f64::max);
+                (cell, policy.cost_per_metre * d - ig, ig, d)
+            })
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)))
+            .unwrap();
+        assert_eq!(choice.cell, best.0);
+        let efe = choice.efe.unwrap();
+        assert!((efe.total() - best.1).abs() < 1e-9);
+        assert!((efe.state_info_gain - best.2).abs() < 1e-9);
+        assert!((efe.utility + policy.cost_per_metre * best.3).abs() < 1e-9);
+        efe.check_consistency(1e-9).unwrap();
+        assert!(efe.state_info_gain > 0.0);
+    });
 }
 
 #[test]
 fn a_prohibitive_path_cost_makes_information_gain_the_nearest_frontier() {
-    let (mapper, planning, reach, pose) = belief();
-    let ctx = GoalContext {
-        planning: &planning,
-        reach: &reach,
-        pose,
-        map: mapper.tree(),
-        view: view(&mapper),
-    };
-    let mut far_sighted = InformationGainGoal {
-        max_candidates: usize::MAX,
-        cost_per_metre: 1e9,
-        ..InformationGainGoal::default()
-    };
-    let a = far_sighted.choose(&ctx).unwrap().unwrap();
-    let b = NearestFrontier::default().choose(&ctx).unwrap().unwrap();
-    assert_eq!(reach.values[a.cell], reach.values[b.cell]);
-    // And a free path makes distance irrelevant: the view of most information wins.
-    let mut free = InformationGainGoal {
-        max_candidates: usize::MAX,
-        cost_per_metre: 0.0,
-        ..InformationGainGoal::default()
-    };
-    let c = free.choose(&ctx).unwrap().unwrap();
-    assert!(c.efe.unwrap().state_info_gain >= a.efe.unwrap().state_info_gain);
+    with_context(|ctx, reach| {
+        let mut far_sighted = InformationGainGoal {
+            max_candidates: usize::MAX,
+            cost_per_metre: 1e9,
+            ..InformationGainGoal::default()
+        };
+        let a = far_sighted.choose(ctx).unwrap().unwrap();
+        let b = NearestFrontier::default().choose(ctx).unwrap().unwrap();
+        assert_eq!(reach.values[a.cell], reach.values[b.cell]);
+        // And a free path makes distance irrelevant: the view of most information wins.
+        let mut free = InformationGainGoal {
+            max_candidates: usize::MAX,
+            cost_per_metre: 0.0,
+            ..InformationGainGoal::default()
+        };
+        let c = free.choose(ctx).unwrap().unwrap();
+        assert!(c.efe.unwrap().state_info_gain >= a.efe.unwrap().state_info_gain);
+    });
 }
 
 #[test]
 fn random_goals_are_reachable_and_seeded() {
-    let (mapper, planning, reach, pose) = belief();
-    let ctx = GoalContext {
-        planning: &planning,
-        reach: &reach,
-        pose,
-        map: mapper.tree(),
-        view: view(&mapper),
-    };
-    let draw = |seed| {
-        let mut p = RandomGoal::new(seed);
-        (0..5)
-            .map(|_| p.choose(&ctx).unwrap().unwrap().cell)
-            .collect::<Vec<_>>()
-    };
-    let a = draw(3);
-    assert_eq!(a, draw(3));
-    assert_ne!(a, draw(4));
-    for cell in a {
-        assert!(reach.values[cell].is_some_and(|d| d >= 1.0));
-    }
+    with_context(|ctx, reach| {
+        let draw = |seed| {
+            let mut p = RandomGoal::new(seed);
+            (0..5)
+                .map(|_| p.choose(ctx).unwrap().unwrap().cell)
+                .collect::<Vec<_>>()
+        };
+        let a = draw(3);
+        assert_eq!(a, draw(3));
+        assert_ne!(a, draw(4));
+        for cell in a {
+            assert!(reach.values[cell].is_some_and(|d| d >= 1.0));
+        }
+    });
 }
 
 #[test]
